@@ -1,0 +1,13 @@
+//! gaitlab: one controller that makes the biped Bolt walk and run.
+//!
+//! It implements "A unified framework for walking and running of bipedal robots": a virtual
+//! constraint f = m·ω²·(x − r_cop) makes the centroidal dynamics linear in 3D, a nominal periodic
+//! gait follows from a desired velocity, ω, stance time and CoM height, and a small QP adapts the
+//! next footstep, the stance and flight times and the DCM offset every control tick.
+//!
+//! Dependencies point one way: [`centroidal`] (§II dynamics) → [`gait`] (§III nominal gaits and
+//! modes) → [`stepper`] (§IV bounds, the QP on clarabel, the stance/flight state machine) →
+//! [`template`] (the point-mass closed loop). Nothing here needs a window, a GPU or a recorder.
+
+pub mod centroidal;
+pub mod gait;

@@ -1,0 +1,109 @@
+//! The `gaitlab` command line: parse, then hand over to the library.
+
+mod report;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use gaitlab::gait::{Foot, Gait, GaitParams, Mode};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "gaitlab",
+    version,
+    about = "Make the biped Bolt walk and run with one controller"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print the nominal periodic gait of the paper's §III for one stance foot.
+    Gait(GaitArgs),
+}
+
+/// Omitted flags take Bolt's running preset (ω 10.18, Ts 0.1, z0 0.3, l_p 0.1235).
+#[derive(clap::Args)]
+struct GaitArgs {
+    /// Desired mean forward velocity v_x [m/s].
+    #[arg(long, allow_negative_numbers = true)]
+    vx: Option<f64>,
+    /// Desired mean lateral velocity v_y [m/s], positive to the left.
+    #[arg(long, allow_negative_numbers = true)]
+    vy: Option<f64>,
+    /// Frequency ω of the virtual constraint [rad/s]; with `--mode lipm-walking` it defaults to ω0.
+    #[arg(long, allow_negative_numbers = true)]
+    omega: Option<f64>,
+    /// Nominal stance time Ts [s].
+    #[arg(long, allow_negative_numbers = true)]
+    stance_time: Option<f64>,
+    /// CoM height at touchdown z0 [m].
+    #[arg(long, allow_negative_numbers = true)]
+    com_height: Option<f64>,
+    /// Pelvis width l_p [m].
+    #[arg(long, allow_negative_numbers = true)]
+    pelvis_width: Option<f64>,
+    /// Gravity g [m/s²].
+    #[arg(long, allow_negative_numbers = true)]
+    gravity: Option<f64>,
+    /// Mode of motion; inferred from ω against ω0 when omitted (sneaking must be asked for).
+    #[arg(long)]
+    mode: Option<Mode>,
+    /// The stance foot of the step to print.
+    #[arg(long, default_value = "right")]
+    stance_foot: Foot,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+impl GaitArgs {
+    fn params(&self) -> GaitParams {
+        let d = GaitParams::default();
+        let com_height = self.com_height.unwrap_or(d.com_height);
+        let gravity = self.gravity.unwrap_or(d.gravity);
+        let omega = match (self.omega, self.mode) {
+            (Some(w), _) => w,
+            (None, Some(Mode::LipmWalking)) => (gravity / com_height).sqrt(),
+            (None, _) => d.omega,
+        };
+        GaitParams {
+            vx: self.vx.unwrap_or(d.vx),
+            vy: self.vy.unwrap_or(d.vy),
+            omega,
+            stance_time: self.stance_time.unwrap_or(d.stance_time),
+            com_height,
+            pelvis_width: self.pelvis_width.unwrap_or(d.pelvis_width),
+            gravity,
+            mode: self.mode,
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Gait(args) => {
+            let gait = Gait::try_from(args.params()).context("invalid gait")?;
+            let step = gait.nominal(args.stance_foot);
+            let text = if args.json {
+                serde_json::to_string_pretty(&report::GaitJson::from(&step))?
+            } else {
+                report::gait_table(&step)
+            };
+            println!("{text}");
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,56 @@
+//! Human and machine renderings of a nominal step for `gaitlab gait`.
+
+use gaitlab::gait::NominalStep;
+use serde::Serialize;
+use std::fmt::Write;
+
+/// The JSON object of `gaitlab gait --json`: exactly these keys.
+#[derive(Serialize)]
+pub struct GaitJson {
+    flight_time: f64,
+    step_length: f64,
+    step_width: f64,
+    step_time: f64,
+    dcm_offset: [f64; 3],
+    takeoff_velocity: [f64; 3],
+    omega0: f64,
+    mode: &'static str,
+}
+
+impl From<&NominalStep> for GaitJson {
+    fn from(n: &NominalStep) -> Self {
+        Self {
+            flight_time: n.flight_time,
+            step_length: n.step.x,
+            step_width: n.step.y,
+            step_time: n.step_time,
+            dcm_offset: n.dcm_offset.into(),
+            takeoff_velocity: n.takeoff_velocity.into(),
+            omega0: n.omega0,
+            mode: n.mode.name(),
+        }
+    }
+}
+
+/// A readable table of the nominal step.
+pub fn gait_table(n: &NominalStep) -> String {
+    let v3 = |v: &nalgebra::Vector3<f64>| format!("[{:+.6}, {:+.6}, {:+.6}]", v.x, v.y, v.z);
+    let mut s = String::new();
+    let rows = [
+        ("mode", n.mode.name().to_string(), ""),
+        ("stance foot", n.stance_foot.name().to_string(), ""),
+        ("ω", format!("{:.6}", n.omega), "rad/s"),
+        ("ω0 = √(g/z0)", format!("{:.6}", n.omega0), "rad/s"),
+        ("stance time Ts", format!("{:.6}", n.stance_time), "s"),
+        ("flight time Tf", format!("{:.6}", n.flight_time), "s"),
+        ("step time T", format!("{:.6}", n.step_time), "s"),
+        ("step length Δu_x", format!("{:+.6}", n.step.x), "m"),
+        ("step width Δu_y", format!("{:+.6}", n.step.y), "m"),
+        ("DCM offset b", v3(&n.dcm_offset), "m"),
+        ("take-off velocity", v3(&n.takeoff_velocity), "m/s"),
+    ];
+    for (name, value, unit) in rows {
+        let _ = writeln!(s, "{name:<20} {value} {unit}");
+    }
+    s.trim_end().to_string()
+}

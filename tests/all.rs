@@ -1,0 +1,8 @@
+//! gaitlab's integration tests: one binary, one module per concept.
+
+mod all {
+    pub mod centroidal;
+    pub mod cli;
+    pub mod gait;
+    pub mod rng;
+}

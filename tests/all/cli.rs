@@ -1,0 +1,88 @@
+//! The `gaitlab gait` command, run as a user would.
+
+use std::process::Command;
+
+fn gaitlab(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .args(args)
+        .output()
+        .expect("gaitlab runs")
+}
+
+#[test]
+fn gait_json_has_exactly_the_documented_keys() {
+    let out = gaitlab(&[
+        "gait",
+        "--vx",
+        "0.5",
+        "--vy",
+        "0",
+        "--omega",
+        "8",
+        "--stance-time",
+        "0.2",
+        "--com-height",
+        "0.35",
+        "--pelvis-width",
+        "0.1",
+        "--stance-foot",
+        "right",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let obj = v.as_object().expect("an object");
+    let mut keys: Vec<_> = obj.keys().map(String::as_str).collect();
+    keys.sort_unstable();
+    assert_eq!(
+        keys,
+        [
+            "dcm_offset",
+            "flight_time",
+            "mode",
+            "omega0",
+            "step_length",
+            "step_time",
+            "step_width",
+            "takeoff_velocity"
+        ]
+    );
+    assert_eq!(obj["mode"], "running");
+    assert!((obj["flight_time"].as_f64().unwrap() - 0.213053592).abs() < 1e-9);
+    assert!((obj["dcm_offset"][1].as_f64().unwrap() + 0.010727469).abs() < 1e-9);
+    assert_eq!(obj["takeoff_velocity"].as_array().unwrap().len(), 3);
+}
+
+#[test]
+fn gait_defaults_to_bolts_running_preset_and_prints_a_table() {
+    let out = gaitlab(&["gait"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("running") && text.contains("flight time"),
+        "{text}"
+    );
+    let json = gaitlab(&["gait", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    assert!((v["omega0"].as_f64().unwrap() - (9.81f64 / 0.3).sqrt()).abs() < 1e-12);
+}
+
+#[test]
+fn invalid_gait_input_exits_non_zero_with_a_message_on_stderr() {
+    for args in [
+        &["gait", "--omega", "-1"][..],
+        &["gait", "--stance-time", "0"],
+        &["gait", "--omega", "5", "--mode", "running"],
+        &["gait", "--com-height", "nan"],
+    ] {
+        let out = gaitlab(args);
+        assert!(!out.status.success(), "{args:?} succeeded");
+        assert!(out.stdout.is_empty());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("error"), "{args:?}: {err}");
+    }
+}
