@@ -11,3 +11,4 @@
 
 pub mod centroidal;
 pub mod gait;
+pub mod stepper;

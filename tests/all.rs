@@ -5,4 +5,5 @@ mod all {
     pub mod cli;
     pub mod gait;
     pub mod rng;
+    pub mod stepper;
 }

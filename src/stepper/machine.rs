@@ -1,0 +1,442 @@
+//! The stepper: the stance/flight state machine around the QP.
+//!
+//! - Stance, t seconds after touchdown: Γ is free; the plan's stance time is ln(Γ)/ω. When t
+//!   reaches it the robot takes off, or, without flight, the next foot lands at once.
+//! - Flight, τ seconds after take-off: the measured state is projected back to take-off (22)–(23),
+//!   Γ is pinned to the stance that ended, and T_f steers the touchdown height. The foot lands
+//!   when τ reaches the planned T_f: touchdown is time-based, as in the authors' code.
+//! - At touchdown the stance foot alternates, and a gait set with [`Stepper::set_gait`] (new ω,
+//!   Ts, z0 or velocity) takes effect: modes switch by changing ω at touchdown (Appendix A).
+//!
+//! A QP that fails leaves the robot with the last feasible plan of this step, else the nominal
+//! step, and the output says so.
+
+use super::bounds::{PhaseClock, StepBounds, predict_and_bound};
+use super::qp::{QpError, QpSolution, StepQp};
+use super::{ConfigError, StepperConfig};
+use crate::centroidal::CentroidalState;
+use crate::gait::{Foot, Gait, GaitError, GaitParams, NominalStep};
+use nalgebra::{Rotation3, Vector2, Vector3};
+use serde::Serialize;
+use std::time::Instant;
+
+/// Contact phase of the step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Phase {
+    /// One foot on the ground.
+    Stance,
+    /// Both feet in the air (running only).
+    Flight,
+}
+
+/// A contact event that happened at the start of a tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum StepEvent {
+    /// The stance foot left the ground.
+    TakeOff,
+    /// The swing foot landed and became the stance foot.
+    Touchdown,
+}
+
+/// What the stepper asks of the robot for the rest of the step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepPlan {
+    /// Next footstep u_T, world frame [m].
+    pub next_foot: Vector3<f64>,
+    /// Γ = e^{ωTs}.
+    pub gamma: f64,
+    /// Stance time Ts = ln(Γ)/ω [s].
+    pub stance_time: f64,
+    /// Flight time T_f [s].
+    pub flight_time: f64,
+    /// Step time T = Ts + T_f [s].
+    pub step_time: f64,
+    /// DCM offset b at the end of the step, world axes [m].
+    pub dcm_offset: Vector2<f64>,
+}
+
+/// Why the stepper could not use this tick's QP.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StepperError {
+    /// The QP failed.
+    #[error(transparent)]
+    Qp(#[from] QpError),
+    /// The measured state has NaN or infinite components.
+    #[error("the measured CoM state is not finite")]
+    NonFiniteState,
+    /// The gait parameters are invalid.
+    #[error(transparent)]
+    Gait(#[from] GaitError),
+    /// The stepper configuration is invalid.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The gait's own nominal step breaks the stepper's bounds.
+    #[error("the nominal {foot}-stance step breaks {bound}: {detail}")]
+    NominalOutsideBounds {
+        /// Stance foot of the offending step.
+        foot: Foot,
+        /// Which bound.
+        bound: &'static str,
+        /// Values, in words.
+        detail: String,
+    },
+}
+
+/// Which plan the stepper fell back to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum FallbackPlan {
+    /// The last plan that the QP solved during this step.
+    LastFeasible,
+    /// The nominal step.
+    Nominal,
+}
+
+/// A tick on which the QP's answer was not used.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fallback {
+    /// What went wrong.
+    pub reason: StepperError,
+    /// What the stepper used instead.
+    pub plan: FallbackPlan,
+}
+
+/// The measurement the stepper reads each tick, as on hardware.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepperInput {
+    /// Measured CoM position and velocity, world frame.
+    pub state: CentroidalState,
+    /// Base yaw [rad]: the stance frame's x axis is the heading.
+    pub yaw: f64,
+    /// Where the swing foot is, world frame; at touchdown it becomes the stance foot. `None`
+    /// lands it exactly on the plan (the template model).
+    pub swing_foot: Option<Vector3<f64>>,
+}
+
+/// Everything the stepper decided this tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepperOutput {
+    /// Phase during this tick.
+    pub phase: Phase,
+    /// Time since touchdown (stance) or take-off (flight) at this tick [s].
+    pub phase_time: f64,
+    /// Stance foot.
+    pub stance_foot: Foot,
+    /// The stance foot's CoP, world frame [m].
+    pub stance_position: Vector3<f64>,
+    /// The stance VRP (9), world frame; `None` in flight [m].
+    pub vrp: Option<Vector3<f64>>,
+    /// The measured DCM, world frame [m].
+    pub dcm: Vector3<f64>,
+    /// The plan in force.
+    pub plan: StepPlan,
+    /// The nominal step of the gait in force.
+    pub nominal: NominalStep,
+    /// The QP's bounds this tick (stance frame).
+    pub bounds: StepBounds,
+    /// The QP's answer, when it had one.
+    pub qp: Option<QpSolution>,
+    /// Wall-clock time of bounds and QP this tick [s].
+    pub solve_time: f64,
+    /// Contact event at the start of this tick.
+    pub event: Option<StepEvent>,
+    /// Set when the QP's answer was not used.
+    pub fallback: Option<Fallback>,
+}
+
+/// The step-adaptation controller of §IV.
+pub struct Stepper {
+    config: StepperConfig,
+    gait: Gait,
+    pending: Option<Gait>,
+    nominal: NominalStep,
+    stance_foot: Foot,
+    stance_position: Vector3<f64>,
+    phase: Phase,
+    phase_time: f64,
+    /// Γ of the stance that ended, pinned in flight.
+    takeoff_gamma: f64,
+    plan: StepPlan,
+    plan_valid_this_step: bool,
+    qp: StepQp,
+}
+
+fn rotation(yaw: f64) -> Rotation3<f64> {
+    Rotation3::from_axis_angle(&Vector3::z_axis(), yaw)
+}
+
+/// Refuses a gait whose own nominal steps break the bounds of `config`.
+pub fn check_nominal(gait: &Gait, config: &StepperConfig) -> Result<(), StepperError> {
+    for foot in [Foot::Right, Foot::Left] {
+        let n = gait.nominal(foot);
+        let fail = |bound, detail: String| StepperError::NominalOutsideBounds {
+            foot,
+            bound,
+            detail,
+        };
+        let (_, b) = predict_and_bound(
+            &n,
+            config,
+            PhaseClock::Stance { t: 0.0 },
+            &n.touchdown_state(),
+        );
+        let tol = 1e-9;
+        if !b.gamma.contains(n.gamma, tol) {
+            let detail = format!(
+                "Ts = {:.4} s outside [{:.4}, {:.4}] s",
+                n.stance_time,
+                b.gamma.lo.ln() / n.omega,
+                b.gamma.hi.ln() / n.omega
+            );
+            return Err(fail("the stance-time bounds (24), (25), (28)", detail));
+        }
+        if n.mode.has_flight() && !b.flight_time.contains(n.flight_time, tol) {
+            let detail = format!(
+                "Tf = {:.4} s outside [{:.4}, {:.4}] s",
+                n.flight_time, b.flight_time.lo, b.flight_time.hi
+            );
+            return Err(fail("the flight-time bounds (29)", detail));
+        }
+        let reach = n.step - n.flight_time * n.takeoff_velocity.xy();
+        if !b.step_x.contains(reach.x, tol) || !b.step_y.contains(reach.y, tol) {
+            let detail = format!(
+                "Δu − Tf·ṽ = ({:.4}, {:.4}) m outside x [{:.4}, {:.4}], y [{:.4}, {:.4}]",
+                reach.x, reach.y, b.step_x.lo, b.step_x.hi, b.step_y.lo, b.step_y.hi
+            );
+            return Err(fail("the reach bounds (26)", detail));
+        }
+        let off = n.dcm_offset;
+        if !b.dcm_offset_x.contains(off.x, tol) || !b.dcm_offset_y.contains(off.y, tol) {
+            let detail = format!("b = ({:.4}, {:.4}) m", off.x, off.y);
+            return Err(fail("the viability bounds (30f)", detail));
+        }
+    }
+    Ok(())
+}
+
+impl Stepper {
+    /// A stepper at the touchdown of `stance_foot` on `stance_position` (world frame).
+    pub fn new(
+        config: StepperConfig,
+        params: GaitParams,
+        stance_foot: Foot,
+        stance_position: Vector3<f64>,
+    ) -> Result<Self, StepperError> {
+        config.validate()?;
+        let gait = Gait::try_from(params)?;
+        check_nominal(&gait, &config)?;
+        let nominal = gait.nominal(stance_foot);
+        let (prediction, bounds) = predict_and_bound(
+            &nominal,
+            &config,
+            PhaseClock::Stance { t: 0.0 },
+            &nominal.touchdown_state(),
+        );
+        let qp = StepQp::new(&config.weights, &nominal, &prediction, &bounds)?;
+        let plan = Self::nominal_plan(&nominal, &stance_position, 0.0);
+        Ok(Self {
+            config,
+            gait,
+            pending: None,
+            nominal,
+            stance_foot,
+            stance_position,
+            phase: Phase::Stance,
+            phase_time: 0.0,
+            takeoff_gamma: nominal.gamma,
+            plan,
+            plan_valid_this_step: false,
+            qp,
+        })
+    }
+
+    fn nominal_plan(n: &NominalStep, stance: &Vector3<f64>, yaw: f64) -> StepPlan {
+        let r = rotation(yaw);
+        StepPlan {
+            next_foot: stance + r * Vector3::new(n.step.x, n.step.y, 0.0),
+            gamma: n.gamma,
+            stance_time: n.stance_time,
+            flight_time: n.flight_time,
+            step_time: n.step_time,
+            dcm_offset: (r * n.dcm_offset).xy(),
+        }
+    }
+
+    /// Sets the gait for the next touchdown. Refused, with the reason, when the parameters are
+    /// invalid or their nominal step breaks the stepper's bounds; the running gait is kept.
+    pub fn set_gait(&mut self, params: GaitParams) -> Result<(), StepperError> {
+        let gait = Gait::try_from(params)?;
+        check_nominal(&gait, &self.config)?;
+        self.pending = Some(gait);
+        Ok(())
+    }
+
+    /// Replaces the configuration, effective from the next tick. Refused when invalid or when the
+    /// gait in force (or the pending one) breaks the new bounds.
+    pub fn set_config(&mut self, config: StepperConfig) -> Result<(), StepperError> {
+        config.validate()?;
+        check_nominal(&self.gait, &config)?;
+        if let Some(p) = &self.pending {
+            check_nominal(p, &config)?;
+        }
+        self.config = config;
+        self.qp.set_weights(&config.weights, &self.nominal);
+        Ok(())
+    }
+
+    /// The configuration in force.
+    pub fn config(&self) -> &StepperConfig {
+        &self.config
+    }
+
+    /// The gait in force during this step.
+    pub fn gait(&self) -> &Gait {
+        &self.gait
+    }
+
+    /// The gait that takes effect at the next touchdown, if one was set.
+    pub fn pending_gait(&self) -> Option<&Gait> {
+        self.pending.as_ref()
+    }
+
+    /// The nominal step of the gait in force.
+    pub fn nominal(&self) -> &NominalStep {
+        &self.nominal
+    }
+
+    /// Stance foot.
+    pub fn stance_foot(&self) -> Foot {
+        self.stance_foot
+    }
+
+    /// Stance foot's CoP, world frame.
+    pub fn stance_position(&self) -> Vector3<f64> {
+        self.stance_position
+    }
+
+    /// Phase.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// Contact transitions due at this tick, from the plan in force.
+    fn advance_phase(&mut self, input: &StepperInput) -> Option<StepEvent> {
+        let half = 0.5 * self.config.dt;
+        match self.phase {
+            Phase::Stance if self.phase_time >= self.plan.stance_time - half => {
+                self.takeoff_gamma = (self.nominal.omega * self.phase_time).exp();
+                if self.nominal.mode.has_flight() && self.plan.flight_time > half {
+                    self.phase = Phase::Flight;
+                    self.phase_time = 0.0;
+                    self.plan.stance_time = self.phase_time_at_takeoff();
+                    Some(StepEvent::TakeOff)
+                } else {
+                    self.touchdown(input);
+                    Some(StepEvent::Touchdown)
+                }
+            }
+            Phase::Flight if self.phase_time >= self.plan.flight_time - half => {
+                self.touchdown(input);
+                Some(StepEvent::Touchdown)
+            }
+            _ => None,
+        }
+    }
+
+    fn phase_time_at_takeoff(&self) -> f64 {
+        self.takeoff_gamma.ln() / self.nominal.omega
+    }
+
+    fn touchdown(&mut self, input: &StepperInput) {
+        self.stance_position = input.swing_foot.unwrap_or(self.plan.next_foot);
+        self.stance_foot = self.stance_foot.other();
+        if let Some(g) = self.pending.take() {
+            self.gait = g;
+        }
+        self.nominal = self.gait.nominal(self.stance_foot);
+        self.qp.set_weights(&self.config.weights, &self.nominal);
+        self.phase = Phase::Stance;
+        self.phase_time = 0.0;
+        self.plan = Self::nominal_plan(&self.nominal, &self.stance_position, input.yaw);
+        self.plan_valid_this_step = false;
+    }
+
+    /// One control tick: contact transitions, bounds, the QP, the plan.
+    pub fn tick(&mut self, input: &StepperInput) -> StepperOutput {
+        let event = self.advance_phase(input);
+        let n = self.nominal;
+        let omega = n.omega;
+        let start = Instant::now();
+        let r = rotation(input.yaw);
+        let rel = CentroidalState::new(
+            r.inverse() * (input.state.com - self.stance_position),
+            r.inverse() * input.state.com_vel,
+        );
+        let clock = match self.phase {
+            Phase::Stance => PhaseClock::Stance { t: self.phase_time },
+            Phase::Flight => PhaseClock::Flight {
+                tau: self.phase_time,
+                gamma: self.takeoff_gamma,
+            },
+        };
+        let (prediction, bounds) = predict_and_bound(&n, &self.config, clock, &rel);
+        let result = if rel.is_finite() {
+            self.qp
+                .solve(&n, &prediction, &bounds)
+                .map_err(StepperError::from)
+        } else {
+            Err(StepperError::NonFiniteState)
+        };
+        let (qp, fallback) = match result {
+            Ok(sol) => {
+                let stance_time = match self.phase {
+                    Phase::Stance => sol.gamma.ln() / omega,
+                    Phase::Flight => self.phase_time_at_takeoff(),
+                };
+                self.plan = StepPlan {
+                    next_foot: self.stance_position + r * Vector3::new(sol.step.x, sol.step.y, 0.0),
+                    gamma: sol.gamma,
+                    stance_time,
+                    flight_time: sol.flight_time,
+                    step_time: stance_time + sol.flight_time,
+                    dcm_offset: (r * Vector3::new(sol.dcm_offset.x, sol.dcm_offset.y, 0.0)).xy(),
+                };
+                self.plan_valid_this_step = true;
+                (Some(sol), None)
+            }
+            Err(reason) => {
+                let plan = if self.plan_valid_this_step {
+                    FallbackPlan::LastFeasible
+                } else {
+                    let mut nominal = Self::nominal_plan(&n, &self.stance_position, input.yaw);
+                    if self.phase == Phase::Flight {
+                        nominal.gamma = self.takeoff_gamma;
+                        nominal.stance_time = self.phase_time_at_takeoff();
+                        nominal.step_time = nominal.stance_time + nominal.flight_time;
+                    }
+                    self.plan = nominal;
+                    FallbackPlan::Nominal
+                };
+                (None, Some(Fallback { reason, plan }))
+            }
+        };
+        let solve_time = start.elapsed().as_secs_f64();
+        let out = StepperOutput {
+            phase: self.phase,
+            phase_time: self.phase_time,
+            stance_foot: self.stance_foot,
+            stance_position: self.stance_position,
+            vrp: (self.phase == Phase::Stance)
+                .then(|| self.stance_position + Vector3::new(0.0, 0.0, n.vrp_height)),
+            dcm: input.state.dcm(omega),
+            plan: self.plan,
+            nominal: n,
+            bounds,
+            qp,
+            solve_time,
+            event,
+            fallback,
+        };
+        self.phase_time += self.config.dt;
+        out
+    }
+}

@@ -1,0 +1,16 @@
+//! Step adaptation (paper §IV): every control tick, the QP (30) adapts the next footstep, the
+//! stance time (through Γ = e^{ωTs}), the flight time and the DCM offset to the measured state,
+//! within the bounds (24)–(30f). The [`Stepper`] wraps it in the stance/flight state machine.
+
+mod bounds;
+mod config;
+mod machine;
+pub mod qp;
+
+pub use bounds::{Interval, PhaseClock, Prediction, Relaxations, StepBounds, predict_and_bound};
+pub use config::{ConfigError, StepperConfig, Weights};
+pub use machine::{
+    Fallback, FallbackPlan, Phase, StepEvent, StepPlan, Stepper, StepperError, StepperInput,
+    StepperOutput,
+};
+pub use qp::{KktResiduals, QpError, QpSolution, StepQp};

@@ -1,0 +1,581 @@
+//! The step-adaptation QP (30) on clarabel.
+//!
+//! ```text
+//! minimise   α1‖u_T − Δu_nom‖² + α2(Γ − Γ_nom)² + α3(T_f − T_f,target)² + α4‖b − b_nom‖²
+//!            + Σ (α_s·s² + α_l·s)                                                    (30a)
+//! subject to u_T = T_f·ṽ_xy + ξ̃_xy(Γ) − b,   ξ̃_xy(Γ) = k + Γ·c                     (30b)
+//!            Δu_min ≤ u_T − T_f·ṽ_xy ≤ Δu_max                                         (30c)
+//!            Γ_min ≤ Γ ≤ Γ_max                                                         (30d)
+//!            T_f,min ≤ T_f ≤ T_f,max                                                   (30e)
+//!            b_min − s_lo ≤ b ≤ b_max + s_hi,  s ≥ 0                                   (30f), soft
+//! ```
+//!
+//! in the stance frame (u_0 = 0). A pinned variable (Γ in flight, T_f without flight, or a bound
+//! range that collapsed) keeps its place in the layout: its coupling columns are zeroed, its value
+//! moves to the right-hand side, and its own cost holds it at the pin. So one sparsity pattern
+//! serves every phase and mode, and each tick only overwrites the solver's data.
+
+// Dense KKT algebra reads best with row and column indices.
+#![allow(clippy::needless_range_loop)]
+use super::Weights;
+use super::bounds::{Prediction, StepBounds};
+use crate::gait::NominalStep;
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use nalgebra::{SMatrix, SVector, Vector2};
+
+/// Indices of the QP's variables.
+pub mod var {
+    /// Next footstep u_T, x [m].
+    pub const UX: usize = 0;
+    /// Next footstep u_T, y [m].
+    pub const UY: usize = 1;
+    /// Γ = e^{ωTs}.
+    pub const GAMMA: usize = 2;
+    /// Flight time T_f [s].
+    pub const TF: usize = 3;
+    /// DCM offset b, x [m].
+    pub const BX: usize = 4;
+    /// DCM offset b, y [m].
+    pub const BY: usize = 5;
+    /// Slack below b_x,min.
+    pub const SBX_LO: usize = 6;
+    /// Slack above b_x,max.
+    pub const SBX_HI: usize = 7;
+    /// Slack below b_y,min.
+    pub const SBY_LO: usize = 8;
+    /// Slack above b_y,max.
+    pub const SBY_HI: usize = 9;
+    /// Number of variables.
+    pub const N: usize = 10;
+}
+
+/// Indices of the QP's constraint rows, equalities first (clarabel's zero cone), then
+/// inequalities a·x ≤ b (its non-negative cone).
+pub mod row {
+    /// (30b) along x.
+    pub const DYN_X: usize = 0;
+    /// (30b) along y.
+    pub const DYN_Y: usize = 1;
+    /// Number of equality rows.
+    pub const EQUALITIES: usize = 2;
+    /// (30c) upper, x.
+    pub const REACH_X_HI: usize = 2;
+    /// (30c) lower, x.
+    pub const REACH_X_LO: usize = 3;
+    /// (30c) upper, y.
+    pub const REACH_Y_HI: usize = 4;
+    /// (30c) lower, y.
+    pub const REACH_Y_LO: usize = 5;
+    /// (30d) upper.
+    pub const GAMMA_HI: usize = 6;
+    /// (30d) lower.
+    pub const GAMMA_LO: usize = 7;
+    /// (30e) upper.
+    pub const TF_HI: usize = 8;
+    /// (30e) lower.
+    pub const TF_LO: usize = 9;
+    /// (30f) upper, x.
+    pub const BX_HI: usize = 10;
+    /// (30f) lower, x.
+    pub const BX_LO: usize = 11;
+    /// (30f) upper, y.
+    pub const BY_HI: usize = 12;
+    /// (30f) lower, y.
+    pub const BY_LO: usize = 13;
+    /// First of the four rows s ≥ 0.
+    pub const SLACKS: usize = 14;
+    /// Number of rows.
+    pub const M: usize = 18;
+}
+
+use row::M;
+use var::N;
+
+/// Every structurally non-zero entry of A, as (row, column).
+const PATTERN: [(usize, usize); 32] = {
+    use row::*;
+    use var::*;
+    [
+        (DYN_X, UX),
+        (DYN_X, GAMMA),
+        (DYN_X, TF),
+        (DYN_X, BX),
+        (DYN_Y, UY),
+        (DYN_Y, GAMMA),
+        (DYN_Y, TF),
+        (DYN_Y, BY),
+        (REACH_X_HI, UX),
+        (REACH_X_HI, TF),
+        (REACH_X_LO, UX),
+        (REACH_X_LO, TF),
+        (REACH_Y_HI, UY),
+        (REACH_Y_HI, TF),
+        (REACH_Y_LO, UY),
+        (REACH_Y_LO, TF),
+        (GAMMA_HI, GAMMA),
+        (GAMMA_LO, GAMMA),
+        (TF_HI, TF),
+        (TF_LO, TF),
+        (BX_HI, BX),
+        (BX_HI, SBX_HI),
+        (BX_LO, BX),
+        (BX_LO, SBX_LO),
+        (BY_HI, BY),
+        (BY_HI, SBY_HI),
+        (BY_LO, BY),
+        (BY_LO, SBY_LO),
+        (SLACKS, SBX_LO),
+        (SLACKS + 1, SBX_HI),
+        (SLACKS + 2, SBY_LO),
+        (SLACKS + 3, SBY_HI),
+    ]
+};
+
+/// Half-width of the loose box that keeps a pinned variable's rows inactive.
+const PIN_BOX: f64 = 1.0;
+
+/// Why a QP gave no usable answer.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum QpError {
+    /// Some input of the QP was NaN or infinite.
+    #[error("the step QP got a non-finite {0}")]
+    NonFiniteInput(&'static str),
+    /// clarabel refused the problem data.
+    #[error("clarabel refused the step QP: {0}")]
+    Setup(String),
+    /// clarabel stopped without a solution (infeasible, iteration limit, numerical trouble).
+    #[error("the step QP was not solved: clarabel status {0:?}")]
+    NotSolved(SolverStatus),
+    /// clarabel reported a solution that breaks a hard bound.
+    #[error("the step QP's solution breaks {0}")]
+    BadSolution(&'static str),
+}
+
+/// The QP's answer, in the stance frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QpSolution {
+    /// Next footstep relative to the stance foot, u_T − u_0 [m].
+    pub step: Vector2<f64>,
+    /// Γ = e^{ωTs} (exactly the pin when pinned).
+    pub gamma: f64,
+    /// Flight time T_f [s] (exactly the pin when pinned).
+    pub flight_time: f64,
+    /// DCM offset b at the end of the step [m].
+    pub dcm_offset: Vector2<f64>,
+    /// Slacks of the soft bounds on b: [x below, x above, y below, y above] [m].
+    pub slack: [f64; 4],
+    /// Interior-point iterations.
+    pub iterations: u32,
+    /// False when clarabel only reached its reduced accuracy.
+    pub full_accuracy: bool,
+}
+
+/// Residuals of the KKT conditions of the last solve, against the data this module assembled.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KktResiduals {
+    /// ‖Px + q + Aᵀz‖∞.
+    pub stationarity: f64,
+    /// Largest violation of Ax + s = b, s ∈ K.
+    pub primal: f64,
+    /// Largest violation of z ∈ K* (negative multipliers of inequalities).
+    pub dual: f64,
+    /// max |s_i·z_i|/(1 + |z_i|) over the inequality rows: how far an active row (z_i > 0) is
+    /// from its bound, in the row's units.
+    pub complementarity: f64,
+}
+
+/// A reusable step QP: one clarabel solver, built once, whose data is overwritten every tick.
+pub struct StepQp {
+    solver: DefaultSolver<f64>,
+    data: QpData,
+}
+
+/// The problem as assembled here, ½xᵀPx + qᵀx s.t. Ax + s = b, s ∈ {0}² × ℝ₊¹⁶.
+struct QpData {
+    /// Dense mirror of A, the source of the solver's non-zeros and of the KKT check.
+    a: [[f64; N]; M],
+    b: Vec<f64>,
+    p_diag: Vec<f64>,
+    q: Vec<f64>,
+    /// Column-major order of PATTERN: entries of `a` that make the CSC non-zeros.
+    order: Vec<(usize, usize)>,
+    nz: Vec<f64>,
+    /// Cost-weight bookkeeping: weights and the Γ scale they were last set with.
+    weights: Weights,
+    gamma_scale: f64,
+    /// Primal and dual solution of the last solve, after polishing.
+    x: [f64; N],
+    z: [f64; M],
+}
+
+fn settings() -> DefaultSettings<f64> {
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .presolve_enable(false)
+        .input_sparse_dropzeros(false)
+        .max_iter(60)
+        .tol_gap_abs(1e-10)
+        .tol_gap_rel(1e-10)
+        .tol_feas(1e-10)
+        .tol_ktratio(1e-9)
+        .build()
+        .expect("constant clarabel settings are valid")
+}
+
+fn csc_from(order: &[(usize, usize)], values: &[f64], rows: usize, cols: usize) -> CscMatrix<f64> {
+    let mut colptr = vec![0usize; cols + 1];
+    for &(_, c) in order {
+        colptr[c + 1] += 1;
+    }
+    for c in 0..cols {
+        colptr[c + 1] += colptr[c];
+    }
+    let rowval = order.iter().map(|&(r, _)| r).collect();
+    CscMatrix::new(rows, cols, colptr, rowval, values.to_vec())
+}
+
+impl StepQp {
+    /// Builds the solver around a first problem.
+    pub fn new(
+        weights: &Weights,
+        nominal: &NominalStep,
+        prediction: &Prediction,
+        bounds: &StepBounds,
+    ) -> Result<Self, QpError> {
+        let mut order: Vec<(usize, usize)> = PATTERN.to_vec();
+        order.sort_by_key(|&(r, c)| (c, r));
+        let mut data = QpData {
+            a: [[0.0; N]; M],
+            b: vec![0.0; M],
+            p_diag: vec![0.0; N],
+            q: vec![0.0; N],
+            nz: vec![0.0; order.len()],
+            order,
+            weights: *weights,
+            gamma_scale: 1.0,
+            x: [0.0; N],
+            z: [0.0; M],
+        };
+        data.set_weights(weights, nominal);
+        data.fill(nominal, prediction, bounds)?;
+        let a = csc_from(&data.order, &data.nz, M, N);
+        let diag: Vec<(usize, usize)> = (0..N).map(|i| (i, i)).collect();
+        let p = csc_from(&diag, &data.p_diag, N, N);
+        let cones = [
+            SupportedConeT::ZeroConeT(row::EQUALITIES),
+            SupportedConeT::NonnegativeConeT(M - row::EQUALITIES),
+        ];
+        let solver = DefaultSolver::new(&p, &data.q, &a, &data.b, &cones, settings())
+            .map_err(|e| QpError::Setup(e.to_string()))?;
+        Ok(Self { solver, data })
+    }
+
+    /// Sets the cost weights (30a); they apply from the next solve.
+    pub fn set_weights(&mut self, weights: &Weights, nominal: &NominalStep) {
+        self.data.set_weights(weights, nominal);
+    }
+
+    /// Solves one tick's problem.
+    pub fn solve(
+        &mut self,
+        nominal: &NominalStep,
+        prediction: &Prediction,
+        bounds: &StepBounds,
+    ) -> Result<QpSolution, QpError> {
+        self.data.fill(nominal, prediction, bounds)?;
+        let setup = |e: clarabel::solver::DataUpdateError| QpError::Setup(e.to_string());
+        self.solver.update_P(&self.data.p_diag).map_err(setup)?;
+        self.solver.update_q(&self.data.q).map_err(setup)?;
+        self.solver.update_A(&self.data.nz).map_err(setup)?;
+        self.solver.update_b(&self.data.b).map_err(setup)?;
+        self.solver.solve();
+        let sol = &self.solver.solution;
+        let full_accuracy = match sol.status {
+            SolverStatus::Solved => true,
+            SolverStatus::AlmostSolved => false,
+            status => return Err(QpError::NotSolved(status)),
+        };
+        if !sol.x.iter().chain(sol.z.iter()).all(|v| v.is_finite()) {
+            return Err(QpError::NotSolved(sol.status));
+        }
+        self.data.x.copy_from_slice(&sol.x);
+        self.data.z.copy_from_slice(&sol.z);
+        self.data.polish(&sol.s);
+        let x = &self.data.x;
+        use var::*;
+        let tol = 1e-6;
+        let gamma = if bounds.gamma.is_pinned() {
+            bounds.gamma.lo
+        } else {
+            x[GAMMA]
+        };
+        let flight_time = if bounds.flight_time.is_pinned() {
+            bounds.flight_time.lo
+        } else {
+            x[TF]
+        };
+        if !bounds.gamma.contains(gamma, tol * gamma) {
+            return Err(QpError::BadSolution("the Γ bounds (30d)"));
+        }
+        if !bounds.flight_time.contains(flight_time, tol) {
+            return Err(QpError::BadSolution("the flight-time bounds (30e)"));
+        }
+        let step = Vector2::new(x[UX], x[UY]);
+        let v = prediction.takeoff_velocity.xy();
+        let reach = step - flight_time * v;
+        if !bounds.step_x.contains(reach.x, tol) || !bounds.step_y.contains(reach.y, tol) {
+            return Err(QpError::BadSolution("the reach bounds (30c)"));
+        }
+        Ok(QpSolution {
+            step,
+            gamma,
+            flight_time,
+            // (30b) with the pinned values exact: the offset the step actually produces.
+            dcm_offset: prediction.dcm_const + gamma * prediction.dcm_per_gamma + flight_time * v
+                - step,
+            slack: [x[SBX_LO], x[SBX_HI], x[SBY_LO], x[SBY_HI]],
+            iterations: sol.iterations,
+            full_accuracy,
+        })
+    }
+
+    /// KKT residuals of the last solve against the problem assembled here.
+    pub fn kkt_residuals(&self) -> KktResiduals {
+        let (x, z) = (&self.data.x, &self.data.z);
+        let mut stationarity: f64 = 0.0;
+        for j in 0..N {
+            let atz: f64 = (0..M).map(|i| self.data.a[i][j] * z[i]).sum();
+            stationarity =
+                stationarity.max((self.data.p_diag[j] * x[j] + self.data.q[j] + atz).abs());
+        }
+        let (mut primal, mut dual, mut complementarity): (f64, f64, f64) = (0.0, 0.0, 0.0);
+        for i in 0..M {
+            let slack = self.data.b[i] - (0..N).map(|j| self.data.a[i][j] * x[j]).sum::<f64>();
+            if i < row::EQUALITIES {
+                primal = primal.max(slack.abs());
+            } else {
+                primal = primal.max(-slack);
+                dual = dual.max(-z[i]);
+                complementarity = complementarity.max((slack * z[i]).abs() / (1.0 + z[i].abs()));
+            }
+        }
+        KktResiduals {
+            stationarity,
+            primal,
+            dual,
+            complementarity,
+        }
+    }
+}
+
+/// Size of the polishing KKT system: variables and multipliers of every row.
+const KKT: usize = N + M;
+
+impl QpData {
+    /// Active-set polish, as OSQP does it: take the rows the interior point found active as
+    /// equalities and solve the KKT system exactly,
+    ///
+    /// ```text
+    /// [P  A_Eᵀ] [x  ]   [−q ]
+    /// [A_E  0 ] [z_E] = [b_E]
+    /// ```
+    ///
+    /// keeping the result only if it is primal and dual feasible. Interior points stop a little
+    /// inside the bounds; the polished answer is exact to rounding.
+    fn polish(&mut self, s: &[f64]) {
+        let mut k = SMatrix::<f64, KKT, KKT>::zeros();
+        let mut rhs = SVector::<f64, KKT>::zeros();
+        for j in 0..N {
+            k[(j, j)] = self.p_diag[j];
+            rhs[j] = -self.q[j];
+        }
+        for i in 0..M {
+            let active = i < row::EQUALITIES || self.z[i] > s[i];
+            if active {
+                for j in 0..N {
+                    k[(N + i, j)] = self.a[i][j];
+                    k[(j, N + i)] = self.a[i][j];
+                }
+                rhs[N + i] = self.b[i];
+            } else {
+                k[(N + i, N + i)] = 1.0;
+            }
+        }
+        let Some(sol) = k.lu().solve(&rhs) else {
+            return;
+        };
+        let tol = 1e-9;
+        for i in row::EQUALITIES..M {
+            let slack = self.b[i] - (0..N).map(|j| self.a[i][j] * sol[j]).sum::<f64>();
+            if slack < -tol * (1.0 + self.b[i].abs()) || sol[N + i] < -tol {
+                return;
+            }
+        }
+        if sol.iter().all(|v| v.is_finite()) {
+            self.x.copy_from_slice(&sol.as_slice()[..N]);
+            self.z.copy_from_slice(&sol.as_slice()[N..]);
+        }
+    }
+
+    /// Sets the cost weights; the stance-time weight is scaled to Γ with dΓ/dTs = ωΓ_nom.
+    pub fn set_weights(&mut self, weights: &Weights, nominal: &NominalStep) {
+        self.weights = *weights;
+        self.gamma_scale = nominal.omega * nominal.gamma;
+        use var::*;
+        let w = weights;
+        let mut p = [0.0; N];
+        p[UX] = 2.0 * w.step;
+        p[UY] = 2.0 * w.step;
+        p[GAMMA] = 2.0 * w.stance_time / (self.gamma_scale * self.gamma_scale);
+        p[TF] = 2.0 * w.flight_time;
+        p[BX] = 2.0 * w.dcm_offset;
+        p[BY] = 2.0 * w.dcm_offset;
+        for s in [SBX_LO, SBX_HI, SBY_LO, SBY_HI] {
+            p[s] = 2.0 * w.slack;
+        }
+        self.p_diag.copy_from_slice(&p);
+    }
+
+    /// Writes one problem into the dense mirror and the non-zero list.
+    fn fill(
+        &mut self,
+        nominal: &NominalStep,
+        pr: &Prediction,
+        bounds: &StepBounds,
+    ) -> Result<(), QpError> {
+        use row::*;
+        use var::*;
+        let finite = |xs: &[f64]| xs.iter().all(|v| v.is_finite());
+        if !finite(&[
+            pr.dcm_const.x,
+            pr.dcm_const.y,
+            pr.dcm_per_gamma.x,
+            pr.dcm_per_gamma.y,
+        ]) || !finite(pr.takeoff_velocity.as_slice())
+            || !finite(&[pr.flight_time_target])
+        {
+            return Err(QpError::NonFiniteInput("prediction"));
+        }
+        let b_ = bounds;
+        let all_bounds = [
+            b_.gamma,
+            b_.flight_time,
+            b_.step_x,
+            b_.step_y,
+            b_.dcm_offset_x,
+            b_.dcm_offset_y,
+        ];
+        if !all_bounds
+            .iter()
+            .all(|i| i.lo.is_finite() && i.hi.is_finite())
+        {
+            return Err(QpError::NonFiniteInput("bound"));
+        }
+        let a = &mut self.a;
+        let b = &mut self.b;
+        *a = [[0.0; N]; M];
+        let v = pr.takeoff_velocity.xy();
+        let c = pr.dcm_per_gamma;
+        let (gamma_pin, tf_pin) = (b_.gamma.is_pinned(), b_.flight_time.is_pinned());
+        // Pinned variables drop out of the coupling rows; their values move to the right.
+        let (cg, gamma_fixed) = if gamma_pin {
+            (Vector2::zeros(), b_.gamma.lo)
+        } else {
+            (c, 0.0)
+        };
+        let (vt, tf_fixed) = if tf_pin {
+            (Vector2::zeros(), b_.flight_time.lo)
+        } else {
+            (v, 0.0)
+        };
+        let fixed = pr.dcm_const + gamma_fixed * c + tf_fixed * v;
+
+        for (axis, (dyn_row, u, bcol)) in [(DYN_X, UX, BX), (DYN_Y, UY, BY)].into_iter().enumerate()
+        {
+            a[dyn_row][u] = 1.0;
+            a[dyn_row][GAMMA] = -cg[axis];
+            a[dyn_row][TF] = -vt[axis];
+            a[dyn_row][bcol] = 1.0;
+            b[dyn_row] = fixed[axis];
+        }
+        for (axis, (hi, lo, u, reach)) in [
+            (REACH_X_HI, REACH_X_LO, UX, b_.step_x),
+            (REACH_Y_HI, REACH_Y_LO, UY, b_.step_y),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            a[hi][u] = 1.0;
+            a[hi][TF] = -vt[axis];
+            b[hi] = reach.hi + tf_fixed * v[axis];
+            a[lo][u] = -1.0;
+            a[lo][TF] = vt[axis];
+            b[lo] = -reach.lo - tf_fixed * v[axis];
+        }
+        let boxed = |i: &super::bounds::Interval| {
+            if i.is_pinned() {
+                (i.lo - PIN_BOX, i.lo + PIN_BOX)
+            } else {
+                (i.lo, i.hi)
+            }
+        };
+        for (hi, lo, col, interval) in [
+            (GAMMA_HI, GAMMA_LO, GAMMA, &b_.gamma),
+            (TF_HI, TF_LO, TF, &b_.flight_time),
+        ] {
+            let (l, h) = boxed(interval);
+            a[hi][col] = 1.0;
+            b[hi] = h;
+            a[lo][col] = -1.0;
+            b[lo] = -l;
+        }
+        for (hi, lo, col, s_hi, s_lo, interval) in [
+            (BX_HI, BX_LO, BX, SBX_HI, SBX_LO, &b_.dcm_offset_x),
+            (BY_HI, BY_LO, BY, SBY_HI, SBY_LO, &b_.dcm_offset_y),
+        ] {
+            a[hi][col] = 1.0;
+            a[hi][s_hi] = -1.0;
+            b[hi] = interval.hi;
+            a[lo][col] = -1.0;
+            a[lo][s_lo] = -1.0;
+            b[lo] = -interval.lo;
+        }
+        for (k, s) in [SBX_LO, SBX_HI, SBY_LO, SBY_HI].into_iter().enumerate() {
+            a[SLACKS + k][s] = -1.0;
+            b[SLACKS + k] = 0.0;
+        }
+
+        // Cost targets: ½xᵀPx + qᵀx with P = diag(2α), q = −2α·target.
+        let gamma_target = if gamma_pin {
+            b_.gamma.lo
+        } else {
+            nominal.gamma
+        };
+        let tf_target = if tf_pin {
+            b_.flight_time.lo
+        } else {
+            pr.flight_time_target
+        };
+        let targets = [
+            (UX, nominal.step.x),
+            (UY, nominal.step.y),
+            (GAMMA, gamma_target),
+            (TF, tf_target),
+            (BX, nominal.dcm_offset.x),
+            (BY, nominal.dcm_offset.y),
+        ];
+        for (i, t) in targets {
+            self.q[i] = -self.p_diag[i] * t;
+        }
+        for s in [SBX_LO, SBX_HI, SBY_LO, SBY_HI] {
+            self.q[s] = self.weights.slack_linear;
+        }
+        for (k, &(r, c)) in self.order.iter().enumerate() {
+            self.nz[k] = self.a[r][c];
+        }
+        Ok(())
+    }
+}
