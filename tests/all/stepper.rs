@@ -1,7 +1,7 @@
 //! The step-adaptation QP and the stepper state machine.
 
 use super::rng::Rng;
-use gaitlab::centroidal::{CentroidalState, flight_state, stance_grow};
+use gaitlab::centroidal::{CentroidalState, flight_state};
 use gaitlab::gait::{Foot, Gait, GaitParams, Mode, NominalStep};
 use gaitlab::stepper::{
     FallbackPlan, Interval, Phase, PhaseClock, QpError, StepBounds, StepEvent, StepQp, Stepper,
