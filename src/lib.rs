@@ -12,3 +12,4 @@
 pub mod centroidal;
 pub mod gait;
 pub mod stepper;
+pub mod template;

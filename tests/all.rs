@@ -6,4 +6,5 @@ mod all {
     pub mod gait;
     pub mod rng;
     pub mod stepper;
+    pub mod template;
 }

@@ -30,10 +30,10 @@ impl Default for Weights {
         Self {
             step: 1.0,
             stance_time: 1.0,
-            flight_time: 5.0,
+            flight_time: 100.0,
             dcm_offset: 1000.0,
-            slack: 1e6,
-            slack_linear: 1e3,
+            slack: 1e4,
+            slack_linear: 1e2,
         }
     }
 }
@@ -69,7 +69,7 @@ impl Default for StepperConfig {
             max_stance_time: 0.65,
             step_length: [-0.2, 0.2],
             step_width: [0.05, 0.3],
-            min_com_height: 0.1,
+            min_com_height: 0.2,
             max_com_height: 0.4,
             weights: Weights::default(),
         }

@@ -216,11 +216,7 @@ fn settings() -> DefaultSettings<f64> {
         .verbose(false)
         .presolve_enable(false)
         .input_sparse_dropzeros(false)
-        .max_iter(60)
-        .tol_gap_abs(1e-10)
-        .tol_gap_rel(1e-10)
-        .tol_feas(1e-10)
-        .tol_ktratio(1e-9)
+        .max_iter(100)
         .build()
         .expect("constant clarabel settings are valid")
 }
