@@ -1,1 +1,148 @@
-fn main() {}
+//! Benchmarks of the control path: one stepper tick (bounds + QP) and the nominal gait.
+//!
+//! `cargo bench --bench stepper` runs criterion, then prints the median and p99 of single ticks
+//! timed one by one over perturbed states (criterion reports means and medians of batches only).
+
+use criterion::{Criterion, criterion_group};
+use gaitlab::centroidal::{CentroidalState, flight_state};
+use gaitlab::gait::{Foot, Gait, GaitParams, NominalStep};
+use gaitlab::stepper::{PhaseClock, StepQp, StepperConfig, predict_and_bound};
+use nalgebra::Vector3;
+use std::hint::black_box;
+use std::time::Instant;
+
+/// Deterministic perturbed states across stance (and flight, when the gait has one).
+fn cases(n: &NominalStep, count: usize) -> Vec<(PhaseClock, CentroidalState)> {
+    let mut seed = 0x2545_F491_4F6C_DD1Du64;
+    let mut unit = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    (0..count)
+        .map(|k| {
+            let dv = Vector3::new(0.3 * unit(), 0.3 * unit(), 0.05 * unit());
+            if n.mode.has_flight() && k % 3 == 2 {
+                let tau = 0.5 * (1.0 + unit()) * n.flight_time;
+                let mut s = flight_state(&n.stance_state_at(n.stance_time), n.gravity, tau);
+                s.com_vel += dv;
+                (
+                    PhaseClock::Flight {
+                        tau,
+                        gamma: n.gamma,
+                    },
+                    s,
+                )
+            } else {
+                let t = 0.5 * (1.0 + unit()) * n.stance_time;
+                let mut s = n.stance_state_at(t);
+                s.com_vel += dv;
+                (PhaseClock::Stance { t }, s)
+            }
+        })
+        .collect()
+}
+
+struct Workload {
+    name: &'static str,
+    nominal: NominalStep,
+    qp: StepQp,
+    cases: Vec<(PhaseClock, CentroidalState)>,
+}
+
+fn workloads() -> Vec<Workload> {
+    let config = StepperConfig::default();
+    [
+        (
+            "running 1.0 m/s",
+            GaitParams::bolt_running().with_velocity(1.0, 0.0),
+        ),
+        (
+            "lipm walking 0.3 m/s",
+            GaitParams::bolt_lipm_walking().with_velocity(0.3, 0.0),
+        ),
+    ]
+    .into_iter()
+    .map(|(name, p)| {
+        let nominal = Gait::try_from(p)
+            .expect("preset is valid")
+            .nominal(Foot::Right);
+        let (pr, b) = predict_and_bound(
+            &nominal,
+            &config,
+            PhaseClock::Stance { t: 0.0 },
+            &nominal.touchdown_state(),
+        );
+        let qp = StepQp::new(&config.weights, &nominal, &pr, &b).expect("QP builds");
+        Workload {
+            name,
+            nominal,
+            qp,
+            cases: cases(&nominal, 4096),
+        }
+    })
+    .collect()
+}
+
+fn tick(w: &mut Workload, config: &StepperConfig, k: usize) {
+    let (clock, state) = w.cases[k % w.cases.len()];
+    let (pr, b) = predict_and_bound(&w.nominal, config, clock, &state);
+    let _ = black_box(w.qp.solve(&w.nominal, &pr, &b));
+}
+
+fn bench_stepper(c: &mut Criterion) {
+    let config = StepperConfig::default();
+    for mut w in workloads() {
+        let mut k = 0;
+        c.bench_function(&format!("stepper tick (bounds + QP), {}", w.name), |b| {
+            b.iter(|| {
+                tick(&mut w, &config, k);
+                k += 1;
+            })
+        });
+    }
+    c.bench_function("nominal gait (validate + both feet)", |b| {
+        let p = GaitParams::bolt_running().with_velocity(0.7, 0.1);
+        b.iter(|| {
+            let g = Gait::try_from(black_box(p)).expect("valid");
+            black_box((g.nominal(Foot::Right), g.nominal(Foot::Left)))
+        })
+    });
+}
+
+fn percentiles() {
+    let config = StepperConfig::default();
+    for mut w in workloads() {
+        for k in 0..2000 {
+            tick(&mut w, &config, k);
+        }
+        let mut times: Vec<f64> = (0..20_000)
+            .map(|k| {
+                let start = Instant::now();
+                tick(&mut w, &config, k);
+                start.elapsed().as_secs_f64() * 1e6
+            })
+            .collect();
+        times.sort_by(f64::total_cmp);
+        let at = |q: f64| times[((times.len() - 1) as f64 * q) as usize];
+        println!(
+            "stepper tick, {}: median {:.1} µs, p99 {:.1} µs, max {:.1} µs over {} ticks",
+            w.name,
+            at(0.5),
+            at(0.99),
+            at(1.0),
+            times.len()
+        );
+    }
+}
+
+criterion_group!(benches, bench_stepper);
+
+fn main() {
+    benches();
+    criterion::Criterion::default()
+        .configure_from_args()
+        .final_summary();
+    percentiles();
+}

@@ -11,17 +11,19 @@ pub struct Weights {
     /// α1 on ‖u_T − u_0 − Δu_nom‖² [1/m²] (default: 1.0).
     pub step: f64,
     /// α2 on the stance-time deviation, (Ts − Ts_nom)² ≈ (Γ − Γ_nom)²/(ωΓ_nom)² [1/s²]
-    /// (default: 1.0).
+    /// (default: 1.0). The authors' α2 = 5 on Γ itself is ≈ 4000/s² when running: it all but
+    /// freezes the stance time, and a push then changes the step time only through T_f.
     pub stance_time: f64,
-    /// α3 on (Tf − Tf_target)² [1/s²] (default: 5.0).
+    /// α3 on (Tf − Tf_target)² [1/s²] (default: 100.0). T_f steers the touchdown height; a cheap
+    /// T_f lets the QP stretch flights for reach and land crouched.
     pub flight_time: f64,
     /// α4 on ‖b − b_nom‖² [1/m²] (default: 1000.0).
     pub dcm_offset: f64,
     /// Quadratic weight on the slacks that soften the viability bounds (30f) [1/m²]
-    /// (default: 1e6).
+    /// (default: 1e4; 1e6 left clarabel stalling on some ticks).
     pub slack: f64,
     /// Linear weight on the same slacks [1/m], which makes the soft bounds exact penalties
-    /// (default: 1e3).
+    /// (default: 100.0).
     pub slack_linear: f64,
 }
 
@@ -53,7 +55,8 @@ pub struct StepperConfig {
     /// Reach across (26): the step width toward the next foot's side, ±(Δu_y − T_f·ṽ_y), in
     /// [min, max] [m]; the minimum keeps the feet apart (default: [0.05, 0.3]).
     pub step_width: [f64; 2],
-    /// Lowest CoM height above the stance foot (27), (29) [m] (default: 0.1).
+    /// Lowest CoM height above the stance foot (27), (29) [m] (default: 0.2; the authors' 0.1
+    /// lets a running touchdown land Bolt's CoM 0.1 m above the foot).
     pub min_com_height: f64,
     /// Highest CoM height above the stance foot (27), (28), (29) [m] (default: 0.4).
     pub max_com_height: f64,

@@ -217,6 +217,9 @@ fn settings() -> DefaultSettings<f64> {
         .presolve_enable(false)
         .input_sparse_dropzeros(false)
         .max_iter(100)
+        // The active-set polish below refines the answer exactly; clarabel's own iterative
+        // refinement doubled the solve time for nothing.
+        .iterative_refinement_enable(false)
         .build()
         .expect("constant clarabel settings are valid")
 }
