@@ -9,7 +9,11 @@
 //! modes) → [`stepper`] (§IV bounds, the QP on clarabel, the stance/flight state machine) →
 //! [`template`] (the point-mass closed loop). Nothing here needs a window, a GPU or a recorder.
 
+// Poses are named `a_T_b`, the pose of frame b in frame a (README, conventions).
+#![allow(non_snake_case)]
+
 pub mod centroidal;
 pub mod gait;
+pub mod robot;
 pub mod stepper;
 pub mod template;

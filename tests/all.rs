@@ -5,6 +5,7 @@ mod all {
     pub mod cli;
     pub mod gait;
     pub mod rng;
+    pub mod robot;
     pub mod stepper;
     pub mod template;
 }
