@@ -15,5 +15,6 @@
 pub mod centroidal;
 pub mod gait;
 pub mod robot;
+pub mod sim;
 pub mod stepper;
 pub mod template;

@@ -15,3 +15,47 @@ pub const BOLT_URDF: &str = "assets/bolt/bolt.urdf";
 
 /// Bolt's URDF, built into the binary so that it runs from any directory.
 pub const BOLT_URDF_TEXT: &str = include_str!("../../assets/bolt/bolt.urdf");
+
+/// A robot as both the controller and the simulator need it: the parsed URDF and the model
+/// built from it, loaded once.
+#[derive(Debug, Clone)]
+pub struct RobotDescription {
+    /// Where it came from, for messages.
+    pub source: String,
+    /// The parsed URDF (the simulator builds its multibody from this).
+    pub urdf: urdf_rs::Robot,
+    /// The controller's model.
+    pub model: RobotModel,
+}
+
+impl RobotDescription {
+    /// Parses URDF text; `source` names it in errors.
+    pub fn from_urdf_str(text: &str, source: &str) -> Result<Self, RobotError> {
+        let urdf = urdf_rs::read_from_string(text).map_err(|e| RobotError::Parse {
+            file: source.into(),
+            message: e.to_string(),
+        })?;
+        let model = RobotModel::from_urdf(&urdf, source)?;
+        Ok(Self {
+            source: source.into(),
+            urdf,
+            model,
+        })
+    }
+
+    /// Reads a URDF file.
+    pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<Self, RobotError> {
+        let path = path.as_ref();
+        let source = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| RobotError::Io {
+            file: source.clone(),
+            message: e.to_string(),
+        })?;
+        Self::from_urdf_str(&text, &source)
+    }
+
+    /// Bolt, from the URDF built into the binary.
+    pub fn bolt() -> Self {
+        Self::from_urdf_str(BOLT_URDF_TEXT, BOLT_URDF).expect("the built-in Bolt URDF is valid")
+    }
+}

@@ -1,0 +1,17 @@
+//! The simulated world: Bolt in rapier3d. This is the only module that imports rapier.
+//!
+//! - The robot is a reduced-coordinate multibody built by rapier3d-urdf, with a dynamic root (a
+//!   6-DoF floating base). Joints are driven by pure torques: rapier has no generalised-force
+//!   setter, so a joint torque τ is applied as +τ·axis on the child link and −τ·axis on the parent,
+//!   which rapier maps into the joint's generalised force. Each joint carries the motor's
+//!   reflected rotor inertia as armature.
+//! - The ground is a flat box, or a heightfield of random terrain, with configurable friction.
+//! - Pushes: an impulse at a point on a link (applied as a force over one step), or a thrown ball.
+//! - [`Sim::measure`] returns what the robot's sensors would: base pose and twist, joint angles
+//!   and speeds. Contacts are read for logging and fall detection only.
+
+mod terrain;
+mod world;
+
+pub use terrain::{Terrain, TerrainConfig};
+pub use world::{Ball, ContactReport, FootContact, Sim, SimConfig, SimError};

@@ -1,0 +1,571 @@
+//! The rapier world that holds Bolt, the ground and the balls.
+
+use super::terrain::{Terrain, TerrainConfig};
+use crate::robot::{JointKind, RobotDescription, RobotModel, RobotState};
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use rapier3d::glamx::{Pose3, Quat, Vec3};
+use rapier3d::prelude::*;
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::path::Path;
+
+/// Simulation settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimConfig {
+    /// Simulation step [s] (default: 0.001).
+    pub dt: f64,
+    /// Gravity g [m/s²] (default: 9.81).
+    pub gravity: f64,
+    /// Friction coefficient between the feet and the ground (default: 1.0).
+    pub friction: f64,
+    /// Torque limit of every joint [N·m]; `None` takes each joint's URDF effort limit (Bolt:
+    /// 2.7 N·m, the hardware's peak). The paper's simulation enforced none (default: none).
+    pub torque_limit: Option<f64>,
+    /// Armature of every joint, the motor's reflected rotor inertia [kg·m²] (default: 3.6e-4,
+    /// Bolt's 4.5e-6 kg·m² rotor behind a 9:1 gear).
+    pub armature: f64,
+    /// Viscous damping of every joint [N·m·s/rad] (default: 0.0).
+    pub joint_damping: f64,
+    /// Uneven ground; `None` is flat (default: none).
+    pub terrain: Option<TerrainConfig>,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        Self {
+            dt: 0.001,
+            gravity: 9.81,
+            friction: 1.0,
+            torque_limit: None,
+            armature: 3.6e-4,
+            joint_damping: 0.0,
+            terrain: None,
+        }
+    }
+}
+
+/// Why a world could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// A setting is out of range.
+    #[error("simulation parameter `{name}` = {value} is invalid: it must be {range}")]
+    Config {
+        /// The parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The legal range.
+        range: &'static str,
+    },
+    /// The URDF produced no rapier body for a link.
+    #[error("URDF `{source_name}`: link \"{link}\" has no rigid body in the simulation")]
+    MissingLink {
+        /// The URDF.
+        source_name: String,
+        /// The link.
+        link: String,
+    },
+    /// The robot needs a foot link that the URDF lacks.
+    #[error("URDF `{source_name}` has no link \"{link}\"")]
+    MissingFoot {
+        /// The URDF.
+        source_name: String,
+        /// The link.
+        link: String,
+    },
+}
+
+/// Contact of one foot with the ground.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FootContact {
+    /// Mean contact point, world frame [m].
+    pub point: Vector3<f64>,
+    /// Force of the ground on the foot over the last step [N].
+    pub force: Vector3<f64>,
+}
+
+/// What touches the ground.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ContactReport {
+    /// The left foot's contact.
+    pub left: Option<FootContact>,
+    /// The right foot's contact.
+    pub right: Option<FootContact>,
+    /// Links other than the feet that touch the ground (a fall).
+    pub other_links: Vec<usize>,
+}
+
+/// A thrown ball.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ball {
+    /// Its body.
+    pub handle: RigidBodyHandle,
+    /// When it is removed [s].
+    pub expires: f64,
+}
+
+/// Bolt in its world.
+pub struct Sim {
+    config: SimConfig,
+    world: PhysicsWorld,
+    /// Body of each model link.
+    bodies: Vec<RigidBodyHandle>,
+    link_of_collider: HashMap<ColliderHandle, usize>,
+    feet: [usize; 2],
+    ground: ColliderHandle,
+    terrain: Option<Terrain>,
+    torque_limits: Vec<f64>,
+    applied: Vec<f64>,
+    pending_forces: Vec<(usize, Vector3<f64>, Vector3<f64>)>,
+    balls: Vec<Ball>,
+    time: f64,
+}
+
+fn v3(v: &Vector3<f64>) -> Vec3 {
+    Vec3::new(v.x as f32, v.y as f32, v.z as f32)
+}
+
+fn from_v3(v: Vec3) -> Vector3<f64> {
+    Vector3::new(v.x as f64, v.y as f64, v.z as f64)
+}
+
+fn to_pose(p: &Isometry3<f64>) -> Pose3 {
+    let q = p.rotation.quaternion();
+    Pose3::from_parts(
+        v3(&p.translation.vector),
+        Quat::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32),
+    )
+}
+
+fn from_pose(p: &Pose3) -> Isometry3<f64> {
+    let q = p.rotation;
+    Isometry3::from_parts(
+        Translation3::from(from_v3(p.translation)),
+        UnitQuaternion::from_quaternion(Quaternion::new(
+            q.w as f64, q.x as f64, q.y as f64, q.z as f64,
+        )),
+    )
+}
+
+impl Sim {
+    /// Builds the world with the robot in `initial` (at rest). The foot links are named
+    /// `left_foot` and `right_foot`.
+    pub fn new(
+        robot: &RobotDescription,
+        config: SimConfig,
+        initial: &RobotState,
+        left_foot: &str,
+        right_foot: &str,
+    ) -> Result<Self, SimError> {
+        let check = |name, value: f64, range, ok: bool| {
+            if value.is_finite() && ok {
+                Ok(())
+            } else {
+                Err(SimError::Config { name, value, range })
+            }
+        };
+        check(
+            "dt",
+            config.dt,
+            "in (0, 0.01] s",
+            config.dt > 0.0 && config.dt <= 0.01,
+        )?;
+        check(
+            "gravity",
+            config.gravity,
+            "in [0, 100] m/s²",
+            (0.0..=100.0).contains(&config.gravity),
+        )?;
+        check(
+            "friction",
+            config.friction,
+            "in [0, 10]",
+            (0.0..=10.0).contains(&config.friction),
+        )?;
+        check(
+            "armature",
+            config.armature,
+            "non-negative",
+            config.armature >= 0.0,
+        )?;
+        check(
+            "joint_damping",
+            config.joint_damping,
+            "non-negative",
+            config.joint_damping >= 0.0,
+        )?;
+        if let Some(t) = config.torque_limit {
+            check("torque_limit", t, "positive", t > 0.0)?;
+        }
+        if let Some(t) = &config.terrain {
+            check(
+                "terrain.amplitude",
+                t.amplitude,
+                "in [0, 0.2] m",
+                (0.0..=0.2).contains(&t.amplitude),
+            )?;
+            check(
+                "terrain.feature",
+                t.feature,
+                "in [0.05, 5] m",
+                (0.05..=5.0).contains(&t.feature),
+            )?;
+            check(
+                "terrain.size",
+                t.size,
+                "in [1, 50] m",
+                (1.0..=50.0).contains(&t.size),
+            )?;
+        }
+        let model = &robot.model;
+        let missing_foot = |link: &str| SimError::MissingFoot {
+            source_name: robot.source.clone(),
+            link: link.into(),
+        };
+        let feet = [
+            model
+                .link_index(left_foot)
+                .ok_or_else(|| missing_foot(left_foot))?,
+            model
+                .link_index(right_foot)
+                .ok_or_else(|| missing_foot(right_foot))?,
+        ];
+
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vec3::new(0.0, 0.0, -config.gravity as f32);
+        world.integration_parameters.dt = config.dt as f32;
+
+        let options = UrdfLoaderOptions {
+            shift: to_pose(&initial.world_T_base),
+            collider_blueprint: ColliderBuilder::default()
+                .density(0.0)
+                .friction(config.friction as f32),
+            rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
+            ..Default::default()
+        };
+        let urdf_robot = UrdfRobot::from_robot(&robot.urdf, options, Path::new("."));
+        let link_index: Vec<usize> = urdf_robot.links.iter().map(|l| l.urdf_link_index).collect();
+        let handles = urdf_robot.insert_using_multibody_joints(
+            &mut world.bodies,
+            &mut world.colliders,
+            &mut world.multibody_joints,
+            UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
+        );
+        let mut bodies: Vec<Option<RigidBodyHandle>> = vec![None; model.links().len()];
+        let mut link_of_collider = HashMap::new();
+        for (k, h) in handles.links.iter().enumerate() {
+            bodies[link_index[k]] = Some(h.body);
+            for c in &h.colliders {
+                link_of_collider.insert(c.handle, link_index[k]);
+            }
+        }
+        let bodies: Vec<RigidBodyHandle> = bodies
+            .into_iter()
+            .enumerate()
+            .map(|(i, b)| {
+                b.ok_or_else(|| SimError::MissingLink {
+                    source_name: robot.source.clone(),
+                    link: model.links()[i].name.clone(),
+                })
+            })
+            .collect::<Result<_, _>>()?;
+
+        // Joint armature, damping and the initial joint angles, in the multibody's coordinates.
+        let root_link = world
+            .multibody_joints
+            .rigid_body_link(bodies[model.root()])
+            .copied();
+        if let Some(root) = root_link {
+            let mut assembly = Vec::with_capacity(model.dof_count());
+            if let Some(mb) = world.multibody_joints.get_multibody(root.multibody) {
+                for dof in 0..model.dof_count() {
+                    let body = bodies[model.dof_joint(dof).child];
+                    let id = world.multibody_joints.rigid_body_link(body).map(|l| l.id);
+                    assembly.push(id.and_then(|id| mb.link(id)).map(|l| l.assembly_id()));
+                }
+            }
+            if let Some(mb) = world.multibody_joints.get_multibody_mut(root.multibody) {
+                let n = mb.ndofs();
+                let mut disp = vec![0.0f32; n];
+                for k in 0..n.min(6) {
+                    mb.damping_mut()[k] = 0.0;
+                }
+                for (dof, a) in assembly.iter().enumerate() {
+                    if let Some(a) = *a {
+                        mb.armature_mut()[a] = config.armature as f32;
+                        mb.damping_mut()[a] = config.joint_damping as f32;
+                        disp[a] = initial.q[dof] as f32;
+                    }
+                }
+                mb.apply_displacements(&disp);
+                mb.forward_kinematics(&world.bodies, true);
+                mb.update_rigid_bodies(&mut world.bodies, true);
+            }
+        }
+
+        let terrain = config.terrain.map(|t| Terrain::generate(&t, 0.02));
+        let ground_body = world.bodies.insert(RigidBodyBuilder::fixed());
+        let ground_collider = match &terrain {
+            None => ColliderBuilder::cuboid(50.0, 50.0, 0.5).translation(Vec3::new(0.0, 0.0, -0.5)),
+            Some(t) => {
+                // parry's heightfield lies in its x–z plane, rows along z: rotated by +90° about
+                // x, local z is world −y.
+                let n = t.samples;
+                let mut data = vec![0.0f32; n * n];
+                for r in 0..n {
+                    for j in 0..n {
+                        data[r + j * n] = t.heights[(n - 1 - r) * n + j] as f32;
+                    }
+                }
+                let heights = rapier3d::parry::utils::Array2::new(n, n, data);
+                ColliderBuilder::heightfield(heights, Vec3::new(t.size as f32, 1.0, t.size as f32))
+                    .rotation(Vec3::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
+            }
+        }
+        .friction(config.friction as f32);
+        let ground =
+            world
+                .colliders
+                .insert_with_parent(ground_collider, ground_body, &mut world.bodies);
+
+        let torque_limits = (0..model.dof_count())
+            .map(|d| match (config.torque_limit, model.dof_joint(d).kind) {
+                (Some(t), _) => t,
+                (None, JointKind::Revolute { effort_limit, .. }) => effort_limit,
+                (None, JointKind::Fixed) => 0.0,
+            })
+            .collect();
+        Ok(Self {
+            config,
+            world,
+            bodies,
+            link_of_collider,
+            feet,
+            ground,
+            terrain,
+            torque_limits,
+            applied: vec![0.0; model.dof_count()],
+            pending_forces: Vec::new(),
+            balls: Vec::new(),
+            time: 0.0,
+        })
+    }
+
+    /// Settings.
+    pub fn config(&self) -> &SimConfig {
+        &self.config
+    }
+
+    /// Simulated time [s].
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// The terrain, when the ground is uneven.
+    pub fn terrain(&self) -> Option<&Terrain> {
+        self.terrain.as_ref()
+    }
+
+    /// Ground height under (x, y) [m].
+    pub fn ground_height(&self, x: f64, y: f64) -> f64 {
+        self.terrain.as_ref().map_or(0.0, |t| t.height_at(x, y))
+    }
+
+    /// The torque limit of each degree of freedom [N·m].
+    pub fn torque_limits(&self) -> &[f64] {
+        &self.torque_limits
+    }
+
+    /// The torques applied in the last step, after clamping [N·m].
+    pub fn applied_torques(&self) -> &[f64] {
+        &self.applied
+    }
+
+    /// The measured state: base pose and twist (of the base frame's origin), joint angles and
+    /// speeds.
+    pub fn measure(&self, model: &RobotModel) -> RobotState {
+        let body = |link: usize| &self.world.bodies[self.bodies[link]];
+        let base = body(model.root());
+        let world_T_base = from_pose(base.position());
+        let omega = from_v3(base.angvel());
+        let com = from_v3(base.center_of_mass());
+        let v_origin =
+            from_v3(base.linvel()) + omega.cross(&(world_T_base.translation.vector - com));
+        let mut q = vec![0.0; model.dof_count()];
+        let mut qd = vec![0.0; model.dof_count()];
+        for dof in 0..model.dof_count() {
+            let joint = model.dof_joint(dof);
+            let JointKind::Revolute { axis, .. } = joint.kind else {
+                continue;
+            };
+            let parent = from_pose(body(joint.parent).position());
+            let child = from_pose(body(joint.child).position());
+            let rel = ((parent * joint.origin).rotation.inverse() * child.rotation).into_inner();
+            q[dof] = 2.0 * rel.imag().dot(&axis).atan2(rel.w);
+            if q[dof] > std::f64::consts::PI {
+                q[dof] -= 2.0 * std::f64::consts::PI;
+            }
+            let world_axis = child.rotation * axis;
+            let w_rel = from_v3(body(joint.child).angvel()) - from_v3(body(joint.parent).angvel());
+            qd[dof] = w_rel.dot(&world_axis);
+        }
+        RobotState {
+            world_T_base,
+            base_linear_velocity: v_origin,
+            base_angular_velocity: omega,
+            q,
+            qd,
+        }
+    }
+
+    /// World pose of every link, by model link index.
+    pub fn link_poses(&self) -> Vec<Isometry3<f64>> {
+        self.bodies
+            .iter()
+            .map(|h| from_pose(self.world.bodies[*h].position()))
+            .collect()
+    }
+
+    /// Applies `impulse` [N·s] at `point` (world) on `link`, spread over the next step.
+    pub fn push_link(&mut self, link: usize, point: Vector3<f64>, impulse: Vector3<f64>) {
+        self.pending_forces
+            .push((link, impulse / self.config.dt, point));
+    }
+
+    /// Throws a ball of `mass` [kg] and `radius` [m] from `from` with `velocity` [m/s]; it is
+    /// removed after `lifetime` seconds.
+    pub fn throw_ball(
+        &mut self,
+        from: Vector3<f64>,
+        velocity: Vector3<f64>,
+        mass: f64,
+        radius: f64,
+        lifetime: f64,
+    ) -> Ball {
+        let body = RigidBodyBuilder::dynamic()
+            .translation(v3(&from))
+            .linvel(v3(&velocity))
+            .ccd_enabled(true);
+        let handle = self.world.bodies.insert(body);
+        let collider = ColliderBuilder::ball(radius as f32)
+            .mass(mass as f32)
+            .restitution(0.5);
+        self.world
+            .colliders
+            .insert_with_parent(collider, handle, &mut self.world.bodies);
+        let ball = Ball {
+            handle,
+            expires: self.time + lifetime,
+        };
+        self.balls.push(ball);
+        ball
+    }
+
+    /// Position of a ball still in the world.
+    pub fn ball_position(&self, ball: &Ball) -> Option<Vector3<f64>> {
+        self.world
+            .bodies
+            .get(ball.handle)
+            .map(|b| from_v3(b.translation()))
+    }
+
+    /// Balls in flight.
+    pub fn balls(&self) -> &[Ball] {
+        &self.balls
+    }
+
+    /// What touches the ground, from the last step's contacts.
+    pub fn contacts(&self, model: &RobotModel) -> ContactReport {
+        let mut report = ContactReport::default();
+        let dt = self.config.dt;
+        for pair in self.world.contact_pairs() {
+            let other = if pair.collider1 == self.ground {
+                pair.collider2
+            } else if pair.collider2 == self.ground {
+                pair.collider1
+            } else {
+                continue;
+            };
+            if !pair.has_any_active_contact() {
+                continue;
+            }
+            let Some(&link) = self.link_of_collider.get(&other) else {
+                continue;
+            };
+            // The pair's impulse is the push on collider2 (the contact test checks the sign).
+            let sign = if pair.collider1 == self.ground {
+                1.0
+            } else {
+                -1.0
+            };
+            let mut point = Vector3::zeros();
+            let mut count = 0.0;
+            let frame1 = self.world.colliders[pair.collider1].position();
+            for m in pair.manifolds() {
+                for p in m.points.iter().filter(|p| p.dist <= 0.0) {
+                    point += from_v3(frame1.transform_point(p.local_p1));
+                    count += 1.0;
+                }
+            }
+            if count == 0.0 {
+                continue;
+            }
+            let contact = FootContact {
+                point: point / count,
+                force: sign * from_v3(pair.total_impulse()) / dt,
+            };
+            if link == self.feet[0] {
+                report.left = Some(contact);
+            } else if link == self.feet[1] {
+                report.right = Some(contact);
+            } else {
+                report.other_links.push(link);
+            }
+        }
+        let _ = model;
+        report
+    }
+
+    /// One step: clamp and apply the joint torques (by degree of freedom), pushes, then rapier.
+    pub fn step(&mut self, model: &RobotModel, torques: &[f64]) {
+        for h in &self.bodies {
+            let b = &mut self.world.bodies[*h];
+            b.reset_forces(true);
+            b.reset_torques(true);
+        }
+        for (dof, &raw) in torques.iter().enumerate().take(model.dof_count()) {
+            let limit = self.torque_limits[dof];
+            let tau = if raw.is_finite() {
+                raw.clamp(-limit, limit)
+            } else {
+                0.0
+            };
+            self.applied[dof] = tau;
+            let joint = model.dof_joint(dof);
+            let JointKind::Revolute { axis, .. } = joint.kind else {
+                continue;
+            };
+            let child = self.bodies[joint.child];
+            let rot = from_pose(self.world.bodies[child].position()).rotation;
+            let torque = v3(&(rot * axis * tau));
+            self.world.bodies[child].add_torque(torque, true);
+            self.world.bodies[self.bodies[joint.parent]].add_torque(-torque, true);
+        }
+        for (link, force, point) in self.pending_forces.drain(..) {
+            self.world.bodies[self.bodies[link]].add_force_at_point(v3(&force), v3(&point), true);
+        }
+        self.world.step();
+        self.time += self.config.dt;
+        let now = self.time;
+        let world = &mut self.world;
+        self.balls.retain(|b| {
+            let keep = b.expires > now;
+            if !keep {
+                world.remove_body_with_colliders(b.handle, true);
+            }
+            keep
+        });
+    }
+}

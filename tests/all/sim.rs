@@ -1,0 +1,206 @@
+//! The rapier world: state read-back, pure joint torques, terrain, pushes, contacts.
+
+use gaitlab::robot::{Kinematics, RobotDescription, RobotState};
+use gaitlab::sim::{Sim, SimConfig, SimError, TerrainConfig};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+fn standing() -> Vec<f64> {
+    // FL_HAA, FL_HFE, FL_KFE, FR_HAA, FR_HFE, FR_KFE: the published standing posture.
+    vec![-0.3, 0.785, -1.57, 0.3, 0.785, -1.57]
+}
+
+fn sim_with(config: SimConfig, state: &RobotState) -> (RobotDescription, Sim) {
+    let robot = RobotDescription::bolt();
+    let sim = Sim::new(&robot, config, state, "FL_FOOT", "FR_FOOT").unwrap();
+    (robot, sim)
+}
+
+#[test]
+fn the_measured_state_is_the_state_the_robot_was_placed_in() {
+    let rot = UnitQuaternion::from_euler_angles(0.1, -0.05, 0.3);
+    let pose = Isometry3::from_parts(Translation3::new(0.2, -0.1, 0.6), rot);
+    let state = RobotState::at_rest(pose, standing());
+    let (robot, sim) = sim_with(SimConfig::default(), &state);
+    let m = sim.measure(&robot.model);
+    assert!((m.world_T_base.translation.vector - pose.translation.vector).norm() < 1e-5);
+    assert!(m.world_T_base.rotation.angle_to(&rot) < 1e-5);
+    for (a, b) in m.q.iter().zip(&state.q) {
+        assert!((a - b).abs() < 1e-5, "{:?} vs {:?}", m.q, state.q);
+    }
+    // Link poses agree with the controller's forward kinematics.
+    let mut k = Kinematics::new(&robot.model);
+    k.update(&robot.model, &m);
+    for (i, p) in sim.link_poses().iter().enumerate() {
+        assert!(
+            (p.translation.vector - k.pose(i).translation.vector).norm() < 1e-5,
+            "link {i}"
+        );
+    }
+}
+
+#[test]
+fn joint_torques_are_internal_and_turn_the_joint_their_way() {
+    // No gravity: internal torques cannot move the CoM, and the knee turns toward its torque.
+    let config = SimConfig {
+        gravity: 0.0,
+        ..SimConfig::default()
+    };
+    let state = RobotState::at_rest(Isometry3::translation(0.0, 0.0, 1.0), standing());
+    let (robot, mut sim) = sim_with(config, &state);
+    let model = &robot.model;
+    let knee = model.dof_index("FR_KFE").unwrap();
+    let mut tau = vec![0.0; 6];
+    tau[knee] = 0.5;
+    let mut k = Kinematics::new(model);
+    k.update(model, &sim.measure(model));
+    let com0 = k.com(model);
+    for _ in 0..100 {
+        sim.step(model, &tau);
+    }
+    let m = sim.measure(model);
+    k.update(model, &m);
+    assert!(
+        m.q[knee] > state.q[knee] + 0.05,
+        "knee {} from {}",
+        m.q[knee],
+        state.q[knee]
+    );
+    assert!(m.qd[knee] > 0.5);
+    assert!(
+        (k.com(model) - com0).norm() < 1e-4,
+        "CoM moved {:?}",
+        k.com(model) - com0
+    );
+    assert_eq!(sim.applied_torques()[knee], 0.5);
+}
+
+#[test]
+fn torques_are_clamped_to_the_limit() {
+    let state = RobotState::at_rest(Isometry3::translation(0.0, 0.0, 1.0), standing());
+    let (robot, mut sim) = sim_with(SimConfig::default(), &state);
+    assert!(
+        sim.torque_limits().iter().all(|&t| (t - 2.7).abs() < 1e-12),
+        "URDF effort limits"
+    );
+    sim.step(&robot.model, &[10.0, -10.0, 1.0, f64::NAN, 0.0, 0.0]);
+    assert_eq!(sim.applied_torques(), &[2.7, -2.7, 1.0, 0.0, 0.0, 0.0]);
+    let (robot, mut sim) = sim_with(
+        SimConfig {
+            torque_limit: Some(5.0),
+            ..SimConfig::default()
+        },
+        &state,
+    );
+    sim.step(&robot.model, &[10.0; 6]);
+    assert_eq!(sim.applied_torques(), &[5.0; 6]);
+}
+
+#[test]
+fn a_dropped_robot_lands_on_its_feet_and_the_feet_report_contact() {
+    let state = RobotState::at_rest(Isometry3::translation(0.0, 0.0, 0.36), standing());
+    let (robot, mut sim) = sim_with(SimConfig::default(), &state);
+    let model = &robot.model;
+    let mut both = false;
+    for _ in 0..200 {
+        let m = sim.measure(model);
+        // Hold the posture with a joint PD so that the legs do not fold.
+        let tau: Vec<f64> = (0..6)
+            .map(|d| 6.0 * (standing()[d] - m.q[d]) - 0.1 * m.qd[d])
+            .collect();
+        sim.step(model, &tau);
+        let c = sim.contacts(model);
+        assert!(
+            c.other_links.is_empty(),
+            "only the feet touch the ground: {:?}",
+            c.other_links
+        );
+        if let (Some(l), Some(r)) = (c.left, c.right) {
+            both = true;
+            assert!(
+                l.point.z.abs() < 2e-3 && r.point.z.abs() < 2e-3,
+                "contacts on the ground"
+            );
+            assert!(
+                l.force.z > 0.0 && r.force.z > 0.0,
+                "the ground pushes up: {:?} {:?}",
+                l.force,
+                r.force
+            );
+        }
+    }
+    assert!(both, "both feet touched down");
+}
+
+#[test]
+fn a_ball_rests_on_the_terrain_at_the_terrain_height() {
+    let terrain = TerrainConfig {
+        amplitude: 0.05,
+        seed: 3,
+        ..TerrainConfig::default()
+    };
+    let config = SimConfig {
+        terrain: Some(terrain),
+        ..SimConfig::default()
+    };
+    let state = RobotState::at_rest(Isometry3::translation(0.0, 0.0, 0.5), standing());
+    let (robot, mut sim) = sim_with(config, &state);
+    let spots = [(1.3, 0.7), (-2.1, 1.6), (0.8, -2.4)];
+    let balls: Vec<_> = spots
+        .iter()
+        .map(|&(x, y)| sim.throw_ball(Vector3::new(x, y, 0.2), Vector3::zeros(), 0.1, 0.02, 10.0))
+        .collect();
+    for _ in 0..1500 {
+        sim.step(&robot.model, &[0.0; 6]);
+    }
+    let mut differs = false;
+    for (ball, &(x, y)) in balls.iter().zip(&spots) {
+        let p = sim.ball_position(ball).unwrap();
+        let h = sim.ground_height(p.x, p.y);
+        assert!(
+            (p.z - 0.02 - h).abs() < 0.004,
+            "ball at ({x}, {y}): z {} vs ground {h}",
+            p.z
+        );
+        differs |= h.abs() > 0.005;
+    }
+    assert!(differs, "the terrain is not flat there");
+}
+
+#[test]
+fn an_impulse_on_the_base_changes_the_momentum_by_the_impulse() {
+    let config = SimConfig {
+        gravity: 0.0,
+        ..SimConfig::default()
+    };
+    let state = RobotState::at_rest(Isometry3::translation(0.0, 0.0, 1.0), standing());
+    let (robot, mut sim) = sim_with(config, &state);
+    let model = &robot.model;
+    let base = model.root();
+    let mut k = Kinematics::new(model);
+    k.update(model, &sim.measure(model));
+    sim.push_link(base, k.com(model), Vector3::new(0.2, 0.0, 0.0));
+    // rapier's link velocities follow the multibody's one step late.
+    sim.step(model, &[0.0; 6]);
+    sim.step(model, &[0.0; 6]);
+    k.update(model, &sim.measure(model));
+    let dv = k.com_velocity(model).x;
+    assert!((dv - 0.2 / model.total_mass()).abs() < 2e-3, "Δv = {dv}");
+}
+
+#[test]
+fn bad_settings_and_missing_feet_are_errors() {
+    let robot = RobotDescription::bolt();
+    let state = RobotState::at_rest(Isometry3::translation(0.0, 0.0, 0.5), standing());
+    let bad = SimConfig {
+        dt: 0.0,
+        ..SimConfig::default()
+    };
+    assert!(matches!(
+        Sim::new(&robot, bad, &state, "FL_FOOT", "FR_FOOT"),
+        Err(SimError::Config { name: "dt", .. })
+    ));
+    let err = Sim::new(&robot, SimConfig::default(), &state, "LEFT", "FR_FOOT")
+        .err()
+        .unwrap();
+    assert!(err.to_string().contains("LEFT"));
+}
