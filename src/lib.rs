@@ -15,6 +15,8 @@
 pub mod centroidal;
 pub mod gait;
 pub mod robot;
+pub mod runner;
 pub mod sim;
 pub mod stepper;
 pub mod template;
+pub mod wbc;

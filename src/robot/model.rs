@@ -218,6 +218,11 @@ impl RobotModel {
         &self.joints[self.dofs[dof]]
     }
 
+    /// Index (in [`joints`](Self::joints)) of the joint of a degree of freedom.
+    pub fn dof_joint_index(&self, dof: usize) -> usize {
+        self.dofs[dof]
+    }
+
     /// Index of a link by name.
     pub fn link_index(&self, name: &str) -> Option<usize> {
         self.links.iter().position(|l| l.name == name)

@@ -1,0 +1,275 @@
+//! The one loop owner: simulation and control at a fixed rate, shared by the headless command
+//! and the viewer. Each [`Runner::step`] measures the robot, runs the stepper and the whole-body
+//! controller, steps the simulation and returns a plain [`Frame`].
+
+use crate::centroidal::CentroidalState;
+use crate::gait::{Foot, GaitParams};
+use crate::robot::{Kinematics, RobotDescription, RobotError, RobotModel, RobotState};
+use crate::sim::{ContactReport, Sim, SimConfig, SimError};
+use crate::stepper::{Stepper, StepperConfig, StepperError, StepperInput, StepperOutput};
+use crate::wbc::{BipedLayout, WbcConfig, WbcOutput, WholeBodyController};
+use nalgebra::{Isometry3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Everything a run is configured with.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RunnerConfig {
+    /// The simulated world.
+    pub sim: SimConfig,
+    /// The step-adaptation controller.
+    pub stepper: StepperConfig,
+    /// The whole-body controller.
+    pub wbc: WbcConfig,
+    /// The gait at the start.
+    pub gait: GaitParams,
+}
+
+/// Why a run could not start.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RunnerError {
+    /// The robot description is unusable.
+    #[error(transparent)]
+    Robot(#[from] RobotError),
+    /// The simulation settings are invalid.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// The gait or stepper settings are invalid.
+    #[error(transparent)]
+    Stepper(#[from] StepperError),
+    /// The stepper's and the simulation's periods differ.
+    #[error("the control period ({control} s) must equal the simulation step ({sim} s)")]
+    Periods {
+        /// Stepper dt [s].
+        control: f64,
+        /// Simulation dt [s].
+        sim: f64,
+    },
+}
+
+/// Why the robot is considered fallen.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum Fall {
+    /// The base came below 60 % of its starting height above the ground.
+    BaseTooLow {
+        /// Base height above the ground [m].
+        height: f64,
+    },
+    /// A link other than the feet touched the ground.
+    LinkOnGround {
+        /// The link's name.
+        link: String,
+    },
+}
+
+/// One control tick, as plain data.
+#[derive(Debug, Clone)]
+pub struct Frame {
+    /// Time at the start of the tick [s].
+    pub time: f64,
+    /// The measured robot state.
+    pub state: RobotState,
+    /// Measured CoM and its velocity.
+    pub com: CentroidalState,
+    /// The stepper's decisions.
+    pub stepper: StepperOutput,
+    /// The whole-body controller's commands.
+    pub wbc: WbcOutput,
+    /// Torques applied after the simulator's clamp [N·m].
+    pub applied_torques: Vec<f64>,
+    /// Contacts after the step.
+    pub contacts: ContactReport,
+    /// Set once the robot has fallen.
+    pub fall: Option<Fall>,
+}
+
+/// The simulation and the controller, advanced together.
+pub struct Runner {
+    robot: RobotDescription,
+    config: RunnerConfig,
+    sim: Sim,
+    stepper: Stepper,
+    wbc: WholeBodyController,
+    kin: Kinematics,
+    start_height: f64,
+    fall: Option<Fall>,
+}
+
+/// Joint angles putting each foot frame at the given base-relative position, by Newton steps on
+/// the foot Jacobians from `q`.
+fn leg_ik(
+    model: &RobotModel,
+    layout: &BipedLayout,
+    base: &Isometry3<f64>,
+    targets: [(Foot, Vector3<f64>); 2],
+    mut q: Vec<f64>,
+) -> Vec<f64> {
+    let mut kin = Kinematics::new(model);
+    let mut cols = vec![Vector3::zeros(); model.dof_count()];
+    for _ in 0..50 {
+        kin.update(model, &RobotState::at_rest(*base, q.clone()));
+        for (foot, target) in targets {
+            let leg = layout.leg(foot);
+            let p = kin.pose(leg.foot_link).translation.vector;
+            kin.point_jacobian(model, leg.foot_link, &p, &mut cols);
+            let j = nalgebra::Matrix3::from_columns(&[
+                cols[leg.dofs[0]],
+                cols[leg.dofs[1]],
+                cols[leg.dofs[2]],
+            ]);
+            if let Some(dq) = j.lu().solve(&(target - p)) {
+                for (k, &d) in leg.dofs.iter().enumerate() {
+                    q[d] += dq[k].clamp(-0.2, 0.2);
+                }
+            }
+        }
+    }
+    q
+}
+
+impl Runner {
+    /// Places the robot at rest with its CoM at the gait's touchdown height above the feet, the
+    /// feet at ±l_p/2 under it, and the right foot as the first stance foot.
+    pub fn new(robot: RobotDescription, config: RunnerConfig) -> Result<Self, RunnerError> {
+        if (config.stepper.dt - config.sim.dt).abs() > 1e-12 {
+            return Err(RunnerError::Periods {
+                control: config.stepper.dt,
+                sim: config.sim.dt,
+            });
+        }
+        let model = &robot.model;
+        let layout = BipedLayout::bolt(model, &robot.source)?;
+        let half_width = 0.5 * config.gait.pelvis_width;
+        let mut q = vec![0.0; model.dof_count()];
+        // Knees bent forward, as Bolt stands; the IK below refines this.
+        for foot in [Foot::Left, Foot::Right] {
+            let leg = layout.leg(foot);
+            q[leg.dofs[1]] = 0.6;
+            q[leg.dofs[2]] = -1.2;
+        }
+        let mut base = Isometry3::translation(0.0, 0.0, 0.35);
+        let mut kin = Kinematics::new(model);
+        let mut foot_x = 0.0;
+        for _ in 0..5 {
+            let r = layout.foot_radius;
+            let left = Vector3::new(foot_x, half_width, r);
+            let right = Vector3::new(foot_x, -half_width, r);
+            q = leg_ik(
+                model,
+                &layout,
+                &base,
+                [(Foot::Left, left), (Foot::Right, right)],
+                q,
+            );
+            kin.update(model, &RobotState::at_rest(base, q.clone()));
+            let com = kin.com(model);
+            base.translation.vector.z += config.gait.com_height - com.z;
+            foot_x = com.x;
+        }
+        let initial = RobotState::at_rest(base, q);
+        let sim = Sim::new(
+            &robot,
+            config.sim,
+            &initial,
+            &model.links()[layout.left.foot_link].name,
+            &model.links()[layout.right.foot_link].name,
+        )?;
+        kin.update(model, &initial);
+        let wbc = WholeBodyController::new(config.wbc, layout, model);
+        let right = wbc.foot_contact(&kin, Foot::Right);
+        let stepper = Stepper::new(config.stepper, config.gait, Foot::Right, right)?;
+        let start_height = base.translation.vector.z
+            - sim.ground_height(base.translation.vector.x, base.translation.vector.y);
+        Ok(Self {
+            robot,
+            config,
+            sim,
+            stepper,
+            wbc,
+            kin,
+            start_height,
+            fall: None,
+        })
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> &RobotDescription {
+        &self.robot
+    }
+
+    /// The configuration the run started with.
+    pub fn config(&self) -> &RunnerConfig {
+        &self.config
+    }
+
+    /// The simulation (read-only).
+    pub fn sim(&self) -> &Sim {
+        &self.sim
+    }
+
+    /// The stepper (read-only).
+    pub fn stepper(&self) -> &Stepper {
+        &self.stepper
+    }
+
+    /// Simulated time [s].
+    pub fn time(&self) -> f64 {
+        self.sim.time()
+    }
+
+    /// Sets the gait for the next touchdown.
+    pub fn set_gait(&mut self, gait: GaitParams) -> Result<(), StepperError> {
+        self.stepper.set_gait(gait)
+    }
+
+    /// Pushes `link` at `point` (world) with `impulse` [N·s] during the next step.
+    pub fn push_link(&mut self, link: usize, point: Vector3<f64>, impulse: Vector3<f64>) {
+        self.sim.push_link(link, point, impulse);
+    }
+
+    /// Throws a ball of `mass` [kg] from `from` with `velocity` [m/s].
+    pub fn throw_ball(&mut self, from: Vector3<f64>, velocity: Vector3<f64>, mass: f64) {
+        self.sim.throw_ball(from, velocity, mass, 0.03, 1.5);
+    }
+
+    /// One control period: measure, stepper, whole-body control, simulate.
+    pub fn step(&mut self) -> Frame {
+        let model = &self.robot.model;
+        let time = self.sim.time();
+        let state = self.sim.measure(model);
+        self.kin.update(model, &state);
+        let com = CentroidalState::new(self.kin.com(model), self.kin.com_velocity(model));
+        let swing = self.stepper.stance_foot().other();
+        let r = state.world_T_base.rotation.to_rotation_matrix();
+        let input = StepperInput {
+            state: com,
+            yaw: r[(1, 0)].atan2(r[(0, 0)]),
+            swing_foot: Some(self.wbc.foot_contact(&self.kin, swing)),
+        };
+        let stepper = self.stepper.tick(&input);
+        let wbc = self.wbc.compute(model, &self.kin, &state, &stepper);
+        self.sim.step(model, &wbc.torques);
+        let contacts = self.sim.contacts(model);
+        if self.fall.is_none() {
+            let p = state.world_T_base.translation.vector;
+            let height = p.z - self.sim.ground_height(p.x, p.y);
+            if height < 0.6 * self.start_height {
+                self.fall = Some(Fall::BaseTooLow { height });
+            } else if let Some(&link) = contacts.other_links.first() {
+                self.fall = Some(Fall::LinkOnGround {
+                    link: model.links()[link].name.clone(),
+                });
+            }
+        }
+        Frame {
+            time,
+            state,
+            com,
+            stepper,
+            wbc,
+            applied_torques: self.sim.applied_torques().to_vec(),
+            contacts,
+            fall: self.fall.clone(),
+        }
+    }
+}

@@ -1,0 +1,75 @@
+//! Which joints and links make each leg of a biped.
+
+use crate::gait::Foot;
+use crate::robot::{RobotError, RobotModel};
+
+/// One leg: its degrees of freedom and its foot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LegLayout {
+    /// Degrees of freedom of the leg, hip to knee.
+    pub dofs: Vec<usize>,
+    /// The foot link.
+    pub foot_link: usize,
+    /// Links whose weight the leg carries when it swings.
+    pub links: Vec<usize>,
+}
+
+/// Both legs, and the contact geometry of the feet.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BipedLayout {
+    /// Left leg.
+    pub left: LegLayout,
+    /// Right leg.
+    pub right: LegLayout,
+    /// Radius of the foot sphere: the contact point lies this far below the foot frame [m].
+    pub foot_radius: f64,
+}
+
+impl BipedLayout {
+    /// Bolt's layout: `FL_*` is the left leg, `FR_*` the right, feet `FL_FOOT` and `FR_FOOT`
+    /// with a 0.016 m sphere.
+    pub fn bolt(model: &RobotModel, source: &str) -> Result<Self, RobotError> {
+        let leg = |prefix: &str| -> Result<LegLayout, RobotError> {
+            let missing = |element: String| RobotError::Element {
+                file: source.into(),
+                element,
+                message: "is missing: a Bolt leg needs HAA, HFE, KFE and FOOT".into(),
+            };
+            let dofs = ["HAA", "HFE", "KFE"]
+                .iter()
+                .map(|j| {
+                    let name = format!("{prefix}_{j}");
+                    model
+                        .dof_index(&name)
+                        .ok_or_else(|| missing(format!("joint \"{name}\"")))
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            let foot_name = format!("{prefix}_FOOT");
+            let foot_link = model
+                .link_index(&foot_name)
+                .ok_or_else(|| missing(format!("link \"{foot_name}\"")))?;
+            let hip = model.dof_joint_index(dofs[0]);
+            let links = (0..model.links().len())
+                .filter(|&l| model.is_ancestor(hip, l))
+                .collect();
+            Ok(LegLayout {
+                dofs,
+                foot_link,
+                links,
+            })
+        };
+        Ok(Self {
+            left: leg("FL")?,
+            right: leg("FR")?,
+            foot_radius: 0.016,
+        })
+    }
+
+    /// The leg of a foot.
+    pub fn leg(&self, foot: Foot) -> &LegLayout {
+        match foot {
+            Foot::Left => &self.left,
+            Foot::Right => &self.right,
+        }
+    }
+}
