@@ -14,8 +14,10 @@
 
 pub mod centroidal;
 pub mod gait;
+pub mod headless;
 pub mod robot;
 pub mod runner;
+pub mod scenario;
 pub mod sim;
 pub mod stepper;
 pub mod template;

@@ -22,6 +22,22 @@ struct Cli {
 enum Command {
     /// Print the nominal periodic gait of the paper's §III for one stance foot.
     Gait(GaitArgs),
+    /// Run a scenario headless: simulate, print a summary, fail when its expectations fail.
+    Run(RunArgs),
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// A built-in scenario (walk-in-place, walk-forward, walk-sideways, run-in-place,
+    /// run-forward, paper-fig2, speed-changes, rough-terrain) or a TOML file.
+    #[arg(long, default_value = "walk-in-place")]
+    scenario: String,
+    /// Simulated duration [s]; defaults to the scenario's.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Write the summary as JSON to this file.
+    #[arg(long)]
+    summary: Option<std::path::PathBuf>,
 }
 
 /// Omitted flags take Bolt's running preset (ω 10.18, Ts 0.1, z0 0.3, l_p 0.1235).
@@ -103,6 +119,24 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 report::gait_table(&step)
             };
             println!("{text}");
+        }
+        Command::Run(args) => {
+            let scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
+            let summary = gaitlab::headless::run_scenario(
+                &scenario,
+                args.duration,
+                &mut gaitlab::headless::NoSink,
+                true,
+            )?;
+            println!("{}", summary.report());
+            if let Some(path) = &args.summary {
+                let json = serde_json::to_string_pretty(&summary)?;
+                std::fs::write(path, json + "\n")
+                    .with_context(|| format!("cannot write {}", path.display()))?;
+            }
+            if !summary.passed() {
+                anyhow::bail!("scenario `{}` did not meet its expectations", scenario.name);
+            }
         }
     }
     Ok(())

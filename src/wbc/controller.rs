@@ -19,6 +19,11 @@ pub struct WbcConfig {
     pub attitude_kp: f64,
     /// Base roll and pitch damping [N·m·s/rad] (default: 0.15).
     pub attitude_kd: f64,
+    /// Base yaw stiffness toward the starting heading [N·m/rad]; Bolt has no hip yaw joint, so
+    /// only the stance force's lever about the CoM can turn it (default: 1.0).
+    pub yaw_kp: f64,
+    /// Base yaw damping [N·m·s/rad] (default: 0.05).
+    pub yaw_kd: f64,
     /// Weight of the attitude moment against the virtual-constraint force in the stance-force
     /// least squares [1/m²] (default: 20.0).
     pub moment_weight: f64,
@@ -44,14 +49,16 @@ impl Default for WbcConfig {
         Self {
             height_kp: 400.0,
             height_kd: 40.0,
-            attitude_kp: 3.0,
-            attitude_kd: 0.15,
+            attitude_kp: 6.0,
+            attitude_kd: 0.3,
+            yaw_kp: 1.0,
+            yaw_kd: 0.05,
             moment_weight: 20.0,
             friction: 0.8,
-            swing_kp: 300.0,
-            swing_kd: 12.0,
+            swing_kp: 800.0,
+            swing_kd: 20.0,
             swing_height: 0.05,
-            touchdown_depth: 0.005,
+            touchdown_depth: 0.0,
             flight_lift: 0.03,
             gravity: 9.81,
         }
@@ -93,6 +100,8 @@ pub struct WholeBodyController {
     swing: Option<Swing>,
     /// Offset of the lifted foot from the base in flight.
     hold: Option<Vector3<f64>>,
+    /// The heading the base keeps: its yaw at the first tick [rad].
+    heading: Option<f64>,
 }
 
 fn min_jerk(s: f64) -> (f64, f64) {
@@ -122,6 +131,7 @@ impl WholeBodyController {
             cols: vec![Vector3::zeros(); model.dof_count()],
             swing: None,
             hold: None,
+            heading: None,
         }
     }
 
@@ -259,10 +269,12 @@ impl WholeBodyController {
                 let heading = Rotation3::from_axis_angle(&Vector3::z_axis(), yaw);
                 let tilt = heading * (heading.inverse() * r).scaled_axis();
                 let w = &state.base_angular_velocity;
+                let yaw_ref = *self.heading.get_or_insert(yaw);
+                let yaw_error = (yaw - yaw_ref + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
                 let moment = Vector3::new(
                     -c.attitude_kp * tilt.x - c.attitude_kd * w.x,
                     -c.attitude_kp * tilt.y - c.attitude_kd * w.y,
-                    0.0,
+                    -c.yaw_kp * yaw_error - c.yaw_kd * w.z,
                 );
                 let s = skew(&(cop - com));
                 let lhs = Matrix3::identity() + c.moment_weight * s.transpose() * s;

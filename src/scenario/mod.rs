@@ -1,0 +1,341 @@
+//! Scenarios: TOML files that say what to run (gait, world, pushes) and what must hold.
+//!
+//! ```toml
+//! description = "LIPM walking forward at 0.3 m/s"
+//! duration = 6.0                      # [s]
+//!
+//! [gait]                              # a preset plus overrides of GaitParams
+//! preset = "lipm-walking"             # or "running"
+//! vx = 0.3
+//!
+//! [sim]                               # SimConfig: torque_limit, friction, terrain, …
+//! torque_limit = 2.7
+//!
+//! [[events]]                          # set-gait, push or ball, at a time [s]
+//! kind = "push"
+//! time = 3.0
+//! link = "base_link"
+//! impulse = [0.3, 0.0, 0.0]           # [N·s]
+//!
+//! [expect]                            # what must hold; see Expectations
+//! speed = [0.3, 0.0]
+//! ```
+//!
+//! Raw TOML is parsed into [`ScenarioFile`], then validated into a [`Scenario`] that carries only
+//! legal values.
+
+mod summary;
+
+pub use summary::{Summary, SummaryBuilder};
+
+use crate::gait::{Gait, GaitParams, Mode};
+use crate::runner::RunnerConfig;
+use crate::sim::SimConfig;
+use crate::stepper::StepperConfig;
+use crate::wbc::WbcConfig;
+use serde::{Deserialize, Serialize};
+
+/// The scenarios shipped in `assets/scenarios/`, built into the binary.
+pub const BUILT_IN: [(&str, &str); 8] = [
+    ("walk-in-place", include_str!("../../assets/scenarios/walk-in-place.toml")),
+    ("walk-forward", include_str!("../../assets/scenarios/walk-forward.toml")),
+    ("walk-sideways", include_str!("../../assets/scenarios/walk-sideways.toml")),
+    ("run-in-place", include_str!("../../assets/scenarios/run-in-place.toml")),
+    ("run-forward", include_str!("../../assets/scenarios/run-forward.toml")),
+    ("paper-fig2", include_str!("../../assets/scenarios/paper-fig2.toml")),
+    ("speed-changes", include_str!("../../assets/scenarios/speed-changes.toml")),
+    ("rough-terrain", include_str!("../../assets/scenarios/rough-terrain.toml")),
+];
+
+/// A gait preset to start from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Preset {
+    /// [`GaitParams::bolt_running`].
+    #[default]
+    Running,
+    /// [`GaitParams::bolt_lipm_walking`].
+    LipmWalking,
+}
+
+/// A gait as written in a scenario: a preset and the fields that differ from it.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GaitSpec {
+    /// The preset (default: running).
+    pub preset: Preset,
+    /// v_x [m/s].
+    pub vx: Option<f64>,
+    /// v_y [m/s].
+    pub vy: Option<f64>,
+    /// ω [rad/s].
+    pub omega: Option<f64>,
+    /// Ts [s].
+    pub stance_time: Option<f64>,
+    /// z0 [m].
+    pub com_height: Option<f64>,
+    /// l_p [m].
+    pub pelvis_width: Option<f64>,
+    /// The mode asked for.
+    pub mode: Option<Mode>,
+}
+
+impl GaitSpec {
+    /// The gait parameters this spec describes.
+    pub fn params(&self) -> GaitParams {
+        let base = match self.preset {
+            Preset::Running => GaitParams::bolt_running(),
+            Preset::LipmWalking => GaitParams::bolt_lipm_walking(),
+        };
+        GaitParams {
+            vx: self.vx.unwrap_or(base.vx),
+            vy: self.vy.unwrap_or(base.vy),
+            omega: self.omega.unwrap_or(base.omega),
+            stance_time: self.stance_time.unwrap_or(base.stance_time),
+            com_height: self.com_height.unwrap_or(base.com_height),
+            pelvis_width: self.pelvis_width.unwrap_or(base.pelvis_width),
+            gravity: base.gravity,
+            mode: self.mode.or(base.mode),
+        }
+    }
+}
+
+/// Something that happens during a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum EventSpec {
+    /// A new gait, effective at the next touchdown.
+    SetGait {
+        /// When [s].
+        time: f64,
+        /// The gait.
+        gait: GaitSpec,
+    },
+    /// An impulse on a link, at its origin plus `offset` (world axes).
+    Push {
+        /// When [s].
+        time: f64,
+        /// The link's URDF name (default: base_link).
+        #[serde(default = "base_link")]
+        link: String,
+        /// Impulse [N·s].
+        impulse: [f64; 3],
+        /// Offset of the point of application from the link origin [m] (default: 0).
+        #[serde(default)]
+        offset: [f64; 3],
+    },
+    /// A ball thrown at the base, arriving from `direction`'s opposite side.
+    Ball {
+        /// When it is thrown [s]; it starts 0.3 m from the base.
+        time: f64,
+        /// Direction of flight (normalised) (default: [0, -1, 0], from the left).
+        #[serde(default = "from_left")]
+        direction: [f64; 3],
+        /// Speed [m/s] (default: 5.0).
+        #[serde(default = "ball_speed")]
+        speed: f64,
+        /// Mass [kg] (default: 0.1, as in the paper).
+        #[serde(default = "ball_mass")]
+        mass: f64,
+    },
+}
+
+fn base_link() -> String {
+    "base_link".into()
+}
+fn from_left() -> [f64; 3] {
+    [0.0, -1.0, 0.0]
+}
+fn ball_speed() -> f64 {
+    5.0
+}
+fn ball_mass() -> f64 {
+    0.1
+}
+
+impl EventSpec {
+    /// When the event happens [s].
+    pub fn time(&self) -> f64 {
+        match self {
+            EventSpec::SetGait { time, .. } | EventSpec::Push { time, .. } | EventSpec::Ball { time, .. } => *time,
+        }
+    }
+}
+
+/// What must hold at the end of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Expectations {
+    /// The robot must not fall (default: true).
+    pub no_fall: bool,
+    /// Mean CoM velocity over the last `window` seconds must match this [m/s] (default: none).
+    pub speed: Option<[f64; 2]>,
+    /// Tolerance on that speed: a fraction of the commanded speed, at least 0.03 m/s
+    /// (default: 0.1).
+    pub speed_tolerance: f64,
+    /// Averaging window for the speed [s] (default: 2.0).
+    pub window: f64,
+    /// Every step in the window must fly, within `flight_tolerance` of the nominal T_f
+    /// (default: false).
+    pub flight_every_step: bool,
+    /// Relative tolerance of the flight time (default: 0.3).
+    pub flight_tolerance: f64,
+    /// Mean step time and step length in the window within this fraction of the nominal gait,
+    /// when set (default: none).
+    pub nominal_tolerance: Option<f64>,
+}
+
+impl Default for Expectations {
+    fn default() -> Self {
+        Self {
+            no_fall: true,
+            speed: None,
+            speed_tolerance: 0.1,
+            window: 2.0,
+            flight_every_step: false,
+            flight_tolerance: 0.3,
+            nominal_tolerance: None,
+        }
+    }
+}
+
+/// A scenario file as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// One line for people.
+    pub description: String,
+    /// Length of the run [s].
+    pub duration: f64,
+    /// The gait at the start.
+    #[serde(default)]
+    pub gait: GaitSpec,
+    /// The world.
+    #[serde(default)]
+    pub sim: SimConfig,
+    /// The stepper.
+    #[serde(default)]
+    pub stepper: StepperConfig,
+    /// The whole-body controller.
+    #[serde(default)]
+    pub wbc: WbcConfig,
+    /// Gait changes and pushes.
+    #[serde(default)]
+    pub events: Vec<EventSpec>,
+    /// What must hold.
+    #[serde(default)]
+    pub expect: Expectations,
+}
+
+/// A scenario that failed to parse or validate.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScenarioError {
+    /// No such built-in scenario and no such file.
+    #[error("no scenario `{0}`: give a file path or one of {names}", names = BUILT_IN.map(|(n, _)| n).join(", "))]
+    Unknown(String),
+    /// The file could not be read.
+    #[error("cannot read scenario `{file}`: {message}")]
+    Io {
+        /// The file.
+        file: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// The TOML is malformed or has unknown keys.
+    #[error("scenario `{file}` is malformed: {message}")]
+    Parse {
+        /// The file.
+        file: String,
+        /// The parser's message, with line and column.
+        message: String,
+    },
+    /// A value is out of range.
+    #[error("scenario `{file}`: {message}")]
+    Invalid {
+        /// The file.
+        file: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Its name (built-in name or file path).
+    pub name: String,
+    /// The file's content.
+    pub file: ScenarioFile,
+}
+
+impl Scenario {
+    /// A built-in scenario by name, or a TOML file by path.
+    pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
+        if let Some((name, text)) = BUILT_IN.iter().find(|(n, _)| *n == name_or_path) {
+            return Self::parse(text, name);
+        }
+        let path = std::path::Path::new(name_or_path);
+        if !path.exists() {
+            return Err(ScenarioError::Unknown(name_or_path.into()));
+        }
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ScenarioError::Io { file: name_or_path.into(), message: e.to_string() })?;
+        Self::parse(&text, name_or_path)
+    }
+
+    /// Parses and validates TOML text; `name` names it in errors.
+    pub fn parse(text: &str, name: &str) -> Result<Self, ScenarioError> {
+        let file: ScenarioFile = toml::from_str(text)
+            .map_err(|e| ScenarioError::Parse { file: name.into(), message: e.to_string() })?;
+        let invalid = |message: String| ScenarioError::Invalid { file: name.into(), message };
+        if !(file.duration.is_finite() && file.duration > 0.0 && file.duration <= 3600.0) {
+            return Err(invalid(format!("duration = {} must be in (0, 3600] s", file.duration)));
+        }
+        Gait::try_from(file.gait.params()).map_err(|e| invalid(format!("[gait]: {e}")))?;
+        file.stepper.validate().map_err(|e| invalid(format!("[stepper]: {e}")))?;
+        for (k, e) in file.events.iter().enumerate() {
+            let t = e.time();
+            if !(t.is_finite() && t >= 0.0) {
+                return Err(invalid(format!("events[{k}]: time = {t} must be a non-negative number of seconds")));
+            }
+            match e {
+                EventSpec::SetGait { gait, .. } => {
+                    Gait::try_from(gait.params()).map_err(|err| invalid(format!("events[{k}].gait: {err}")))?;
+                }
+                EventSpec::Push { impulse, offset, .. } => {
+                    if !impulse.iter().chain(offset).all(|v| v.is_finite()) {
+                        return Err(invalid(format!("events[{k}]: impulse and offset must be finite")));
+                    }
+                }
+                EventSpec::Ball { direction, speed, mass, .. } => {
+                    let n = nalgebra::Vector3::from(*direction).norm();
+                    if !(n.is_finite() && n > 1e-9 && speed.is_finite() && *speed > 0.0 && mass.is_finite() && *mass > 0.0) {
+                        return Err(invalid(format!("events[{k}]: a ball needs a non-zero direction, a positive speed and a positive mass")));
+                    }
+                }
+            }
+        }
+        let x = &file.expect;
+        if !(x.window.is_finite() && x.window > 0.0) || !(x.speed_tolerance.is_finite() && x.speed_tolerance > 0.0) {
+            return Err(invalid("[expect]: window and speed_tolerance must be positive".into()));
+        }
+        Ok(Self { name: name.into(), file })
+    }
+
+    /// The runner configuration of this scenario.
+    pub fn runner_config(&self) -> RunnerConfig {
+        RunnerConfig {
+            sim: self.file.sim,
+            stepper: self.file.stepper,
+            wbc: self.file.wbc,
+            gait: self.file.gait.params(),
+        }
+    }
+
+    /// Events in time order.
+    pub fn events(&self) -> Vec<EventSpec> {
+        let mut e = self.file.events.clone();
+        e.sort_by(|a, b| a.time().total_cmp(&b.time()));
+        e
+    }
+}
