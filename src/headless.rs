@@ -25,29 +25,57 @@ pub fn apply_event(runner: &mut Runner, event: &EventSpec) -> anyhow::Result<Str
     match event {
         EventSpec::SetGait { gait, .. } => {
             let p = gait.params();
-            runner.set_gait(p).context("the scenario's set-gait event is refused")?;
-            Ok(format!("set gait: ω {:.3} rad/s, Ts {:.3} s, v [{:+.2}, {:+.2}] m/s", p.omega, p.stance_time, p.vx, p.vy))
+            runner
+                .set_gait(p)
+                .context("the scenario's set-gait event is refused")?;
+            Ok(format!(
+                "set gait: ω {:.3} rad/s, Ts {:.3} s, v [{:+.2}, {:+.2}] m/s",
+                p.omega, p.stance_time, p.vx, p.vy
+            ))
         }
-        EventSpec::Push { link, impulse, offset, .. } => {
+        EventSpec::Push {
+            link,
+            impulse,
+            offset,
+            ..
+        } => {
             let model = &runner.robot().model;
-            let Some(index) = model.link_index(link) else { bail!("push event: no link \"{link}\"") };
+            let Some(index) = model.link_index(link) else {
+                bail!("push event: no link \"{link}\"")
+            };
             let origin = runner.sim().link_poses()[index].translation.vector;
             let impulse = Vector3::from(*impulse);
             runner.push_link(index, origin + Vector3::from(*offset), impulse);
-            Ok(format!("push {link}: [{:+.2}, {:+.2}, {:+.2}] N·s", impulse.x, impulse.y, impulse.z))
+            Ok(format!(
+                "push {link}: [{:+.2}, {:+.2}, {:+.2}] N·s",
+                impulse.x, impulse.y, impulse.z
+            ))
         }
-        EventSpec::Ball { direction, speed, mass, .. } => {
+        EventSpec::Ball {
+            direction,
+            speed,
+            mass,
+            ..
+        } => {
             let model = &runner.robot().model;
             let base = runner.sim().link_poses()[model.root()].translation.vector;
             let dir = Vector3::from(*direction).normalize();
             runner.throw_ball(base - 0.3 * dir, *speed * dir, *mass);
-            Ok(format!("ball: {mass:.2} kg at {speed:.1} m/s along [{:+.2}, {:+.2}, {:+.2}]", dir.x, dir.y, dir.z))
+            Ok(format!(
+                "ball: {mass:.2} kg at {speed:.1} m/s along [{:+.2}, {:+.2}, {:+.2}]",
+                dir.x, dir.y, dir.z
+            ))
         }
     }
 }
 
 /// Runs `scenario` for its duration (or `duration`), feeding every frame to `sink`.
-pub fn run_scenario(scenario: &Scenario, duration: Option<f64>, sink: &mut dyn FrameSink, progress: bool) -> anyhow::Result<Summary> {
+pub fn run_scenario(
+    scenario: &Scenario,
+    duration: Option<f64>,
+    sink: &mut dyn FrameSink,
+    progress: bool,
+) -> anyhow::Result<Summary> {
     let duration = duration.unwrap_or(scenario.file.duration);
     if !(duration.is_finite() && duration > 0.0) {
         bail!("--duration {duration} must be a positive number of seconds");
@@ -55,7 +83,9 @@ pub fn run_scenario(scenario: &Scenario, duration: Option<f64>, sink: &mut dyn F
     let mut runner = Runner::new(RobotDescription::bolt(), scenario.runner_config())
         .with_context(|| format!("scenario `{}` cannot start", scenario.name))?;
     let model = &runner.robot().model;
-    let joints = (0..model.dof_count()).map(|d| model.dof_joint(d).name.clone()).collect();
+    let joints = (0..model.dof_count())
+        .map(|d| model.dof_joint(d).name.clone())
+        .collect();
     let mut summary = SummaryBuilder::new(joints, runner.sim().torque_limits().to_vec());
     let events = scenario.events();
     let mut next = 0;
@@ -76,14 +106,25 @@ pub fn run_scenario(scenario: &Scenario, duration: Option<f64>, sink: &mut dyn F
         if show && k % 100 == 0 {
             let done = (k + 1) as f64 / ticks as f64;
             let bar = (done * 40.0) as usize;
-            eprint!("\r{} [{}{}] {:5.2}/{:.2} s", scenario.name, "#".repeat(bar), " ".repeat(40 - bar), now, duration);
+            eprint!(
+                "\r{} [{}{}] {:5.2}/{:.2} s",
+                scenario.name,
+                "#".repeat(bar),
+                " ".repeat(40 - bar),
+                now,
+                duration
+            );
             let _ = std::io::stderr().flush();
         }
     }
     if show {
         eprintln!();
     }
-    Ok(summary.finish(&scenario.name, &scenario.file.expect, wall.elapsed().as_secs_f64()))
+    Ok(summary.finish(
+        &scenario.name,
+        &scenario.file.expect,
+        wall.elapsed().as_secs_f64(),
+    ))
 }
 
 /// A sink that keeps nothing.

@@ -5,7 +5,6 @@ mod all {
     pub mod cli;
     pub mod gait;
     pub mod rng;
-    pub mod dbg;
     pub mod robot;
     pub mod sim;
     pub mod stepper;

@@ -37,14 +37,38 @@ use serde::{Deserialize, Serialize};
 
 /// The scenarios shipped in `assets/scenarios/`, built into the binary.
 pub const BUILT_IN: [(&str, &str); 8] = [
-    ("walk-in-place", include_str!("../../assets/scenarios/walk-in-place.toml")),
-    ("walk-forward", include_str!("../../assets/scenarios/walk-forward.toml")),
-    ("walk-sideways", include_str!("../../assets/scenarios/walk-sideways.toml")),
-    ("run-in-place", include_str!("../../assets/scenarios/run-in-place.toml")),
-    ("run-forward", include_str!("../../assets/scenarios/run-forward.toml")),
-    ("paper-fig2", include_str!("../../assets/scenarios/paper-fig2.toml")),
-    ("speed-changes", include_str!("../../assets/scenarios/speed-changes.toml")),
-    ("rough-terrain", include_str!("../../assets/scenarios/rough-terrain.toml")),
+    (
+        "walk-in-place",
+        include_str!("../../assets/scenarios/walk-in-place.toml"),
+    ),
+    (
+        "walk-forward",
+        include_str!("../../assets/scenarios/walk-forward.toml"),
+    ),
+    (
+        "walk-sideways",
+        include_str!("../../assets/scenarios/walk-sideways.toml"),
+    ),
+    (
+        "run-in-place",
+        include_str!("../../assets/scenarios/run-in-place.toml"),
+    ),
+    (
+        "run-forward",
+        include_str!("../../assets/scenarios/run-forward.toml"),
+    ),
+    (
+        "paper-fig2",
+        include_str!("../../assets/scenarios/paper-fig2.toml"),
+    ),
+    (
+        "speed-changes",
+        include_str!("../../assets/scenarios/speed-changes.toml"),
+    ),
+    (
+        "rough-terrain",
+        include_str!("../../assets/scenarios/rough-terrain.toml"),
+    ),
 ];
 
 /// A gait preset to start from.
@@ -157,7 +181,9 @@ impl EventSpec {
     /// When the event happens [s].
     pub fn time(&self) -> f64 {
         match self {
-            EventSpec::SetGait { time, .. } | EventSpec::Push { time, .. } | EventSpec::Ball { time, .. } => *time,
+            EventSpec::SetGait { time, .. }
+            | EventSpec::Push { time, .. }
+            | EventSpec::Ball { time, .. } => *time,
         }
     }
 }
@@ -278,48 +304,86 @@ impl Scenario {
         if !path.exists() {
             return Err(ScenarioError::Unknown(name_or_path.into()));
         }
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ScenarioError::Io { file: name_or_path.into(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+            file: name_or_path.into(),
+            message: e.to_string(),
+        })?;
         Self::parse(&text, name_or_path)
     }
 
     /// Parses and validates TOML text; `name` names it in errors.
     pub fn parse(text: &str, name: &str) -> Result<Self, ScenarioError> {
-        let file: ScenarioFile = toml::from_str(text)
-            .map_err(|e| ScenarioError::Parse { file: name.into(), message: e.to_string() })?;
-        let invalid = |message: String| ScenarioError::Invalid { file: name.into(), message };
+        let file: ScenarioFile = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            file: name.into(),
+            message: e.to_string(),
+        })?;
+        let invalid = |message: String| ScenarioError::Invalid {
+            file: name.into(),
+            message,
+        };
         if !(file.duration.is_finite() && file.duration > 0.0 && file.duration <= 3600.0) {
-            return Err(invalid(format!("duration = {} must be in (0, 3600] s", file.duration)));
+            return Err(invalid(format!(
+                "duration = {} must be in (0, 3600] s",
+                file.duration
+            )));
         }
         Gait::try_from(file.gait.params()).map_err(|e| invalid(format!("[gait]: {e}")))?;
-        file.stepper.validate().map_err(|e| invalid(format!("[stepper]: {e}")))?;
+        file.stepper
+            .validate()
+            .map_err(|e| invalid(format!("[stepper]: {e}")))?;
         for (k, e) in file.events.iter().enumerate() {
             let t = e.time();
             if !(t.is_finite() && t >= 0.0) {
-                return Err(invalid(format!("events[{k}]: time = {t} must be a non-negative number of seconds")));
+                return Err(invalid(format!(
+                    "events[{k}]: time = {t} must be a non-negative number of seconds"
+                )));
             }
             match e {
                 EventSpec::SetGait { gait, .. } => {
-                    Gait::try_from(gait.params()).map_err(|err| invalid(format!("events[{k}].gait: {err}")))?;
+                    Gait::try_from(gait.params())
+                        .map_err(|err| invalid(format!("events[{k}].gait: {err}")))?;
                 }
-                EventSpec::Push { impulse, offset, .. } => {
+                EventSpec::Push {
+                    impulse, offset, ..
+                } => {
                     if !impulse.iter().chain(offset).all(|v| v.is_finite()) {
-                        return Err(invalid(format!("events[{k}]: impulse and offset must be finite")));
+                        return Err(invalid(format!(
+                            "events[{k}]: impulse and offset must be finite"
+                        )));
                     }
                 }
-                EventSpec::Ball { direction, speed, mass, .. } => {
+                EventSpec::Ball {
+                    direction,
+                    speed,
+                    mass,
+                    ..
+                } => {
                     let n = nalgebra::Vector3::from(*direction).norm();
-                    if !(n.is_finite() && n > 1e-9 && speed.is_finite() && *speed > 0.0 && mass.is_finite() && *mass > 0.0) {
-                        return Err(invalid(format!("events[{k}]: a ball needs a non-zero direction, a positive speed and a positive mass")));
+                    if !(n.is_finite()
+                        && n > 1e-9
+                        && speed.is_finite()
+                        && *speed > 0.0
+                        && mass.is_finite()
+                        && *mass > 0.0)
+                    {
+                        return Err(invalid(format!(
+                            "events[{k}]: a ball needs a non-zero direction, a positive speed and a positive mass"
+                        )));
                     }
                 }
             }
         }
         let x = &file.expect;
-        if !(x.window.is_finite() && x.window > 0.0) || !(x.speed_tolerance.is_finite() && x.speed_tolerance > 0.0) {
-            return Err(invalid("[expect]: window and speed_tolerance must be positive".into()));
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if !positive(x.window) || !positive(x.speed_tolerance) {
+            return Err(invalid(
+                "[expect]: window and speed_tolerance must be positive".into(),
+            ));
         }
-        Ok(Self { name: name.into(), file })
+        Ok(Self {
+            name: name.into(),
+            file,
+        })
     }
 
     /// The runner configuration of this scenario.

@@ -71,21 +71,67 @@ impl Summary {
         use std::fmt::Write;
         let mut s = String::new();
         let _ = writeln!(s, "scenario            {}", self.scenario);
-        let _ = writeln!(s, "simulated           {:.2} s at {:.1}× real time", self.duration, self.real_time_factor);
-        let _ = writeln!(s, "fell                {}", self.fall.as_deref().unwrap_or("no"));
-        let _ = writeln!(s, "distance            {:.3} m over {} steps", self.distance, self.steps);
-        let cmd = self.commanded_speed.map(|c| format!(" (expected [{:+.3}, {:+.3}])", c[0], c[1])).unwrap_or_default();
-        let _ = writeln!(s, "mean speed          [{:+.3}, {:+.3}] m/s{cmd}", self.mean_speed[0], self.mean_speed[1]);
-        let _ = writeln!(s, "step time           {:.3} s (nominal {:.3})", self.step_time[0], self.step_time[1]);
-        let _ = writeln!(s, "step length         {:+.3} m (nominal {:+.3})", self.step_length[0], self.step_length[1]);
-        let _ = writeln!(s, "flight              {:.0} % of the time, {:.3} s per step (nominal {:.3})", 100.0 * self.flight_fraction, self.flight_time[0], self.flight_time[1]);
-        let torques: Vec<String> = self.peak_torque.iter().zip(&self.torque_limit).map(|((j, t), l)| format!("{j} {t:.2}/{l:.1}")).collect();
+        let _ = writeln!(
+            s,
+            "simulated           {:.2} s at {:.1}× real time",
+            self.duration, self.real_time_factor
+        );
+        let _ = writeln!(
+            s,
+            "fell                {}",
+            self.fall.as_deref().unwrap_or("no")
+        );
+        let _ = writeln!(
+            s,
+            "distance            {:.3} m over {} steps",
+            self.distance, self.steps
+        );
+        let cmd = self
+            .commanded_speed
+            .map(|c| format!(" (expected [{:+.3}, {:+.3}])", c[0], c[1]))
+            .unwrap_or_default();
+        let _ = writeln!(
+            s,
+            "mean speed          [{:+.3}, {:+.3}] m/s{cmd}",
+            self.mean_speed[0], self.mean_speed[1]
+        );
+        let _ = writeln!(
+            s,
+            "step time           {:.3} s (nominal {:.3})",
+            self.step_time[0], self.step_time[1]
+        );
+        let _ = writeln!(
+            s,
+            "step length         {:+.3} m (nominal {:+.3})",
+            self.step_length[0], self.step_length[1]
+        );
+        let _ = writeln!(
+            s,
+            "flight              {:.0} % of the time, {:.3} s per step (nominal {:.3})",
+            100.0 * self.flight_fraction,
+            self.flight_time[0],
+            self.flight_time[1]
+        );
+        let torques: Vec<String> = self
+            .peak_torque
+            .iter()
+            .zip(&self.torque_limit)
+            .map(|((j, t), l)| format!("{j} {t:.2}/{l:.1}"))
+            .collect();
         let _ = writeln!(s, "peak torque [N·m]   {}", torques.join(", "));
-        let _ = writeln!(s, "stepper per tick    median {:.1} µs, p99 {:.1} µs, {} fallbacks", self.stepper_tick_median_us, self.stepper_tick_p99_us, self.stepper_fallbacks);
+        let _ = writeln!(
+            s,
+            "stepper per tick    median {:.1} µs, p99 {:.1} µs, {} fallbacks",
+            self.stepper_tick_median_us, self.stepper_tick_p99_us, self.stepper_fallbacks
+        );
         if self.failures.is_empty() {
             let _ = write!(s, "expectations        all met");
         } else {
-            let _ = write!(s, "expectations        FAILED:\n  - {}", self.failures.join("\n  - "));
+            let _ = write!(
+                s,
+                "expectations        FAILED:\n  - {}",
+                self.failures.join("\n  - ")
+            );
         }
         s
     }
@@ -141,14 +187,22 @@ impl SummaryBuilder {
         if self.fall.is_none() {
             self.fall = f.fall.as_ref().map(|fall| format!("{fall:?}"));
         }
-        self.track.push((f.time, [com.x, com.y], f.stepper.phase == Phase::Flight));
+        self.track
+            .push((f.time, [com.x, com.y], f.stepper.phase == Phase::Flight));
         let s = &f.stepper;
         match s.event {
             Some(StepEvent::Touchdown) => {
                 if let Some(last) = self.steps.last_mut() {
                     last.end = Some(f.time);
                 }
-                self.steps.push(StepStat { start: f.time, foot: s.stance_position, takeoff: None, end: None, nominal: s.nominal, fallbacks: 0 });
+                self.steps.push(StepStat {
+                    start: f.time,
+                    foot: s.stance_position,
+                    takeoff: None,
+                    end: None,
+                    nominal: s.nominal,
+                    fallbacks: 0,
+                });
             }
             Some(StepEvent::TakeOff) => {
                 if let Some(last) = self.steps.last_mut() {
@@ -158,7 +212,14 @@ impl SummaryBuilder {
             None => {}
         }
         if self.steps.is_empty() {
-            self.steps.push(StepStat { start: f.time, foot: s.stance_position, takeoff: None, end: None, nominal: s.nominal, fallbacks: 0 });
+            self.steps.push(StepStat {
+                start: f.time,
+                foot: s.stance_position,
+                takeoff: None,
+                end: None,
+                nominal: s.nominal,
+                fallbacks: 0,
+            });
         }
         if let Some(last) = self.steps.last_mut() {
             last.fallbacks += usize::from(s.fallback.is_some());
@@ -170,23 +231,48 @@ impl SummaryBuilder {
         let from = self.time - expect.window;
         let window: Vec<_> = self.track.iter().filter(|(t, _, _)| *t >= from).collect();
         let mean_speed = match (window.first(), window.last()) {
-            (Some(a), Some(b)) if b.0 > a.0 => [(b.1[0] - a.1[0]) / (b.0 - a.0), (b.1[1] - a.1[1]) / (b.0 - a.0)],
+            (Some(a), Some(b)) if b.0 > a.0 => [
+                (b.1[0] - a.1[0]) / (b.0 - a.0),
+                (b.1[1] - a.1[1]) / (b.0 - a.0),
+            ],
             _ => [0.0, 0.0],
         };
-        let flight_fraction = window.iter().filter(|w| w.2).count() as f64 / window.len().max(1) as f64;
+        let flight_fraction =
+            window.iter().filter(|w| w.2).count() as f64 / window.len().max(1) as f64;
         // Steps that started and ended inside the window; the first step of a run is excluded.
-        let done: Vec<(usize, &StepStat)> = self.steps.iter().enumerate().skip(1).filter(|(_, s)| s.end.is_some() && s.start >= from).collect();
-        let mean = |v: &[f64]| if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 };
-        let times: Vec<f64> = done.iter().map(|(_, s)| s.end.unwrap_or(s.start) - s.start).collect();
-        let flights: Vec<f64> = done.iter().map(|(_, s)| s.end.unwrap_or(s.start) - s.takeoff.unwrap_or(s.end.unwrap_or(s.start))).collect();
-        let lengths: Vec<f64> = done.iter().filter_map(|(i, s)| self.steps.get(i + 1).map(|n| n.foot.x - s.foot.x)).collect();
-        let nominal = done.last().map(|(_, s)| s.nominal);
-        let (nom_t, nom_l, nom_f) = nominal.map_or((f64::NAN, f64::NAN, f64::NAN), |n| (n.step_time, n.step.x, n.flight_time));
-        let mut failures = Vec::new();
-        if expect.no_fall {
-            if let Some(f) = &self.fall {
-                failures.push(format!("the robot fell: {f}"));
+        let done: Vec<(usize, &StepStat)> = self
+            .steps
+            .iter()
+            .enumerate()
+            .skip(1)
+            .filter(|(_, s)| s.end.is_some() && s.start >= from)
+            .collect();
+        let mean = |v: &[f64]| {
+            if v.is_empty() {
+                f64::NAN
+            } else {
+                v.iter().sum::<f64>() / v.len() as f64
             }
+        };
+        let times: Vec<f64> = done
+            .iter()
+            .map(|(_, s)| s.end.unwrap_or(s.start) - s.start)
+            .collect();
+        let flights: Vec<f64> = done
+            .iter()
+            .map(|(_, s)| s.end.unwrap_or(s.start) - s.takeoff.unwrap_or(s.end.unwrap_or(s.start)))
+            .collect();
+        let lengths: Vec<f64> = done
+            .iter()
+            .filter_map(|(i, s)| self.steps.get(i + 1).map(|n| n.foot.x - s.foot.x))
+            .collect();
+        let nominal = done.last().map(|(_, s)| s.nominal);
+        let (nom_t, nom_l, nom_f) = nominal.map_or((f64::NAN, f64::NAN, f64::NAN), |n| {
+            (n.step_time, n.step.x, n.flight_time)
+        });
+        let mut failures = Vec::new();
+        if let (true, Some(f)) = (expect.no_fall, &self.fall) {
+            failures.push(format!("the robot fell: {f}"));
         }
         if let Some(v) = expect.speed {
             let cmd = (v[0] * v[0] + v[1] * v[1]).sqrt();
@@ -203,21 +289,33 @@ impl SummaryBuilder {
             for ((i, s), tf) in done.iter().zip(&flights) {
                 let nominal = s.nominal.flight_time;
                 if (tf - nominal).abs() > expect.flight_tolerance * nominal {
-                    failures.push(format!("step {i} flew {tf:.3} s, nominal {nominal:.3} s (tolerance {:.0} %)", 100.0 * expect.flight_tolerance));
+                    failures.push(format!(
+                        "step {i} flew {tf:.3} s, nominal {nominal:.3} s (tolerance {:.0} %)",
+                        100.0 * expect.flight_tolerance
+                    ));
                 }
             }
         }
         if let Some(tol) = expect.nominal_tolerance {
             let (t, l) = (mean(&times), mean(&lengths));
-            if !((t - nom_t).abs() <= tol * nom_t) {
-                failures.push(format!("mean step time {t:.3} s is not within {:.0} % of the nominal {nom_t:.3} s", 100.0 * tol));
+            let within = |err: f64, bound: f64| err.abs() <= bound;
+            if !within(t - nom_t, tol * nom_t) {
+                failures.push(format!(
+                    "mean step time {t:.3} s is not within {:.0} % of the nominal {nom_t:.3} s",
+                    100.0 * tol
+                ));
             }
-            if !((l - nom_l).abs() <= tol * nom_l.abs() + 0.01) {
+            if !within(l - nom_l, tol * nom_l.abs() + 0.01) {
                 failures.push(format!("mean step length {l:+.3} m is not within {:.0} % (+1 cm) of the nominal {nom_l:+.3} m", 100.0 * tol));
             }
         }
         self.solve_us.sort_by(f64::total_cmp);
-        let pct = |q: f64| self.solve_us.get(((self.solve_us.len().max(1) - 1) as f64 * q) as usize).copied().unwrap_or(0.0);
+        let pct = |q: f64| {
+            self.solve_us
+                .get(((self.solve_us.len().max(1) - 1) as f64 * q) as usize)
+                .copied()
+                .unwrap_or(0.0)
+        };
         let start = self.start.unwrap_or_default();
         Summary {
             scenario: scenario.into(),
@@ -232,12 +330,21 @@ impl SummaryBuilder {
             step_time: [mean(&times), nom_t],
             step_length: [mean(&lengths), nom_l],
             flight_time: [mean(&flights), nom_f],
-            peak_torque: self.joints.iter().cloned().zip(self.peak.iter().copied()).collect(),
+            peak_torque: self
+                .joints
+                .iter()
+                .cloned()
+                .zip(self.peak.iter().copied())
+                .collect(),
             torque_limit: self.torque_limit.clone(),
             stepper_fallbacks: self.fallbacks,
             stepper_tick_median_us: pct(0.5),
             stepper_tick_p99_us: pct(0.99),
-            real_time_factor: if wall > 0.0 { self.time / wall } else { f64::INFINITY },
+            real_time_factor: if wall > 0.0 {
+                self.time / wall
+            } else {
+                f64::INFINITY
+            },
             failures,
         }
     }

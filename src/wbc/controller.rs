@@ -270,7 +270,9 @@ impl WholeBodyController {
                 let tilt = heading * (heading.inverse() * r).scaled_axis();
                 let w = &state.base_angular_velocity;
                 let yaw_ref = *self.heading.get_or_insert(yaw);
-                let yaw_error = (yaw - yaw_ref + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+                let yaw_error = (yaw - yaw_ref + std::f64::consts::PI)
+                    .rem_euclid(std::f64::consts::TAU)
+                    - std::f64::consts::PI;
                 let moment = Vector3::new(
                     -c.attitude_kp * tilt.x - c.attitude_kd * w.x,
                     -c.attitude_kp * tilt.y - c.attitude_kd * w.y,
