@@ -103,6 +103,9 @@ pub fn run_scenario(
         let frame = runner.step();
         summary.add(&frame);
         sink.frame(&runner, &frame)?;
+        if frame.fall.is_some() {
+            break;
+        }
         if show && k % 100 == 0 {
             let done = (k + 1) as f64 / ticks as f64;
             let bar = (done * 40.0) as usize;

@@ -15,6 +15,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RunnerConfig {
+    /// The velocity trim.
+    pub trim: TrimConfig,
     /// The simulated world.
     pub sim: SimConfig,
     /// The step-adaptation controller.
@@ -23,6 +25,29 @@ pub struct RunnerConfig {
     pub wbc: WbcConfig,
     /// The gait at the start.
     pub gait: GaitParams,
+}
+
+/// The velocity trim: an integrator on the velocity error over the last two steps adjusts the
+/// velocity the nominal gait is computed for. It absorbs what the whole-body controller loses
+/// against the template model (the stance leg's own inertia, the attitude moment), so that the
+/// robot goes at the commanded speed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrimConfig {
+    /// Fraction of the two-step velocity error added to the trim at each touchdown; 0 turns it
+    /// off (default: 0.3).
+    pub gain: f64,
+    /// Largest trim, per axis [m/s] (default: 0.2).
+    pub limit: f64,
+}
+
+impl Default for TrimConfig {
+    fn default() -> Self {
+        Self {
+            gain: 0.3,
+            limit: 0.2,
+        }
+    }
 }
 
 /// Why a run could not start.
@@ -81,6 +106,10 @@ pub struct Frame {
     pub contacts: ContactReport,
     /// Set once the robot has fallen.
     pub fall: Option<Fall>,
+    /// The gait commanded (the stepper runs it with the velocity trim added).
+    pub command: GaitParams,
+    /// The velocity trim in force [m/s].
+    pub trim: [f64; 2],
 }
 
 /// The simulation and the controller, advanced together.
@@ -93,6 +122,14 @@ pub struct Runner {
     kin: Kinematics,
     start_height: f64,
     fall: Option<Fall>,
+    command: GaitParams,
+    trim: [f64; 2],
+    /// (time, CoM) at the last three touchdowns.
+    touchdowns: Vec<(f64, Vector3<f64>)>,
+    /// The heading the gait's velocities and the stepper's frame refer to: the base's starting
+    /// yaw. Bolt cannot turn on purpose (no hip yaw joint), and the base's own yaw wobbles; a
+    /// fixed heading keeps the footsteps on course [rad].
+    heading: f64,
 }
 
 /// Joint angles putting each foot frame at the given base-relative position, by Newton steps on
@@ -189,6 +226,10 @@ impl Runner {
             kin,
             start_height,
             fall: None,
+            command: config.gait,
+            trim: [0.0; 2],
+            touchdowns: Vec::new(),
+            heading: 0.0,
         })
     }
 
@@ -219,7 +260,45 @@ impl Runner {
 
     /// Sets the gait for the next touchdown.
     pub fn set_gait(&mut self, gait: GaitParams) -> Result<(), StepperError> {
-        self.stepper.set_gait(gait)
+        self.stepper.set_gait(self.trimmed(gait))?;
+        self.command = gait;
+        Ok(())
+    }
+
+    /// The gait commanded.
+    pub fn command(&self) -> &GaitParams {
+        &self.command
+    }
+
+    fn trimmed(&self, gait: GaitParams) -> GaitParams {
+        GaitParams {
+            vx: gait.vx + self.trim[0],
+            vy: gait.vy + self.trim[1],
+            ..gait
+        }
+    }
+
+    /// Updates the velocity trim at a touchdown from the CoM's mean velocity over two steps, in
+    /// the heading frame that the gait's velocity is given in.
+    fn update_trim(&mut self, time: f64, com: Vector3<f64>, yaw: f64) {
+        self.touchdowns.push((time, com));
+        if self.touchdowns.len() > 3 {
+            self.touchdowns.remove(0);
+        }
+        let t = &self.config.trim;
+        if t.gain <= 0.0 || self.touchdowns.len() < 3 {
+            return;
+        }
+        let (t0, c0) = self.touchdowns[0];
+        let world = (com - c0) / (time - t0);
+        let (s, c) = yaw.sin_cos();
+        let v = [c * world.x + s * world.y, -s * world.x + c * world.y];
+        let error = [self.command.vx - v[0], self.command.vy - v[1]];
+        for (trim, e) in self.trim.iter_mut().zip(error) {
+            *trim = (*trim + t.gain * e).clamp(-t.limit, t.limit);
+        }
+        // A trimmed gait the stepper refuses (out of its reach) keeps the previous one.
+        let _ = self.stepper.set_gait(self.trimmed(self.command));
     }
 
     /// Pushes `link` at `point` (world) with `impulse` [N·s] during the next step.
@@ -240,16 +319,19 @@ impl Runner {
         self.kin.update(model, &state);
         let com = CentroidalState::new(self.kin.com(model), self.kin.com_velocity(model));
         let swing = self.stepper.stance_foot().other();
-        let r = state.world_T_base.rotation.to_rotation_matrix();
         let input = StepperInput {
             state: com,
-            yaw: r[(1, 0)].atan2(r[(0, 0)]),
+            yaw: self.heading,
             swing_foot: Some(self.wbc.foot_contact(&self.kin, swing)),
         };
         let stepper = self.stepper.tick(&input);
         let wbc = self.wbc.compute(model, &self.kin, &state, &stepper);
         self.sim.step(model, &wbc.torques);
         let contacts = self.sim.contacts(model);
+        if stepper.event == Some(crate::stepper::StepEvent::Touchdown) {
+            self.update_trim(time, com.com, input.yaw);
+        }
+        let model = &self.robot.model;
         if self.fall.is_none() {
             let p = state.world_T_base.translation.vector;
             let height = p.z - self.sim.ground_height(p.x, p.y);
@@ -270,6 +352,8 @@ impl Runner {
             applied_torques: self.sim.applied_torques().to_vec(),
             contacts,
             fall: self.fall.clone(),
+            command: self.command,
+            trim: self.trim,
         }
     }
 }

@@ -6,6 +6,7 @@ mod all {
     pub mod gait;
     pub mod rng;
     pub mod robot;
+    pub mod scenarios;
     pub mod sim;
     pub mod stepper;
     pub mod template;

@@ -245,6 +245,9 @@ pub struct ScenarioFile {
     /// The whole-body controller.
     #[serde(default)]
     pub wbc: WbcConfig,
+    /// The runner's velocity trim.
+    #[serde(default)]
+    pub trim: crate::runner::TrimConfig,
     /// Gait changes and pushes.
     #[serde(default)]
     pub events: Vec<EventSpec>,
@@ -389,6 +392,7 @@ impl Scenario {
     /// The runner configuration of this scenario.
     pub fn runner_config(&self) -> RunnerConfig {
         RunnerConfig {
+            trim: self.file.trim,
             sim: self.file.sim,
             stepper: self.file.stepper,
             wbc: self.file.wbc,

@@ -137,6 +137,12 @@ impl Summary {
     }
 }
 
+/// The nominal step of the commanded gait (without the runner's velocity trim).
+fn commanded_nominal(f: &Frame) -> NominalStep {
+    crate::gait::Gait::try_from(f.command)
+        .map_or(f.stepper.nominal, |g| g.nominal(f.stepper.stance_foot))
+}
+
 /// Accumulates frames into a [`Summary`].
 pub struct SummaryBuilder {
     joints: Vec<String>,
@@ -200,7 +206,7 @@ impl SummaryBuilder {
                     foot: s.stance_position,
                     takeoff: None,
                     end: None,
-                    nominal: s.nominal,
+                    nominal: commanded_nominal(f),
                     fallbacks: 0,
                 });
             }
@@ -217,7 +223,7 @@ impl SummaryBuilder {
                 foot: s.stance_position,
                 takeoff: None,
                 end: None,
-                nominal: s.nominal,
+                nominal: commanded_nominal(f),
                 fallbacks: 0,
             });
         }

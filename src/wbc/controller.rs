@@ -52,7 +52,7 @@ impl Default for WbcConfig {
             attitude_kp: 6.0,
             attitude_kd: 0.3,
             yaw_kp: 1.0,
-            yaw_kd: 0.05,
+            yaw_kd: 0.1,
             moment_weight: 20.0,
             friction: 0.8,
             swing_kp: 800.0,

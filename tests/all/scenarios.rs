@@ -1,0 +1,79 @@
+//! Every walking scenario runs headless with assertions on physics: no fall, speed tracked,
+//! step times and lengths near the nominal gait. Scenario files are validated.
+
+use gaitlab::headless::{NoSink, run_scenario};
+use gaitlab::scenario::{BUILT_IN, Scenario, ScenarioError};
+
+fn passes(name: &str) {
+    let scenario = Scenario::load(name).unwrap();
+    let summary = run_scenario(&scenario, None, &mut NoSink, false).unwrap();
+    assert!(summary.passed(), "{}", summary.report());
+    assert!(!summary.fell && summary.steps > 20, "{}", summary.report());
+}
+
+#[test]
+fn walk_in_place() {
+    passes("walk-in-place");
+}
+
+#[test]
+fn walk_forward() {
+    passes("walk-forward");
+}
+
+#[test]
+fn walk_sideways() {
+    passes("walk-sideways");
+}
+
+#[test]
+fn speed_changes() {
+    passes("speed-changes");
+}
+
+#[test]
+fn rough_terrain() {
+    passes("rough-terrain");
+}
+
+#[test]
+fn every_built_in_scenario_parses_and_validates() {
+    for (name, _) in BUILT_IN {
+        let s = Scenario::load(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(s.file.duration > 0.0 && !s.file.description.is_empty());
+    }
+}
+
+#[test]
+fn malformed_scenarios_are_clear_errors() {
+    let cases = [
+        ("duration = 5.0\n", "description"),
+        ("description = \"x\"\nduration = -1.0\n", "duration"),
+        ("description = \"x\"\nduration = 1.0\nbogus = 3\n", "bogus"),
+        (
+            "description = \"x\"\nduration = 1.0\n[gait]\nomega = -2.0\n",
+            "omega",
+        ),
+        (
+            "description = \"x\"\nduration = 1.0\n[[events]]\nkind = \"ball\"\ntime = 0.5\nspeed = 0.0\n",
+            "ball",
+        ),
+        (
+            "description = \"x\"\nduration = 1.0\n[[events]]\nkind = \"teleport\"\ntime = 0.5\n",
+            "teleport",
+        ),
+        (
+            "description = \"x\"\nduration = 1.0\n[sim]\ndt = \"fast\"\n",
+            "dt",
+        ),
+    ];
+    for (text, needle) in cases {
+        let err = Scenario::parse(text, "bad.toml").unwrap_err();
+        let msg = err.to_string();
+        assert!(msg.contains("bad.toml") && msg.contains(needle), "{msg}");
+    }
+    assert!(matches!(
+        Scenario::load("no-such-scenario"),
+        Err(ScenarioError::Unknown(_))
+    ));
+}
