@@ -15,6 +15,7 @@
 pub mod centroidal;
 pub mod gait;
 pub mod headless;
+pub mod record;
 pub mod robot;
 pub mod runner;
 pub mod scenario;

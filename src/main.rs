@@ -38,6 +38,9 @@ struct RunArgs {
     /// Write the summary as JSON to this file.
     #[arg(long)]
     summary: Option<std::path::PathBuf>,
+    /// Record the run to this rerun file (.rrd).
+    #[arg(long)]
+    rrd: Option<std::path::PathBuf>,
 }
 
 /// Omitted flags take Bolt's running preset (ω 10.18, Ts 0.1, z0 0.3, l_p 0.1235).
@@ -122,12 +125,26 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Run(args) => {
             let scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
-            let summary = gaitlab::headless::run_scenario(
-                &scenario,
-                args.duration,
-                &mut gaitlab::headless::NoSink,
-                true,
-            )?;
+            let summary = match &args.rrd {
+                Some(path) => {
+                    let model = gaitlab::robot::RobotDescription::bolt().model;
+                    let mut recorder = gaitlab::record::Recorder::create(path, &model, 10)?;
+                    let summary = gaitlab::headless::run_scenario(
+                        &scenario,
+                        args.duration,
+                        &mut recorder,
+                        true,
+                    )?;
+                    recorder.finish()?;
+                    summary
+                }
+                None => gaitlab::headless::run_scenario(
+                    &scenario,
+                    args.duration,
+                    &mut gaitlab::headless::NoSink,
+                    true,
+                )?,
+            };
             println!("{}", summary.report());
             if let Some(path) = &args.summary {
                 let json = serde_json::to_string_pretty(&summary)?;

@@ -323,6 +323,7 @@ impl Runner {
             state: com,
             yaw: self.heading,
             swing_foot: Some(self.wbc.foot_contact(&self.kin, swing)),
+            stance_foot: Some(self.wbc.foot_contact(&self.kin, swing.other())),
         };
         let stepper = self.stepper.tick(&input);
         let wbc = self.wbc.compute(model, &self.kin, &state, &stepper);

@@ -110,6 +110,10 @@ pub struct StepperInput {
     /// Where the swing foot is, world frame; at touchdown it becomes the stance foot. `None`
     /// lands it exactly on the plan (the template model).
     pub swing_foot: Option<Vector3<f64>>,
+    /// Where the stance foot is, world frame, from the leg's kinematics. During stance it
+    /// replaces the touchdown position: a foot that lands a little early or late settles on the
+    /// ground, and the CoP follows it. `None` keeps the touchdown position.
+    pub stance_foot: Option<Vector3<f64>>,
 }
 
 /// Everything the stepper decided this tick.
@@ -363,6 +367,12 @@ impl Stepper {
     /// One control tick: contact transitions, bounds, the QP, the plan.
     pub fn tick(&mut self, input: &StepperInput) -> StepperOutput {
         let event = self.advance_phase(input);
+        if let (Phase::Stance, Some(p)) = (self.phase, input.stance_foot)
+            && event.is_none()
+            && p.iter().all(|v| v.is_finite())
+        {
+            self.stance_position = p;
+        }
         let n = self.nominal;
         let omega = n.omega;
         let start = Instant::now();

@@ -190,6 +190,7 @@ impl TemplateSim {
             state: self.state,
             yaw: 0.0,
             swing_foot: None,
+            stance_foot: None,
         });
         match out.event {
             Some(StepEvent::TakeOff) => {

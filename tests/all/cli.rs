@@ -86,3 +86,80 @@ fn invalid_gait_input_exits_non_zero_with_a_message_on_stderr() {
         assert!(err.contains("error"), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn run_records_a_readable_rrd_and_writes_a_json_summary() {
+    let dir = std::env::temp_dir().join(format!("gaitlab-run-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rrd = dir.join("walk.rrd");
+    let json = dir.join("walk.json");
+    let out = gaitlab(&[
+        "run",
+        "--scenario",
+        "walk-in-place",
+        "--duration",
+        "1.0",
+        "--rrd",
+        rrd.to_str().unwrap(),
+        "--summary",
+        json.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("peak torque") && stdout.contains("real time"),
+        "{stdout}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    assert_eq!(summary["fell"], false);
+    assert!(summary["stepper_tick_median_us"].as_f64().unwrap() > 0.0);
+    let entities = gaitlab::record::recorded_entities(&rrd).unwrap();
+    let mut expected: Vec<String> = [
+        "world/com",
+        "world/dcm",
+        "world/vrp",
+        "world/footsteps/past",
+        "world/footsteps/planned",
+        "world/contacts/left",
+        "world/contacts/right",
+        "plots/step_time",
+        "plots/contact/left",
+        "plots/contact/right",
+        "plots/stepper/gamma",
+        "plots/stepper/flight_time",
+        "plots/stepper/dcm_offset/x",
+        "plots/stepper/qp_time_us",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for q in ["com", "dcm", "vrp"] {
+        for a in ["x", "y", "z"] {
+            expected.push(format!("plots/{q}/{a}"));
+        }
+    }
+    for link in [
+        "base_link",
+        "FL_SHOULDER",
+        "FR_UPPER_LEG",
+        "FL_LOWER_LEG",
+        "FR_FOOT",
+    ] {
+        expected.push(format!("world/bolt/{link}"));
+        expected.push(format!("world/bolt/{link}/geometry/0"));
+    }
+    for e in &expected {
+        let key = format!("/{e}");
+        let timelines = entities
+            .get(&key)
+            .or_else(|| entities.get(e))
+            .unwrap_or_else(|| panic!("{e} missing from {:?}", entities.keys()));
+        if !e.contains("geometry") {
+            assert!(
+                timelines.contains("sim_time"),
+                "{e} is not on sim_time: {timelines:?}"
+            );
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

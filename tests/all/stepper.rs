@@ -43,6 +43,7 @@ fn input(state: CentroidalState) -> StepperInput {
         state,
         yaw: 0.0,
         swing_foot: None,
+        stance_foot: None,
     }
 }
 
