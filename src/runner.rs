@@ -319,11 +319,15 @@ impl Runner {
         self.kin.update(model, &state);
         let com = CentroidalState::new(self.kin.com(model), self.kin.com_velocity(model));
         let swing = self.stepper.stance_foot().other();
+        let swing_foot = self.wbc.foot_contact(&self.kin, swing);
+        // The ground is where the stance foot stood; a swing foot within 3 mm of it has landed.
+        let ground = self.stepper.stance_position().z;
         let input = StepperInput {
             state: com,
             yaw: self.heading,
-            swing_foot: Some(self.wbc.foot_contact(&self.kin, swing)),
+            swing_foot: Some(swing_foot),
             stance_foot: Some(self.wbc.foot_contact(&self.kin, swing.other())),
+            swing_contact: swing_foot.z - ground < 0.003,
         };
         let stepper = self.stepper.tick(&input);
         let wbc = self.wbc.compute(model, &self.kin, &state, &stepper);

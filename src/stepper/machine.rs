@@ -114,6 +114,10 @@ pub struct StepperInput {
     /// replaces the touchdown position: a foot that lands a little early or late settles on the
     /// ground, and the CoP follows it. `None` keeps the touchdown position.
     pub stance_foot: Option<Vector3<f64>>,
+    /// True when the swing foot is estimated to be on the ground (from the leg's kinematics).
+    /// In flight it lands the robot at once: a flight that comes down early must not keep the
+    /// landing leg swinging into the ground.
+    pub swing_contact: bool,
 }
 
 /// Everything the stepper decided this tick.
@@ -338,7 +342,9 @@ impl Stepper {
                     Some(StepEvent::Touchdown)
                 }
             }
-            Phase::Flight if self.phase_time >= self.plan.flight_time - half => {
+            Phase::Flight
+                if self.phase_time >= self.plan.flight_time - half || input.swing_contact =>
+            {
                 self.touchdown(input);
                 Some(StepEvent::Touchdown)
             }

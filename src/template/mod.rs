@@ -191,6 +191,7 @@ impl TemplateSim {
             yaw: 0.0,
             swing_foot: None,
             stance_foot: None,
+            swing_contact: false,
         });
         match out.event {
             Some(StepEvent::TakeOff) => {

@@ -44,6 +44,7 @@ fn input(state: CentroidalState) -> StepperInput {
         yaw: 0.0,
         swing_foot: None,
         stance_foot: None,
+        swing_contact: false,
     }
 }
 
