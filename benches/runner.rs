@@ -1,0 +1,40 @@
+//! Benchmarks of the closed loop: one runner tick (measure, stepper, whole-body control, rapier
+//! step) while Bolt walks, and the real-time factor of the paper's scenario.
+//!
+//! `cargo bench --bench runner`.
+
+use criterion::{Criterion, criterion_group};
+use gaitlab::headless::{NoSink, run_scenario};
+use gaitlab::robot::RobotDescription;
+use gaitlab::runner::Runner;
+use gaitlab::scenario::Scenario;
+use std::hint::black_box;
+
+fn bench_runner(c: &mut Criterion) {
+    let scenario = Scenario::load("walk-in-place").expect("built-in scenario");
+    let mut runner =
+        Runner::new(RobotDescription::bolt(), scenario.runner_config()).expect("runner starts");
+    for _ in 0..1000 {
+        runner.step();
+    }
+    c.bench_function("runner tick, LIPM walking in place", |b| {
+        b.iter(|| black_box(runner.step().time))
+    });
+}
+
+criterion_group!(benches, bench_runner);
+
+fn main() {
+    benches();
+    criterion::Criterion::default()
+        .configure_from_args()
+        .final_summary();
+    for name in ["paper-fig2", "walk-forward"] {
+        let scenario = Scenario::load(name).expect("built-in scenario");
+        let s = run_scenario(&scenario, None, &mut NoSink, false).expect("scenario runs");
+        println!(
+            "{name}: {:.2} s simulated at {:.1}× real time (stepper median {:.1} µs, p99 {:.1} µs per tick)",
+            s.duration, s.real_time_factor, s.stepper_tick_median_us, s.stepper_tick_p99_us
+        );
+    }
+}
