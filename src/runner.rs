@@ -327,7 +327,7 @@ impl Runner {
             yaw: self.heading,
             swing_foot: Some(swing_foot),
             stance_foot: Some(self.wbc.foot_contact(&self.kin, swing.other())),
-            swing_contact: swing_foot.z - ground < 0.003,
+            swing_contact: swing_foot.z - ground < 0.0003,
         };
         let stepper = self.stepper.tick(&input);
         let wbc = self.wbc.compute(model, &self.kin, &state, &stepper);

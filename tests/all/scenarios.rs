@@ -77,3 +77,32 @@ fn malformed_scenarios_are_clear_errors() {
         Err(ScenarioError::Unknown(_))
     ));
 }
+
+/// Running on the full robot does not meet its scenario's flight expectations yet (flights come
+/// out shorter and less regular than the nominal 0.2 s); what holds is tested here.
+#[test]
+fn run_in_place_keeps_running_without_falling() {
+    let scenario = Scenario::load("run-in-place").unwrap();
+    let s = run_scenario(&scenario, None, &mut NoSink, false).unwrap();
+    assert!(!s.fell, "{}", s.report());
+    assert!(
+        s.flight_fraction > 0.4,
+        "running flies most of the time: {}",
+        s.report()
+    );
+    assert!(
+        s.mean_speed[0].abs() < 0.05 && s.mean_speed[1].abs() < 0.05,
+        "{}",
+        s.report()
+    );
+}
+
+#[test]
+fn paper_fig2_runs_switches_to_walking_and_survives_both_balls() {
+    let scenario = Scenario::load("paper-fig2").unwrap();
+    let s = run_scenario(&scenario, None, &mut NoSink, false).unwrap();
+    assert!(!s.fell, "{}", s.report());
+    // The last 2 s are walking in place: no flight.
+    assert_eq!(s.flight_fraction, 0.0, "{}", s.report());
+    assert!(s.steps > 15, "{}", s.report());
+}
