@@ -7,10 +7,16 @@
 //!
 //! Dependencies point one way: [`centroidal`] (§II dynamics) → [`gait`] (§III nominal gaits and
 //! modes) → [`stepper`] (§IV bounds, the QP on clarabel, the stance/flight state machine) →
-//! [`template`] (the point-mass closed loop). Nothing here needs a window, a GPU or a recorder.
+//! [`template`] (the point-mass closed loop). [`robot`] turns a URDF into the controller's model
+//! (kinematics, Jacobians, CoM); [`wbc`] enforces the virtual constraint on it; [`sim`] is the only
+//! module that knows rapier; [`runner`] owns the fixed-rate loop that both front-ends share;
+//! [`scenario`] reads TOML scenarios, [`headless`] runs them, [`record`] writes rerun recordings.
+//! Nothing before [`sim`] needs a simulator, a window, a GPU or a recorder.
 
 // Poses are named `a_T_b`, the pose of frame b in frame a (README, conventions).
 #![allow(non_snake_case)]
+// Units are written in brackets, "[m]", "[s]": they are not intra-doc links.
+#![allow(rustdoc::broken_intra_doc_links)]
 
 pub mod centroidal;
 pub mod gait;

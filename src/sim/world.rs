@@ -30,6 +30,8 @@ pub struct SimConfig {
     pub joint_damping: f64,
     /// Uneven ground; `None` is flat (default: none).
     pub terrain: Option<TerrainConfig>,
+    /// Iterations of rapier's constraint solver per step (default: 4, rapier's own).
+    pub solver_iterations: usize,
 }
 
 impl Default for SimConfig {
@@ -42,6 +44,7 @@ impl Default for SimConfig {
             armature: 3.6e-4,
             joint_damping: 0.0,
             terrain: None,
+            solver_iterations: 4,
         }
     }
 }
@@ -236,6 +239,7 @@ impl Sim {
         let mut world = PhysicsWorld::new();
         world.gravity = Vec3::new(0.0, 0.0, -config.gravity as f32);
         world.integration_parameters.dt = config.dt as f32;
+        world.integration_parameters.num_solver_iterations = config.solver_iterations.clamp(1, 64);
 
         let options = UrdfLoaderOptions {
             shift: to_pose(&initial.world_T_base),
