@@ -13,4 +13,4 @@ mod params;
 pub use foot::Foot;
 pub use mode::Mode;
 pub use nominal::NominalStep;
-pub use params::{Gait, GaitError, GaitParams};
+pub use params::{Gait, GaitError, GaitParams, LIPM_TOLERANCE};

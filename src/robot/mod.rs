@@ -45,12 +45,7 @@ impl RobotDescription {
 
     /// Reads a URDF file.
     pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<Self, RobotError> {
-        let path = path.as_ref();
-        let source = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| RobotError::Io {
-            file: source.clone(),
-            message: e.to_string(),
-        })?;
+        let (text, source) = urdf::read_urdf(path.as_ref())?;
         Self::from_urdf_str(&text, &source)
     }
 

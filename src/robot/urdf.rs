@@ -36,6 +36,16 @@ pub enum RobotError {
     },
 }
 
+/// The text of a URDF file and the name it goes by in errors.
+pub(super) fn read_urdf(path: &Path) -> Result<(String, String), RobotError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| RobotError::Io {
+        file: file.clone(),
+        message: e.to_string(),
+    })?;
+    Ok((text, file))
+}
+
 fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
     let [x, y, z] = p.xyz.0;
     let [r, pi, ya] = p.rpy.0;

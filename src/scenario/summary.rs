@@ -14,7 +14,6 @@ struct StepStat {
     takeoff: Option<f64>,
     end: Option<f64>,
     nominal: NominalStep,
-    fallbacks: usize,
 }
 
 /// The summary of a run, printed by `gaitlab run` and written by `--summary`.
@@ -195,40 +194,21 @@ impl SummaryBuilder {
         }
         self.track
             .push((f.time, [com.x, com.y], f.stepper.phase == Phase::Flight));
-        let s = &f.stepper;
-        match s.event {
-            Some(StepEvent::Touchdown) => {
-                if let Some(last) = self.steps.last_mut() {
-                    last.end = Some(f.time);
-                }
-                self.steps.push(StepStat {
-                    start: f.time,
-                    foot: s.stance_position,
-                    takeoff: None,
-                    end: None,
-                    nominal: commanded_nominal(f),
-                    fallbacks: 0,
-                });
+        let begins = StepStat {
+            start: f.time,
+            foot: f.stepper.stance_position,
+            takeoff: None,
+            end: None,
+            nominal: commanded_nominal(f),
+        };
+        match (f.stepper.event, self.steps.last_mut()) {
+            (Some(StepEvent::Touchdown), Some(last)) => {
+                last.end = Some(f.time);
+                self.steps.push(begins);
             }
-            Some(StepEvent::TakeOff) => {
-                if let Some(last) = self.steps.last_mut() {
-                    last.takeoff = Some(f.time);
-                }
-            }
-            None => {}
-        }
-        if self.steps.is_empty() {
-            self.steps.push(StepStat {
-                start: f.time,
-                foot: s.stance_position,
-                takeoff: None,
-                end: None,
-                nominal: commanded_nominal(f),
-                fallbacks: 0,
-            });
-        }
-        if let Some(last) = self.steps.last_mut() {
-            last.fallbacks += usize::from(s.fallback.is_some());
+            (Some(StepEvent::TakeOff), Some(last)) => last.takeoff = Some(f.time),
+            (_, None) => self.steps.push(begins),
+            _ => {}
         }
     }
 
