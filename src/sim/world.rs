@@ -85,7 +85,8 @@ pub enum SimError {
 pub struct FootContact {
     /// Mean contact point, world frame [m].
     pub point: Vector3<f64>,
-    /// Force of the ground on the foot over the last step [N].
+    /// Normal force of the ground on the foot over the last step [N]. rapier reports friction
+    /// impulses only in a per-step tangent basis it does not expose, so friction is left out.
     pub force: Vector3<f64>,
 }
 
