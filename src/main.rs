@@ -14,8 +14,10 @@ use std::process::ExitCode;
     about = "Make the biped Bolt walk and run with one controller"
 )]
 struct Cli {
+    /// What to do; without one, gaitlab runs the default scenario (walk-forward) headless, until
+    /// the viewer exists.
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Subcommand)]
@@ -112,7 +114,18 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
-    match cli.command {
+    let command = cli.command.unwrap_or_else(|| {
+        eprintln!(
+            "gaitlab: no viewer yet; running the default scenario headless (see `gaitlab --help`)"
+        );
+        Command::Run(RunArgs {
+            scenario: "walk-forward".into(),
+            duration: None,
+            summary: None,
+            rrd: None,
+        })
+    });
+    match command {
         Command::Gait(args) => {
             let gait = Gait::try_from(args.params()).context("invalid gait")?;
             let step = gait.nominal(args.stance_foot);

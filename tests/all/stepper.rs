@@ -432,3 +432,51 @@ fn a_new_gait_takes_effect_at_the_next_touchdown() {
     assert_eq!(stepper.gait().mode(), Mode::LipmWalking);
     assert!(stepper.pending_gait().is_none());
 }
+
+#[test]
+fn the_measured_stance_foot_moves_the_cop_and_an_early_landing_ends_the_flight() {
+    let run = GaitParams::bolt_running();
+    let n = Gait::try_from(run).unwrap().nominal(Foot::Right);
+    let mut stepper =
+        Stepper::new(StepperConfig::default(), run, Foot::Right, Vector3::zeros()).unwrap();
+    // A stance foot measured 2 mm lower than where it touched down becomes the CoP.
+    let mut inp = input(nominal_world(&n, &Vector3::zeros(), 0.0));
+    stepper.tick(&inp);
+    inp.state = nominal_world(&n, &Vector3::zeros(), 0.001);
+    inp.stance_foot = Some(Vector3::new(0.0, 0.0, -0.002));
+    let out = stepper.tick(&inp);
+    assert_eq!(out.stance_position, Vector3::new(0.0, 0.0, -0.002));
+    assert!((out.vrp.unwrap().z - (n.vrp_height - 0.002)).abs() < 1e-12);
+    // Into the flight, then a swing foot that touches the ground lands the robot at once.
+    let dt = stepper.config().dt;
+    let takeoff = nominal_world(&n, &Vector3::zeros(), n.stance_time);
+    let mut k = 2;
+    let planned = loop {
+        let t = k as f64 * dt;
+        let s = if t < n.stance_time - 0.5 * dt {
+            nominal_world(&n, &Vector3::zeros(), t)
+        } else {
+            flight_state(&takeoff, n.gravity, t - n.stance_time)
+        };
+        let out = stepper.tick(&StepperInput {
+            state: s,
+            ..input(s)
+        });
+        if out.phase == Phase::Flight && out.phase_time > 0.05 {
+            break out.plan.flight_time;
+        }
+        k += 1;
+        assert!(k < 400, "never took off");
+    };
+    let s = flight_state(&takeoff, n.gravity, 0.06);
+    let landed = stepper.tick(&StepperInput {
+        swing_contact: true,
+        ..input(s)
+    });
+    assert_eq!(landed.event, Some(StepEvent::Touchdown));
+    assert_eq!(landed.stance_foot, Foot::Left);
+    assert!(
+        planned > 0.1,
+        "the plan still had {planned} s of flight: the landing was early"
+    );
+}
