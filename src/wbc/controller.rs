@@ -40,6 +40,9 @@ pub struct WbcConfig {
     pub touchdown_depth: f64,
     /// How far the leg that took off lifts its foot during flight [m] (default: 0.03).
     pub flight_lift: f64,
+    /// Rate λ at which the height reference joins (13) after a touchdown that deviates from the
+    /// nominal one, (δz + (δż + λδz)t)·e^{−λt} [1/s] (default: 20.0).
+    pub landing_rate: f64,
     /// Gravity g [m/s²] (default: 9.81).
     pub gravity: f64,
 }
@@ -60,6 +63,7 @@ impl Default for WbcConfig {
             swing_height: 0.05,
             touchdown_depth: 0.0,
             flight_lift: 0.03,
+            landing_rate: 20.0,
             gravity: 9.81,
         }
     }
@@ -74,6 +78,14 @@ pub struct WbcOutput {
     pub stance_force: Option<Vector3<f64>>,
     /// The swing foot's reference position (foot frame), world frame [m].
     pub swing_reference: Vector3<f64>,
+}
+
+/// Where a foot should be, and whether its leg carries its own weight (not in free fall).
+#[derive(Debug, Clone, Copy)]
+struct FootTarget {
+    position: Vector3<f64>,
+    velocity: Vector3<f64>,
+    supported: bool,
 }
 
 /// A force on a point fixed to a link, world frame.
@@ -100,6 +112,8 @@ pub struct WholeBodyController {
     swing: Option<Swing>,
     /// Offset of the lifted foot from the base in flight.
     hold: Option<Vector3<f64>>,
+    /// Height and vertical-speed deviation from the nominal touchdown at the last touchdown.
+    landing: (f64, f64),
     /// The heading the base keeps: its yaw at the first tick [rad].
     heading: Option<f64>,
 }
@@ -131,6 +145,7 @@ impl WholeBodyController {
             cols: vec![Vector3::zeros(); model.dof_count()],
             swing: None,
             hold: None,
+            landing: (0.0, 0.0),
             heading: None,
         }
     }
@@ -203,21 +218,23 @@ impl WholeBodyController {
         model: &RobotModel,
         kin: &Kinematics,
         foot: Foot,
-        target: &Vector3<f64>,
-        target_vel: &Vector3<f64>,
+        target: FootTarget,
         torques: &mut [f64],
     ) {
         let leg = self.layout.leg(foot).clone();
         let p = self.foot_frame(kin, foot);
         let v = kin.point_velocity(leg.foot_link, &p);
-        let force = self.config.swing_kp * (target - p) + self.config.swing_kd * (target_vel - v);
+        let force = self.config.swing_kp * (target.position - p)
+            + self.config.swing_kd * (target.velocity - v);
         let at = PointForce {
             link: leg.foot_link,
             point: p,
             force,
         };
         self.add_leg_force(model, kin, &leg, at, torques);
-        self.add_leg_gravity(model, kin, &leg, torques);
+        if target.supported {
+            self.add_leg_gravity(model, kin, &leg, torques);
+        }
     }
 
     /// Joint torques for this tick.
@@ -245,6 +262,12 @@ impl WholeBodyController {
                 start_time: 0.0,
             });
             self.hold = None;
+            // How far the touchdown is from the nominal one, vertically: the height reference
+            // starts there and joins (13) critically damped, so that a landing from a flight
+            // into a walking step is absorbed instead of asked back at once.
+            let td = n.touchdown_state();
+            let z = com.z - self.foot_contact(kin, stance).z;
+            self.landing = (z - td.com.z, com_vel.z - td.com_vel.z);
         }
 
         let mut stance_force = None;
@@ -252,7 +275,12 @@ impl WholeBodyController {
             Phase::Stance => {
                 let cop = self.foot_contact(kin, stance);
                 let d = com - cop;
-                let reference = n.stance_state_at(step.phase_time);
+                let mut reference = n.stance_state_at(step.phase_time);
+                let (dz, dv) = self.landing;
+                let (t, l) = (step.phase_time, c.landing_rate);
+                let decay = (-l * t).exp();
+                reference.com.z += (dz + (dv + l * dz) * t) * decay;
+                reference.com_vel.z += (dv - l * (dv + l * dz) * t) * decay;
                 let m = model.total_mass();
                 let fz = m
                     * (n.omega * n.omega * d.z
@@ -307,7 +335,13 @@ impl WholeBodyController {
                 let target = base + hold + Vector3::new(0.0, 0.0, c.flight_lift * s);
                 let target_vel =
                     state.base_linear_velocity + Vector3::new(0.0, 0.0, c.flight_lift * ds / 0.05);
-                self.track_foot(model, kin, stance, &target, &target_vel, &mut torques);
+                // In free fall the legs weigh nothing relative to the base.
+                let target = FootTarget {
+                    position: target,
+                    velocity: target_vel,
+                    supported: false,
+                };
+                self.track_foot(model, kin, stance, target, &mut torques);
             }
         }
 
@@ -326,7 +360,12 @@ impl WholeBodyController {
             sw.start + (goal - sw.start) * s + Vector3::new(0.0, 0.0, c.swing_height * h);
         let reference_vel =
             ((goal - sw.start) * ds + Vector3::new(0.0, 0.0, c.swing_height * dh)) / duration;
-        self.track_foot(model, kin, swing, &reference, &reference_vel, &mut torques);
+        let target = FootTarget {
+            position: reference,
+            velocity: reference_vel,
+            supported: step.phase == Phase::Stance,
+        };
+        self.track_foot(model, kin, swing, target, &mut torques);
 
         WbcOutput {
             torques,

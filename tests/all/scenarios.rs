@@ -78,8 +78,8 @@ fn malformed_scenarios_are_clear_errors() {
     ));
 }
 
-/// Running on the full robot does not meet its scenario's flight expectations yet (flights come
-/// out shorter and less regular than the nominal 0.2 s); what holds is tested here.
+/// Running in place on the full robot does not meet all of its scenario's expectations yet
+/// (some flights come out shorter than 70 % of the nominal 0.2 s); what holds is tested here.
 #[test]
 fn run_in_place_keeps_running_without_falling() {
     let scenario = Scenario::load("run-in-place").unwrap();
@@ -98,11 +98,10 @@ fn run_in_place_keeps_running_without_falling() {
 }
 
 #[test]
-fn paper_fig2_runs_switches_to_walking_and_survives_both_balls() {
+fn paper_fig2_runs_switches_to_walking_and_recovers_from_both_balls() {
+    passes("paper-fig2");
     let scenario = Scenario::load("paper-fig2").unwrap();
     let s = run_scenario(&scenario, None, &mut NoSink, false).unwrap();
-    assert!(!s.fell, "{}", s.report());
     // The last 2 s are walking in place: no flight.
     assert_eq!(s.flight_fraction, 0.0, "{}", s.report());
-    assert!(s.steps > 15, "{}", s.report());
 }
