@@ -332,7 +332,7 @@ impl Runner {
         let stepper = self.stepper.tick(&input);
         let wbc = self.wbc.compute(model, &self.kin, &state, &stepper);
         self.sim.step(model, &wbc.torques);
-        let contacts = self.sim.contacts(model);
+        let contacts = self.sim.contacts();
         if stepper.event == Some(crate::stepper::StepEvent::Touchdown) {
             self.update_trim(time, com.com, input.yaw);
         }

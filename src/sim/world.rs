@@ -409,9 +409,9 @@ impl Sim {
             let child = from_pose(body(joint.child).position());
             let rel = ((parent * joint.origin).rotation.inverse() * child.rotation).into_inner();
             q[dof] = 2.0 * rel.imag().dot(&axis).atan2(rel.w);
-            if q[dof] > std::f64::consts::PI {
-                q[dof] -= 2.0 * std::f64::consts::PI;
-            }
+            // 2·atan2 spans (−2π, 2π]; joint angles are reported in (−π, π].
+            let tau = std::f64::consts::TAU;
+            q[dof] -= tau * ((q[dof] + std::f64::consts::PI) / tau).floor();
             let world_axis = child.rotation * axis;
             let w_rel = from_v3(body(joint.child).angvel()) - from_v3(body(joint.parent).angvel());
             qd[dof] = w_rel.dot(&world_axis);
@@ -482,7 +482,7 @@ impl Sim {
     }
 
     /// What touches the ground, from the last step's contacts.
-    pub fn contacts(&self, model: &RobotModel) -> ContactReport {
+    pub fn contacts(&self) -> ContactReport {
         let mut report = ContactReport::default();
         let dt = self.config.dt;
         for pair in self.world.contact_pairs() {
@@ -529,7 +529,6 @@ impl Sim {
                 report.other_links.push(link);
             }
         }
-        let _ = model;
         report
     }
 

@@ -108,7 +108,7 @@ fn a_dropped_robot_lands_on_its_feet_and_the_feet_report_contact() {
             .map(|d| 6.0 * (standing()[d] - m.q[d]) - 0.1 * m.qd[d])
             .collect();
         sim.step(model, &tau);
-        let c = sim.contacts(model);
+        let c = sim.contacts();
         assert!(
             c.other_links.is_empty(),
             "only the feet touch the ground: {:?}",
