@@ -1,6 +1,6 @@
 //! The whole-body controller: joint torques from the stepper's decisions and the measured state.
 
-use super::layout::{BipedLayout, LegLayout};
+use super::layout::BipedLayout;
 use crate::gait::Foot;
 use crate::robot::{Kinematics, RobotModel, RobotState};
 use crate::stepper::{Phase, StepEvent, StepperOutput};
@@ -169,50 +169,50 @@ impl WholeBodyController {
         kin.pose(self.layout.leg(foot).foot_link).translation.vector
     }
 
-    /// Adds Jᵀ·force to the torques of `leg`.
+    /// Adds Jᵀ·force to the torques of the leg of `foot`.
     fn add_leg_force(
         &mut self,
         model: &RobotModel,
         kin: &Kinematics,
-        leg: &LegLayout,
+        foot: Foot,
         at: PointForce,
         torques: &mut [f64],
     ) {
         kin.point_jacobian(model, at.link, &at.point, &mut self.cols);
-        for &d in &leg.dofs {
+        for &d in &self.layout.leg(foot).dofs {
             torques[d] += self.cols[d].dot(&at.force);
         }
     }
 
-    /// Cancels the weight of a leg's own links.
+    /// Cancels the weight of the links of the leg of `foot`.
     fn add_leg_gravity(
         &mut self,
         model: &RobotModel,
         kin: &Kinematics,
-        leg: &LegLayout,
+        foot: Foot,
         torques: &mut [f64],
     ) {
+        let Self {
+            layout,
+            cols,
+            config,
+            ..
+        } = self;
+        let leg = layout.leg(foot);
         for &l in &leg.links {
             let m = model.links()[l].mass;
             if m > 0.0 {
                 let c = kin.link_com(model, l);
-                let force = Vector3::new(0.0, 0.0, m * self.config.gravity);
-                self.add_leg_force(
-                    model,
-                    kin,
-                    leg,
-                    PointForce {
-                        link: l,
-                        point: c,
-                        force,
-                    },
-                    torques,
-                );
+                kin.point_jacobian(model, l, &c, cols);
+                let force = Vector3::new(0.0, 0.0, m * config.gravity);
+                for &d in &leg.dofs {
+                    torques[d] += cols[d].dot(&force);
+                }
             }
         }
     }
 
-    /// Foot-frame impedance toward `target` moving at `target_vel`.
+    /// Foot-frame impedance toward `target`.
     fn track_foot(
         &mut self,
         model: &RobotModel,
@@ -221,19 +221,19 @@ impl WholeBodyController {
         target: FootTarget,
         torques: &mut [f64],
     ) {
-        let leg = self.layout.leg(foot).clone();
+        let link = self.layout.leg(foot).foot_link;
         let p = self.foot_frame(kin, foot);
-        let v = kin.point_velocity(leg.foot_link, &p);
+        let v = kin.point_velocity(link, &p);
         let force = self.config.swing_kp * (target.position - p)
             + self.config.swing_kd * (target.velocity - v);
         let at = PointForce {
-            link: leg.foot_link,
+            link,
             point: p,
             force,
         };
-        self.add_leg_force(model, kin, &leg, at, torques);
+        self.add_leg_force(model, kin, foot, at, torques);
         if target.supported {
-            self.add_leg_gravity(model, kin, &leg, torques);
+            self.add_leg_gravity(model, kin, foot, torques);
         }
     }
 
@@ -317,13 +317,12 @@ impl WholeBodyController {
                     f.x *= scale;
                     f.y *= scale;
                 }
-                let leg = self.layout.leg(stance).clone();
                 let at = PointForce {
-                    link: leg.foot_link,
+                    link: self.layout.leg(stance).foot_link,
                     point: cop,
                     force: -f,
                 };
-                self.add_leg_force(model, kin, &leg, at, &mut torques);
+                self.add_leg_force(model, kin, stance, at, &mut torques);
                 stance_force = Some(f);
             }
             Phase::Flight => {

@@ -9,6 +9,17 @@ fn standing() -> Vec<f64> {
     vec![-0.3, 0.785, -1.57, 0.3, 0.785, -1.57]
 }
 
+/// Bolt at rest in the standing posture, base 1 m up, without gravity.
+fn floating() -> (RobotState, RobotDescription, Sim) {
+    let config = SimConfig {
+        gravity: 0.0,
+        ..SimConfig::default()
+    };
+    let state = RobotState::at_rest(Isometry3::translation(0.0, 0.0, 1.0), standing());
+    let (robot, sim) = sim_with(config, &state);
+    (state, robot, sim)
+}
+
 fn sim_with(config: SimConfig, state: &RobotState) -> (RobotDescription, Sim) {
     let robot = RobotDescription::bolt();
     let sim = Sim::new(&robot, config, state, "FL_FOOT", "FR_FOOT").unwrap();
@@ -41,12 +52,7 @@ fn the_measured_state_is_the_state_the_robot_was_placed_in() {
 #[test]
 fn joint_torques_are_internal_and_turn_the_joint_their_way() {
     // No gravity: internal torques cannot move the CoM, and the knee turns toward its torque.
-    let config = SimConfig {
-        gravity: 0.0,
-        ..SimConfig::default()
-    };
-    let state = RobotState::at_rest(Isometry3::translation(0.0, 0.0, 1.0), standing());
-    let (robot, mut sim) = sim_with(config, &state);
+    let (state, robot, mut sim) = floating();
     let model = &robot.model;
     let knee = model.dof_index("FR_KFE").unwrap();
     let mut tau = vec![0.0; 6];
@@ -168,12 +174,7 @@ fn a_ball_rests_on_the_terrain_at_the_terrain_height() {
 
 #[test]
 fn an_impulse_on_the_base_changes_the_momentum_by_the_impulse() {
-    let config = SimConfig {
-        gravity: 0.0,
-        ..SimConfig::default()
-    };
-    let state = RobotState::at_rest(Isometry3::translation(0.0, 0.0, 1.0), standing());
-    let (robot, mut sim) = sim_with(config, &state);
+    let (_, robot, mut sim) = floating();
     let model = &robot.model;
     let base = model.root();
     let mut k = Kinematics::new(model);

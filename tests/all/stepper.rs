@@ -38,6 +38,17 @@ pub fn gaits() -> Vec<(&'static str, GaitParams)> {
     ]
 }
 
+/// A stepper with the default configuration, right stance on the origin.
+fn stepper_at_origin(params: GaitParams) -> Stepper {
+    Stepper::new(
+        StepperConfig::default(),
+        params,
+        Foot::Right,
+        Vector3::zeros(),
+    )
+    .unwrap()
+}
+
 fn input(state: CentroidalState) -> StepperInput {
     StepperInput {
         state,
@@ -262,13 +273,7 @@ fn a_push_changes_both_the_step_location_and_the_step_time() {
             Vector3::new(0.0, 0.3, 0.0),
             Vector3::new(0.0, -0.3, 0.0),
         ] {
-            let mut stepper = Stepper::new(
-                StepperConfig::default(),
-                params,
-                Foot::Right,
-                Vector3::zeros(),
-            )
-            .unwrap();
+            let mut stepper = stepper_at_origin(params);
             let dt = stepper.config().dt;
             let half = (0.5 * n.stance_time / dt).round() as usize;
             for k in 0..half {
@@ -325,13 +330,7 @@ fn an_infeasible_qp_is_a_typed_error() {
 fn a_non_finite_measurement_falls_back_and_says_so() {
     let params = GaitParams::bolt_lipm_walking();
     let n = Gait::try_from(params).unwrap().nominal(Foot::Right);
-    let mut stepper = Stepper::new(
-        StepperConfig::default(),
-        params,
-        Foot::Right,
-        Vector3::zeros(),
-    )
-    .unwrap();
+    let mut stepper = stepper_at_origin(params);
     let mut nan = n.touchdown_state();
     nan.com.x = f64::NAN;
     let first = stepper.tick(&input(nan));
@@ -401,8 +400,7 @@ fn bad_gaits_and_configs_are_refused_and_the_running_gait_kept() {
 fn a_new_gait_takes_effect_at_the_next_touchdown() {
     let run = GaitParams::bolt_running();
     let n = Gait::try_from(run).unwrap().nominal(Foot::Right);
-    let mut stepper =
-        Stepper::new(StepperConfig::default(), run, Foot::Right, Vector3::zeros()).unwrap();
+    let mut stepper = stepper_at_origin(run);
     let dt = stepper.config().dt;
     stepper.set_gait(GaitParams::bolt_lipm_walking()).unwrap();
     let takeoff = nominal_world(&n, &Vector3::zeros(), n.stance_time);
@@ -437,8 +435,7 @@ fn a_new_gait_takes_effect_at_the_next_touchdown() {
 fn the_measured_stance_foot_moves_the_cop_and_an_early_landing_ends_the_flight() {
     let run = GaitParams::bolt_running();
     let n = Gait::try_from(run).unwrap().nominal(Foot::Right);
-    let mut stepper =
-        Stepper::new(StepperConfig::default(), run, Foot::Right, Vector3::zeros()).unwrap();
+    let mut stepper = stepper_at_origin(run);
     // A stance foot measured 2 mm lower than where it touched down becomes the CoP.
     let mut inp = input(nominal_world(&n, &Vector3::zeros(), 0.0));
     stepper.tick(&inp);
