@@ -1,7 +1,10 @@
 //! Benchmarks of the control path: one stepper tick (bounds + QP) and the nominal gait.
 //!
 //! `cargo bench --bench stepper` runs criterion, then prints the median and p99 of single ticks
-//! timed one by one over perturbed states (criterion reports means and medians of batches only).
+//! timed one by one (criterion reports means and medians of batches only). Two workloads per
+//! gait: consecutive 1 kHz ticks through pushed steps, as the stepper meets them (the warm
+//! active set carries most), and independent random states with the warm start off (clarabel
+//! every tick, the worst case).
 
 use criterion::{Criterion, criterion_group};
 use gaitlab::centroidal::{CentroidalState, flight_state};
@@ -44,8 +47,36 @@ fn cases(n: &NominalStep, count: usize) -> Vec<(PhaseClock, CentroidalState)> {
         .collect()
 }
 
+/// Consecutive control ticks through one step (stance, then flight) for each of a few pushes.
+fn trajectory(n: &NominalStep, dt: f64) -> Vec<(PhaseClock, CentroidalState)> {
+    let stance = (n.stance_time / dt).round() as usize;
+    let flight = (n.flight_time / dt).round() as usize;
+    let mut out = Vec::new();
+    for push in [0.0, 0.2, -0.3, 0.1] {
+        for k in 0..stance + flight {
+            let (clock, mut s) = if k < stance {
+                let t = k as f64 * dt;
+                (PhaseClock::Stance { t }, n.stance_state_at(t))
+            } else {
+                let tau = (k - stance) as f64 * dt;
+                let clock = PhaseClock::Flight {
+                    tau,
+                    gamma: n.gamma,
+                };
+                (
+                    clock,
+                    flight_state(&n.stance_state_at(n.stance_time), n.gravity, tau),
+                )
+            };
+            s.com_vel += Vector3::new(push, -0.5 * push, 0.0);
+            out.push((clock, s));
+        }
+    }
+    out
+}
+
 struct Workload {
-    name: &'static str,
+    name: String,
     nominal: NominalStep,
     qp: StepQp,
     cases: Vec<(PhaseClock, CentroidalState)>,
@@ -64,7 +95,7 @@ fn workloads() -> Vec<Workload> {
         ),
     ]
     .into_iter()
-    .map(|(name, p)| {
+    .flat_map(|(name, p)| {
         let nominal = Gait::try_from(p)
             .expect("preset is valid")
             .nominal(Foot::Right);
@@ -74,13 +105,23 @@ fn workloads() -> Vec<Workload> {
             PhaseClock::Stance { t: 0.0 },
             &nominal.touchdown_state(),
         );
-        let qp = StepQp::new(&config.weights, &nominal, &pr, &b).expect("QP builds");
-        Workload {
-            name,
-            nominal,
-            qp,
-            cases: cases(&nominal, 4096),
-        }
+        let warm = StepQp::new(&config.weights, &nominal, &pr, &b).expect("QP builds");
+        let mut cold = StepQp::new(&config.weights, &nominal, &pr, &b).expect("QP builds");
+        cold.set_warm_start(false);
+        [
+            Workload {
+                name: format!("{name}, consecutive ticks"),
+                nominal,
+                qp: warm,
+                cases: trajectory(&nominal, config.dt),
+            },
+            Workload {
+                name: format!("{name}, independent states, clarabel every tick"),
+                nominal,
+                qp: cold,
+                cases: cases(&nominal, 4096),
+            },
+        ]
     })
     .collect()
 }

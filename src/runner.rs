@@ -39,6 +39,11 @@ pub struct TrimConfig {
     pub gain: f64,
     /// Largest trim, per axis [m/s] (default: 0.2).
     pub limit: f64,
+    /// Largest two-step velocity error that is integrated, per axis [m/s] (default: 0.1). A
+    /// larger one is a push or a new command, a transient the stepper absorbs: integrated, it
+    /// acted as position feedback and walked the robot back to where a 0.1 kg ball had pushed
+    /// it from, for seconds.
+    pub error_limit: f64,
 }
 
 impl Default for TrimConfig {
@@ -46,6 +51,7 @@ impl Default for TrimConfig {
         Self {
             gain: 0.3,
             limit: 0.2,
+            error_limit: 0.1,
         }
     }
 }
@@ -295,6 +301,9 @@ impl Runner {
         let v = [c * world.x + s * world.y, -s * world.x + c * world.y];
         let error = [self.command.vx - v[0], self.command.vy - v[1]];
         for (trim, e) in self.trim.iter_mut().zip(error) {
+            if e.abs() > t.error_limit {
+                continue;
+            }
             *trim = (*trim + t.gain * e).clamp(-t.limit, t.limit);
         }
         // A trimmed gait the stepper refuses (out of its reach) keeps the previous one.

@@ -336,6 +336,37 @@ impl Kinematics {
         sum / model.total_mass
     }
 
+    /// Centroidal angular momentum L about the CoM and the locked (composite rigid-body)
+    /// inertia I_c about the CoM, both world frame:
+    ///
+    /// ```text
+    /// L   = Σᵢ Rᵢ Iᵢ Rᵢᵀ ωᵢ + mᵢ (cᵢ − c) × (ċᵢ − ċ)
+    /// I_c = Σᵢ Rᵢ Iᵢ Rᵢᵀ + mᵢ (‖rᵢ‖² 1 − rᵢ rᵢᵀ),   rᵢ = cᵢ − c
+    /// ```
+    ///
+    /// I_c⁻¹L is the robot's average angular velocity: what a rigid body with the same momentum
+    /// would turn at. Gravity exerts no moment about the CoM, so L is constant in flight.
+    pub fn centroidal_momentum(&self, model: &RobotModel) -> (Vector3<f64>, Matrix3<f64>) {
+        let c = self.com(model);
+        let cd = self.com_velocity(model);
+        let mut l = Vector3::zeros();
+        let mut inertia = Matrix3::zeros();
+        for (i, link) in model.links.iter().enumerate() {
+            if link.mass <= 0.0 {
+                continue;
+            }
+            let rot = self.poses[i].rotation.to_rotation_matrix();
+            let world_inertia = rot * link.inertia * rot.transpose();
+            let ci = self.link_com(model, i);
+            let r = ci - c;
+            let v = self.point_velocity(i, &ci) - cd;
+            l += world_inertia * self.angular[i] + link.mass * r.cross(&v);
+            inertia += world_inertia
+                + link.mass * (Matrix3::identity() * r.norm_squared() - r * r.transpose());
+        }
+        (l, inertia)
+    }
+
     /// Jacobian of a point fixed to `link` (world coordinates) with respect to the joint
     /// velocities, one column per degree of freedom: ṗ = v_point(base) + Σ cols[k]·q̇_k.
     pub fn point_jacobian(

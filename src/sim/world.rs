@@ -30,7 +30,9 @@ pub struct SimConfig {
     pub joint_damping: f64,
     /// Uneven ground; `None` is flat (default: none).
     pub terrain: Option<TerrainConfig>,
-    /// Iterations of rapier's constraint solver per step (default: 4, rapier's own).
+    /// rapier's `num_solver_iterations`, which in rapier 0.36 are substeps of dt (default: 1).
+    /// Each substep rebuilds the multibody's mass matrix: rapier's default of 4 cost 4× the
+    /// time and changed no scenario's outcome at dt = 1 ms.
     pub solver_iterations: usize,
 }
 
@@ -44,7 +46,7 @@ impl Default for SimConfig {
             armature: 3.6e-4,
             joint_damping: 0.0,
             terrain: None,
-            solver_iterations: 4,
+            solver_iterations: 1,
         }
     }
 }

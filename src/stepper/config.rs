@@ -10,10 +10,14 @@ use serde::{Deserialize, Serialize};
 pub struct Weights {
     /// α1 on ‖u_T − u_0 − Δu_nom‖² [1/m²] (default: 1.0).
     pub step: f64,
-    /// α2 on the stance-time deviation, (Ts − Ts_nom)² ≈ (Γ − Γ_nom)²/(ωΓ_nom)² [1/s²]
-    /// (default: 1.0). The authors' α2 = 5 on Γ itself is ≈ 4000/s² when running: it all but
-    /// freezes the stance time, and a push then changes the step time only through T_f.
+    /// α2 on the stance-time deviation, (Ts − Ts_nom)² ≈ (Γ − Γ_nom)²/(ωΓ_nom)², in the modes
+    /// without flight [1/s²] (default: 1.0).
     pub stance_time: f64,
+    /// α2 in the modes with a flight phase [1/s²] (default: 100.0). There a shorter stance
+    /// takes off slower: with 1/s² the QP traded stance time for lateral balance and Bolt's
+    /// flights came out at 50–70 % of nominal. The authors' α2 = 5 on Γ itself is ≈ 4000/s²
+    /// when running, which all but freezes the stance time.
+    pub stance_time_flight: f64,
     /// α3 on (Tf − Tf_target)² [1/s²] (default: 100.0). T_f steers the touchdown height; a cheap
     /// T_f lets the QP stretch flights for reach and land crouched.
     pub flight_time: f64,
@@ -32,6 +36,7 @@ impl Default for Weights {
         Self {
             step: 1.0,
             stance_time: 1.0,
+            stance_time_flight: 100.0,
             flight_time: 100.0,
             dcm_offset: 1000.0,
             slack: 1e4,
@@ -136,6 +141,7 @@ impl StepperConfig {
         for (name, value) in [
             ("weights.step", w.step),
             ("weights.stance_time", w.stance_time),
+            ("weights.stance_time_flight", w.stance_time_flight),
             ("weights.flight_time", w.flight_time),
             ("weights.dcm_offset", w.dcm_offset),
             ("weights.slack", w.slack),

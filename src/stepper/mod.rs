@@ -13,4 +13,4 @@ pub use machine::{
     Fallback, FallbackPlan, Phase, StepEvent, StepPlan, Stepper, StepperError, StepperInput,
     StepperOutput,
 };
-pub use qp::{KktResiduals, QpError, QpSolution, StepQp};
+pub use qp::{KktResiduals, QpError, QpSolution, SolveMethod, StepQp};

@@ -167,10 +167,22 @@ pub struct QpSolution {
     pub dcm_offset: Vector2<f64>,
     /// Slacks of the soft bounds on b: [x below, x above, y below, y above] [m].
     pub slack: [f64; 4],
-    /// Interior-point iterations.
+    /// Interior-point iterations (0 when the last tick's active set solved it).
     pub iterations: u32,
     /// False when clarabel only reached its reduced accuracy.
     pub full_accuracy: bool,
+    /// How this answer was found.
+    pub method: SolveMethod,
+}
+
+/// How a tick's QP was solved. Both give the exact optimum: a warm answer satisfies every KKT
+/// condition, which for this strictly convex QP (P ≻ 0) identifies the unique minimiser.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SolveMethod {
+    /// The previous tick's active set, solved as equalities, was primal and dual feasible.
+    WarmActiveSet,
+    /// clarabel's interior point, then the active-set polish.
+    InteriorPoint,
 }
 
 /// Residuals of the KKT conditions of the last solve, against the data this module assembled.
@@ -188,9 +200,16 @@ pub struct KktResiduals {
 }
 
 /// A reusable step QP: one clarabel solver, built once, whose data is overwritten every tick.
+///
+/// Consecutive ticks differ little, so the active set of the last answer usually stays optimal:
+/// each tick first solves the KKT system of that set (a 28×28 LU) and calls clarabel only when the
+/// result breaks a bound or a multiplier turns negative.
 pub struct StepQp {
     solver: DefaultSolver<f64>,
     data: QpData,
+    /// Rows active at the last exact answer; `None` after a failure or an inexact answer.
+    active: Option<[bool; M]>,
+    warm_start: bool,
 }
 
 /// The problem as assembled here, ½xᵀPx + qᵀx s.t. Ax + s = b, s ∈ {0}² × ℝ₊¹⁶.
@@ -269,7 +288,20 @@ impl StepQp {
         ];
         let solver = DefaultSolver::new(&p, &data.q, &a, &data.b, &cones, settings())
             .map_err(|e| QpError::Setup(e.to_string()))?;
-        Ok(Self { solver, data })
+        Ok(Self {
+            solver,
+            data,
+            active: None,
+            warm_start: true,
+        })
+    }
+
+    /// Turns the warm active-set start on (the default) or off, so every tick calls clarabel.
+    pub fn set_warm_start(&mut self, on: bool) {
+        self.warm_start = on;
+        if !on {
+            self.active = None;
+        }
     }
 
     /// Sets the cost weights (30a); they apply from the next solve.
@@ -285,6 +317,12 @@ impl StepQp {
         bounds: &StepBounds,
     ) -> Result<QpSolution, QpError> {
         self.data.fill(nominal, prediction, bounds)?;
+        if let Some(active) = self.active.filter(|_| self.warm_start)
+            && self.data.solve_active_set(&active)
+        {
+            return self.answer(prediction, bounds, 0, true, SolveMethod::WarmActiveSet);
+        }
+        self.active = None;
         let setup = |e: clarabel::solver::DataUpdateError| QpError::Setup(e.to_string());
         self.solver.update_P(&self.data.p_diag).map_err(setup)?;
         self.solver.update_q(&self.data.q).map_err(setup)?;
@@ -302,7 +340,38 @@ impl StepQp {
         }
         self.data.x.copy_from_slice(&sol.x);
         self.data.z.copy_from_slice(&sol.z);
-        self.data.polish(&sol.s);
+        // Interior points stop a little inside the bounds: the rows whose multiplier exceeds
+        // their slack are the active ones.
+        let mut active = [false; M];
+        for i in 0..M {
+            active[i] = i < row::EQUALITIES || sol.z[i] > sol.s[i];
+        }
+        let iterations = sol.iterations;
+        if self.data.solve_active_set(&active) {
+            self.active = Some(active);
+        }
+        let answer = self.answer(
+            prediction,
+            bounds,
+            iterations,
+            full_accuracy,
+            SolveMethod::InteriorPoint,
+        );
+        if answer.is_err() {
+            self.active = None;
+        }
+        answer
+    }
+
+    /// Checks the hard bounds on the solution in `data.x` and reports it.
+    fn answer(
+        &self,
+        prediction: &Prediction,
+        bounds: &StepBounds,
+        iterations: u32,
+        full_accuracy: bool,
+        method: SolveMethod,
+    ) -> Result<QpSolution, QpError> {
         let x = &self.data.x;
         use var::*;
         let tol = 1e-6;
@@ -336,8 +405,9 @@ impl StepQp {
             dcm_offset: prediction.dcm_const + gamma * prediction.dcm_per_gamma + flight_time * v
                 - step,
             slack: [x[SBX_LO], x[SBX_HI], x[SBY_LO], x[SBY_HI]],
-            iterations: sol.iterations,
+            iterations,
             full_accuracy,
+            method,
         })
     }
 
@@ -374,17 +444,18 @@ impl StepQp {
 const KKT: usize = N + M;
 
 impl QpData {
-    /// Active-set polish, as OSQP does it: take the rows the interior point found active as
-    /// equalities and solve the KKT system exactly,
+    /// Solves the QP with the rows in `active` as equalities and the others dropped,
     ///
     /// ```text
     /// [P  A_Eᵀ] [x  ]   [−q ]
     /// [A_E  0 ] [z_E] = [b_E]
     /// ```
     ///
-    /// keeping the result only if it is primal and dual feasible. Interior points stop a little
-    /// inside the bounds; the polished answer is exact to rounding.
-    fn polish(&mut self, s: &[f64]) {
+    /// and keeps the result in `x`, `z` only if it is primal and dual feasible: then it meets
+    /// every KKT condition and is the optimum. As a polish after the interior point (as OSQP
+    /// does it) this makes the answer exact to rounding; with the last tick's set it is a warm
+    /// start. Returns whether the result was kept.
+    fn solve_active_set(&mut self, active: &[bool; M]) -> bool {
         let mut k = SMatrix::<f64, KKT, KKT>::zeros();
         let mut rhs = SVector::<f64, KKT>::zeros();
         for j in 0..N {
@@ -392,8 +463,7 @@ impl QpData {
             rhs[j] = -self.q[j];
         }
         for i in 0..M {
-            let active = i < row::EQUALITIES || self.z[i] > s[i];
-            if active {
+            if active[i] {
                 for j in 0..N {
                     k[(N + i, j)] = self.a[i][j];
                     k[(j, N + i)] = self.a[i][j];
@@ -404,22 +474,25 @@ impl QpData {
             }
         }
         let Some(sol) = k.lu().solve(&rhs) else {
-            return;
+            return false;
         };
+        if !sol.iter().all(|v| v.is_finite()) {
+            return false;
+        }
         let tol = 1e-9;
         for i in row::EQUALITIES..M {
             let slack = self.b[i] - (0..N).map(|j| self.a[i][j] * sol[j]).sum::<f64>();
             if slack < -tol * (1.0 + self.b[i].abs()) || sol[N + i] < -tol {
-                return;
+                return false;
             }
         }
-        if sol.iter().all(|v| v.is_finite()) {
-            self.x.copy_from_slice(&sol.as_slice()[..N]);
-            self.z.copy_from_slice(&sol.as_slice()[N..]);
-        }
+        self.x.copy_from_slice(&sol.as_slice()[..N]);
+        self.z.copy_from_slice(&sol.as_slice()[N..]);
+        true
     }
 
-    /// Sets the cost weights; the stance-time weight is scaled to Γ with dΓ/dTs = ωΓ_nom.
+    /// Sets the cost weights for the mode of `nominal`; the stance-time weight is scaled to Γ
+    /// with dΓ/dTs = ωΓ_nom.
     pub fn set_weights(&mut self, weights: &Weights, nominal: &NominalStep) {
         self.weights = *weights;
         self.gamma_scale = nominal.omega * nominal.gamma;
@@ -428,7 +501,12 @@ impl QpData {
         let mut p = [0.0; N];
         p[UX] = 2.0 * w.step;
         p[UY] = 2.0 * w.step;
-        p[GAMMA] = 2.0 * w.stance_time / (self.gamma_scale * self.gamma_scale);
+        let stance_time = if nominal.mode.has_flight() {
+            w.stance_time_flight
+        } else {
+            w.stance_time
+        };
+        p[GAMMA] = 2.0 * stance_time / (self.gamma_scale * self.gamma_scale);
         p[TF] = 2.0 * w.flight_time;
         p[BX] = 2.0 * w.dcm_offset;
         p[BY] = 2.0 * w.dcm_offset;

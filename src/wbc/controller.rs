@@ -15,10 +15,16 @@ pub struct WbcConfig {
     pub height_kp: f64,
     /// CoM-height damping k_d [1/s] (default: 40.0).
     pub height_kd: f64,
-    /// Base roll and pitch stiffness [N·m/rad] (default: 3.0).
+    /// Base roll and pitch stiffness [N·m/rad] (default: 6.0).
     pub attitude_kp: f64,
-    /// Base roll and pitch damping [N·m·s/rad] (default: 0.15).
+    /// Base roll and pitch damping on the base's own angular velocity [N·m·s/rad]
+    /// (default: 0.3).
     pub attitude_kd: f64,
+    /// Roll and pitch damping on the robot's average angular velocity I_c⁻¹L, in the stance of
+    /// gaits with a flight phase [N·m·s/rad] (default: 0.6). The ground's moment is the only thing that changes L, and whatever L is
+    /// left at take-off spins the light base through the whole flight: with base-rate damping
+    /// alone the base rolled ±1 rad per flight.
+    pub momentum_kd: f64,
     /// Base yaw stiffness toward the starting heading [N·m/rad]; Bolt has no hip yaw joint, so
     /// only the stance force's lever about the CoM can turn it (default: 1.0).
     pub yaw_kp: f64,
@@ -29,14 +35,14 @@ pub struct WbcConfig {
     pub moment_weight: f64,
     /// Friction coefficient the stance force respects (default: 0.8).
     pub friction: f64,
-    /// Swing-foot stiffness [N/m] (default: 300.0).
+    /// Swing-foot stiffness [N/m] (default: 800.0).
     pub swing_kp: f64,
-    /// Swing-foot damping [N·s/m] (default: 12.0).
+    /// Swing-foot damping [N·s/m] (default: 20.0).
     pub swing_kd: f64,
     /// Swing-foot lift at mid-swing [m] (default: 0.05).
     pub swing_height: f64,
     /// How far below the ground the swing foot aims, so that it lands on time [m]
-    /// (default: 0.005).
+    /// (default: 0.0).
     pub touchdown_depth: f64,
     /// How far the leg that took off lifts its foot during flight [m] (default: 0.03).
     pub flight_lift: f64,
@@ -54,6 +60,7 @@ impl Default for WbcConfig {
             height_kd: 40.0,
             attitude_kp: 6.0,
             attitude_kd: 0.3,
+            momentum_kd: 0.6,
             yaw_kp: 1.0,
             yaw_kd: 0.1,
             moment_weight: 20.0,
@@ -296,15 +303,24 @@ impl WholeBodyController {
                 let yaw = r[(1, 0)].atan2(r[(0, 0)]);
                 let heading = Rotation3::from_axis_angle(&Vector3::z_axis(), yaw);
                 let tilt = heading * (heading.inverse() * r).scaled_axis();
-                let w = &state.base_angular_velocity;
+                // Before a flight, roll and pitch are also damped on the whole robot's average
+                // angular velocity I_c⁻¹L: the ground's moment is all that changes L, and
+                // whatever L is left at take-off spins the light base through the flight.
+                let average = if n.mode.has_flight() {
+                    let (momentum, locked) = kin.centroidal_momentum(model);
+                    locked.lu().solve(&momentum).unwrap_or(momentum)
+                } else {
+                    Vector3::zeros()
+                };
+                let wb = &state.base_angular_velocity;
                 let yaw_ref = *self.heading.get_or_insert(yaw);
                 let yaw_error = (yaw - yaw_ref + std::f64::consts::PI)
                     .rem_euclid(std::f64::consts::TAU)
                     - std::f64::consts::PI;
                 let moment = Vector3::new(
-                    -c.attitude_kp * tilt.x - c.attitude_kd * w.x,
-                    -c.attitude_kp * tilt.y - c.attitude_kd * w.y,
-                    -c.yaw_kp * yaw_error - c.yaw_kd * w.z,
+                    -c.attitude_kp * tilt.x - c.attitude_kd * wb.x - c.momentum_kd * average.x,
+                    -c.attitude_kp * tilt.y - c.attitude_kd * wb.y - c.momentum_kd * average.y,
+                    -c.yaw_kp * yaw_error - c.yaw_kd * wb.z,
                 );
                 let s = skew(&(cop - com));
                 let lhs = Matrix3::identity() + c.moment_weight * s.transpose() * s;

@@ -238,3 +238,27 @@ fn any_tree_of_revolute_and_fixed_joints_loads() {
     assert!((c - Vector3::new(1.0, 0.0, 0.0)).norm() < 1e-12, "{c:?}");
     assert!((k.com(&m) - Vector3::new(1.0 / 3.0, 0.0, 0.0)).norm() < 1e-12);
 }
+
+#[test]
+fn centroidal_momentum_of_a_rigid_motion_is_the_locked_inertia_times_the_rate() {
+    let model = bolt();
+    let mut k = Kinematics::new(&model);
+    for seed in 0..20 {
+        let mut state = random_state(seed);
+        state.qd.iter_mut().for_each(|v| *v = 0.0);
+        k.update(&model, &state);
+        let (l, inertia) = k.centroidal_momentum(&model);
+        let expected = inertia * state.base_angular_velocity;
+        assert!(
+            (l - expected).norm() < 1e-12 + 1e-9 * expected.norm(),
+            "seed {seed}: {l:?} vs {expected:?}"
+        );
+        assert!((inertia - inertia.transpose()).amax() < 1e-15);
+        assert!(inertia.symmetric_eigenvalues().min() > 0.0);
+        // The base's translation carries no angular momentum about the CoM.
+        let mut moved = state.clone();
+        moved.base_linear_velocity += nalgebra::Vector3::new(0.3, -0.2, 0.5);
+        k.update(&model, &moved);
+        assert!((k.centroidal_momentum(&model).0 - l).norm() < 1e-12);
+    }
+}

@@ -1,8 +1,12 @@
-//! Every walking scenario runs headless with assertions on physics: no fall, speed tracked,
-//! step times and lengths near the nominal gait. Scenario files are validated.
+//! Every scenario runs headless with assertions on physics: no fall, speed tracked, step times
+//! and lengths near the nominal gait, a flight in every running step. Scenario files are
+//! validated.
 
-use gaitlab::headless::{NoSink, run_scenario};
+use gaitlab::gait::{Foot, Gait, GaitParams};
+use gaitlab::headless::{FrameSink, NoSink, run_scenario};
+use gaitlab::runner::{Frame, Runner};
 use gaitlab::scenario::{BUILT_IN, Scenario, ScenarioError};
+use gaitlab::stepper::StepEvent;
 
 fn passes(name: &str) {
     let scenario = Scenario::load(name).unwrap();
@@ -78,23 +82,14 @@ fn malformed_scenarios_are_clear_errors() {
     ));
 }
 
-/// Running in place on the full robot does not meet all of its scenario's expectations yet
-/// (some flights come out shorter than 70 % of the nominal 0.2 s); what holds is tested here.
 #[test]
-fn run_in_place_keeps_running_without_falling() {
-    let scenario = Scenario::load("run-in-place").unwrap();
-    let s = run_scenario(&scenario, None, &mut NoSink, false).unwrap();
-    assert!(!s.fell, "{}", s.report());
-    assert!(
-        s.flight_fraction > 0.4,
-        "running flies most of the time: {}",
-        s.report()
-    );
-    assert!(
-        s.mean_speed[0].abs() < 0.05 && s.mean_speed[1].abs() < 0.05,
-        "{}",
-        s.report()
-    );
+fn run_in_place() {
+    passes("run-in-place");
+}
+
+#[test]
+fn run_forward() {
+    passes("run-forward");
 }
 
 #[test]
@@ -104,4 +99,67 @@ fn paper_fig2_runs_switches_to_walking_and_recovers_from_both_balls() {
     let s = run_scenario(&scenario, None, &mut NoSink, false).unwrap();
     // The last 2 s are walking in place: no flight.
     assert_eq!(s.flight_fraction, 0.0, "{}", s.report());
+}
+
+/// Touchdown and take-off times, as the stepper reports them.
+#[derive(Default)]
+struct Events(Vec<(f64, StepEvent)>);
+
+impl FrameSink for Events {
+    fn frame(&mut self, _: &Runner, f: &Frame) -> anyhow::Result<()> {
+        if let Some(e) = f.stepper.event {
+            self.0.push((f.time, e));
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn paper_fig2_runs_with_a_flight_in_every_step() {
+    // From the first running touchdown to the switch back to walking, every step takes off
+    // and flies; flights stay within 30 % of the nominal 0.2 s except the one the ball at 0.95 s
+    // lengthens, the stepper's answer to it.
+    let scenario = Scenario::load("paper-fig2").unwrap();
+    let mut events = Events::default();
+    run_scenario(&scenario, Some(1.7), &mut events, false).unwrap();
+    let nominal = Gait::try_from(GaitParams::bolt_running())
+        .unwrap()
+        .nominal(Foot::Left)
+        .flight_time;
+    let touchdowns: Vec<f64> = events
+        .0
+        .iter()
+        .filter(|(_, e)| *e == StepEvent::Touchdown)
+        .map(|(t, _)| *t)
+        .collect();
+    let mut flights = Vec::new();
+    for w in touchdowns.windows(2) {
+        let takeoff = events
+            .0
+            .iter()
+            .find(|(t, e)| *e == StepEvent::TakeOff && *t > w[0] && *t < w[1]);
+        if let Some((t, _)) = takeoff {
+            flights.push((w[0], w[1], w[1] - t));
+        }
+    }
+    // Three running steps fit between the switch at 0.3 s and the switch back at 1.6 s.
+    assert!(flights.len() >= 3, "{flights:?}");
+    let first = flights[0].0;
+    assert!(
+        touchdowns
+            .windows(2)
+            .filter(|w| w[0] >= first && w[1] < 1.6)
+            .all(|w| flights.iter().any(|f| f.0 == w[0])),
+        "a running step without a flight: {touchdowns:?} {flights:?}"
+    );
+    for &(start, end, tf) in &flights {
+        // The ball is thrown at 0.95 s and hits within 50 ms.
+        let pushed = start < 1.0 && end > 0.95;
+        if !pushed {
+            assert!(
+                (tf - nominal).abs() < 0.3 * nominal,
+                "step from {start} s flew {tf} s, nominal {nominal} s: {flights:?}"
+            );
+        }
+    }
 }

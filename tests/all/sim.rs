@@ -60,11 +60,14 @@ fn joint_torques_are_internal_and_turn_the_joint_their_way() {
     let mut k = Kinematics::new(model);
     k.update(model, &sim.measure(model));
     let com0 = k.com(model);
+    let foot = model.link_index("FR_FOOT").unwrap();
+    let foot0 = k.pose(foot).translation.vector;
     for _ in 0..100 {
         sim.step(model, &tau);
     }
     let m = sim.measure(model);
     k.update(model, &m);
+    let foot_moved = (k.pose(foot).translation.vector - foot0).norm();
     assert!(
         m.q[knee] > state.q[knee] + 0.05,
         "knee {} from {}",
@@ -72,9 +75,10 @@ fn joint_torques_are_internal_and_turn_the_joint_their_way() {
         state.q[knee]
     );
     assert!(m.qd[knee] > 0.5);
+    // One rapier substep per 1 ms step integrates the multibody with a small drift.
     assert!(
-        (k.com(model) - com0).norm() < 1e-4,
-        "CoM moved {:?}",
+        (k.com(model) - com0).norm() < 0.01 * foot_moved,
+        "CoM moved {:?} while the foot moved {foot_moved} m",
         k.com(model) - com0
     );
     assert_eq!(sim.applied_torques()[knee], 0.5);
@@ -204,4 +208,39 @@ fn bad_settings_and_missing_feet_are_errors() {
         .err()
         .unwrap();
     assert!(err.to_string().contains("LEFT"));
+}
+
+#[test]
+fn internal_torques_keep_the_angular_momentum_up_to_rapiers_integration_error() {
+    // Without gravity nothing outside acts, so L about the CoM must stay 0 while a knee torque
+    // swings the leg. rapier's integrator leaks it at first order in its substep: the model's L
+    // shrinks 4× per 4× more substeps, and is small against the moving shin's own momentum.
+    let leak = |substeps: usize| {
+        let config = SimConfig {
+            gravity: 0.0,
+            solver_iterations: substeps,
+            ..SimConfig::default()
+        };
+        let state = RobotState::at_rest(Isometry3::translation(0.0, 0.0, 1.0), standing());
+        let (robot, mut sim) = sim_with(config, &state);
+        let model = &robot.model;
+        let mut tau = vec![0.0; 6];
+        tau[model.dof_index("FR_KFE").unwrap()] = 0.5;
+        for _ in 0..100 {
+            sim.step(model, &tau);
+        }
+        let mut k = Kinematics::new(model);
+        k.update(model, &sim.measure(model));
+        let shin = model.link_index("FR_LOWER_LEG").unwrap();
+        let (c, cd) = (k.com(model), k.com_velocity(model));
+        let r = k.link_com(model, shin);
+        let shin_l = model.links()[shin].mass * (r - c).cross(&(k.point_velocity(shin, &r) - cd));
+        k.centroidal_momentum(model).0.norm() / shin_l.norm()
+    };
+    let (one, four, sixteen) = (leak(1), leak(4), leak(16));
+    assert!(
+        four < 0.35 * one && sixteen < 0.35 * four,
+        "{one} {four} {sixteen}"
+    );
+    assert!(one < 0.25 && sixteen < 0.02, "{one} {four} {sixteen}");
 }

@@ -4,8 +4,8 @@ use super::rng::Rng;
 use gaitlab::centroidal::{CentroidalState, flight_state};
 use gaitlab::gait::{Foot, Gait, GaitParams, Mode, NominalStep};
 use gaitlab::stepper::{
-    FallbackPlan, Interval, Phase, PhaseClock, QpError, StepBounds, StepEvent, StepQp, Stepper,
-    StepperConfig, StepperError, StepperInput, StepperOutput, predict_and_bound,
+    FallbackPlan, Interval, Phase, PhaseClock, QpError, SolveMethod, StepBounds, StepEvent, StepQp,
+    Stepper, StepperConfig, StepperError, StepperInput, StepperOutput, predict_and_bound,
 };
 use nalgebra::Vector3;
 
@@ -264,7 +264,80 @@ fn solutions_meet_their_kkt_conditions_and_every_constraint() {
 }
 
 #[test]
+fn the_warm_active_set_gives_clarabels_answer_on_most_ticks() {
+    // Tick by tick through pushed stances and flights, as the stepper sees them: a warm QP and
+    // one that calls clarabel every tick must agree, and the warm start must carry most ticks.
+    let config = StepperConfig::default();
+    let dt = config.dt;
+    let (mut ticks, mut warm) = (0, 0);
+    for (name, params) in gaits() {
+        let gait = Gait::try_from(params).unwrap();
+        let n = gait.nominal(Foot::Left);
+        let (p0, b0) = predict_and_bound(
+            &n,
+            &config,
+            PhaseClock::Stance { t: 0.0 },
+            &n.touchdown_state(),
+        );
+        let mut hot = StepQp::new(&config.weights, &n, &p0, &b0).unwrap();
+        let mut cold = StepQp::new(&config.weights, &n, &p0, &b0).unwrap();
+        cold.set_warm_start(false);
+        for push in [0.0, 0.3, -0.6] {
+            let stance_ticks = (n.stance_time / dt).round() as usize;
+            let flight_ticks = (n.flight_time / dt).round() as usize;
+            for k in 0..stance_ticks + flight_ticks {
+                let (clock, mut state) = if k < stance_ticks {
+                    let t = k as f64 * dt;
+                    (PhaseClock::Stance { t }, n.stance_state_at(t))
+                } else {
+                    let tau = (k - stance_ticks) as f64 * dt;
+                    let takeoff = n.stance_state_at(n.stance_time);
+                    let clock = PhaseClock::Flight {
+                        tau,
+                        gamma: n.gamma,
+                    };
+                    (clock, flight_state(&takeoff, n.gravity, tau))
+                };
+                state.com_vel.x += push;
+                state.com_vel.y += 0.5 * push;
+                let (pr, b) = predict_and_bound(&n, &config, clock, &state);
+                let what = format!("{name}, push {push}, tick {k}");
+                let a = hot
+                    .solve(&n, &pr, &b)
+                    .unwrap_or_else(|e| panic!("{what}: {e}"));
+                let c = cold
+                    .solve(&n, &pr, &b)
+                    .unwrap_or_else(|e| panic!("{what}: {e}"));
+                assert_eq!(c.method, SolveMethod::InteriorPoint, "{what}");
+                let gap = [
+                    (a.step - c.step).amax(),
+                    (a.gamma - c.gamma).abs() / c.gamma,
+                    (a.flight_time - c.flight_time).abs(),
+                    (a.dcm_offset - c.dcm_offset).amax(),
+                ];
+                assert!(gap.iter().all(|g| *g < 1e-9), "{what}: {gap:?}");
+                let kkt = hot.kkt_residuals();
+                assert!(
+                    kkt.stationarity < 1e-6 && kkt.primal < 1e-9,
+                    "{what}: {kkt:?}"
+                );
+                ticks += 1;
+                warm += usize::from(a.method == SolveMethod::WarmActiveSet);
+            }
+        }
+    }
+    assert!(
+        warm as f64 > 0.9 * ticks as f64,
+        "warm start on {warm} of {ticks} ticks"
+    );
+}
+
+#[test]
 fn a_push_changes_both_the_step_location_and_the_step_time() {
+    // The QP's ability to retime a step, with one stance-time weight for every mode (the
+    // default weighs the stance time of running 100× more, which all but freezes it).
+    let mut config = StepperConfig::default();
+    config.weights.stance_time_flight = config.weights.stance_time;
     for (name, params) in gaits() {
         let n = Gait::try_from(params).unwrap().nominal(Foot::Right);
         for dv in [
@@ -273,7 +346,7 @@ fn a_push_changes_both_the_step_location_and_the_step_time() {
             Vector3::new(0.0, 0.3, 0.0),
             Vector3::new(0.0, -0.3, 0.0),
         ] {
-            let mut stepper = stepper_at_origin(params);
+            let mut stepper = Stepper::new(config, params, Foot::Right, Vector3::zeros()).unwrap();
             let dt = stepper.config().dt;
             let half = (0.5 * n.stance_time / dt).round() as usize;
             for k in 0..half {
