@@ -6,7 +6,7 @@
 //!   frame (100 Hz by default);
 //! - `world/com`, `world/dcm`, `world/vrp`: Points3D;
 //! - `world/footsteps/past` (stance feet so far) and `world/footsteps/planned` (the adapted next
-//!   footstep); `world/contacts/left|right`: Arrows3D of the normal contact force (0.02 m/N);
+//!   footstep); `world/contacts/left|right`: Arrows3D of the ground force, friction included (0.02 m/N);
 //! - `plots/com/x|y|z`, `plots/dcm/x|y|z`, `plots/vrp/x|y|z`, `plots/step_time` (planned T),
 //!   `plots/contact/left|right` (1 in contact, 0 not), `plots/stepper/gamma`,
 //!   `plots/stepper/flight_time`, `plots/stepper/dcm_offset/x|y`, `plots/stepper/qp_time_us`;

@@ -87,8 +87,7 @@ pub enum SimError {
 pub struct FootContact {
     /// Mean contact point, world frame [m].
     pub point: Vector3<f64>,
-    /// Normal force of the ground on the foot over the last step [N]. rapier reports friction
-    /// impulses only in a per-step tangent basis it does not expose, so friction is left out.
+    /// Force of the ground on the foot over the last step, normal force and friction [N].
     pub force: Vector3<f64>,
 }
 
@@ -509,11 +508,23 @@ impl Sim {
             };
             let mut point = Vector3::zeros();
             let mut count = 0.0;
+            let mut friction = Vector3::zeros();
             let frame1 = self.world.colliders[pair.collider1].position();
             for m in pair.manifolds() {
                 for p in m.points.iter().filter(|p| p.dist <= 0.0) {
                     point += from_v3(frame1.transform_point(p.local_p1));
                     count += 1.0;
+                }
+                // rapier keeps the last substep's friction impulse in world axes; the step's
+                // total has the same direction when there is one substep, and its magnitude
+                // is `tangent_impulse`, in a tangent basis rapier does not expose.
+                for p in &m.points {
+                    let last = p.data.warmstart_tangent_impulse.norm();
+                    if last > 0.0 {
+                        let total = p.data.tangent_impulse.norm();
+                        friction +=
+                            from_v3(p.data.warmstart_tangent_world) * f64::from(total / last);
+                    }
                 }
             }
             if count == 0.0 {
@@ -521,7 +532,8 @@ impl Sim {
             }
             let contact = FootContact {
                 point: point / count,
-                force: sign * from_v3(pair.total_impulse()) / dt,
+                // Friction is the impulse on collider1: the opposite sign of the normal's.
+                force: sign * (from_v3(pair.total_impulse()) - friction) / dt,
             };
             if link == self.feet[0] {
                 report.left = Some(contact);

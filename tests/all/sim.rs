@@ -244,3 +244,51 @@ fn internal_torques_keep_the_angular_momentum_up_to_rapiers_integration_error() 
     );
     assert!(one < 0.25 && sixteen < 0.02, "{one} {four} {sixteen}");
 }
+
+#[test]
+fn contact_forces_with_friction_balance_the_robots_momentum() {
+    // Standing Bolt pushed sideways: the ground forces on the feet, friction included, are all
+    // that changes its momentum besides gravity, m·Δċ = Σ (f_left + f_right − m·g)·dt.
+    let state = RobotState::at_rest(Isometry3::translation(0.0, 0.0, 0.36), standing());
+    let (robot, mut sim) = sim_with(SimConfig::default(), &state);
+    let model = &robot.model;
+    let mass = model.total_mass();
+    let dt = sim.config().dt;
+    let mut k = Kinematics::new(model);
+    let hold = |sim: &Sim| -> Vec<f64> {
+        let m = sim.measure(model);
+        (0..6)
+            .map(|d| 6.0 * (standing()[d] - m.q[d]) - 0.1 * m.qd[d])
+            .collect()
+    };
+    for _ in 0..300 {
+        let tau = hold(&sim);
+        sim.step(model, &tau);
+    }
+    k.update(model, &sim.measure(model));
+    let v0 = k.com_velocity(model);
+    let push = Vector3::new(0.25, 0.1, 0.0);
+    sim.push_link(model.root(), Vector3::new(0.0, 0.0, 0.3), push);
+    let mut impulse = push;
+    for _ in 0..60 {
+        let tau = hold(&sim);
+        sim.step(model, &tau);
+        let c = sim.contacts();
+        assert!(c.other_links.is_empty());
+        for f in [c.left, c.right].into_iter().flatten() {
+            impulse += f.force * dt;
+        }
+        impulse.z -= mass * 9.81 * dt;
+    }
+    k.update(model, &sim.measure(model));
+    let change = mass * (k.com_velocity(model) - v0);
+    let ground = impulse - push;
+    assert!(
+        ground.xy().norm() > 0.05 && ground.x < 0.0,
+        "friction resisted the push: {ground:?}"
+    );
+    assert!(
+        (impulse - change).norm() < 0.1 * change.xy().norm().max(impulse.xy().norm()),
+        "ground impulse {impulse:?} against the momentum change {change:?}"
+    );
+}
