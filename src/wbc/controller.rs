@@ -15,21 +15,14 @@ pub struct WbcConfig {
     pub height_kp: f64,
     /// CoM-height damping k_d [1/s] (default: 40.0).
     pub height_kd: f64,
-    /// Base roll and pitch stiffness [N·m/rad] (default: 6.0).
-    pub attitude_kp: f64,
-    /// Base roll and pitch damping on the base's own angular velocity [N·m·s/rad]
-    /// (default: 0.3).
-    pub attitude_kd: f64,
-    /// Roll and pitch damping on the robot's average angular velocity I_c⁻¹L, in the stance of
-    /// gaits with a flight phase [N·m·s/rad] (default: 0.6). The ground's moment is the only thing that changes L, and whatever L is
-    /// left at take-off spins the light base through the whole flight: with base-rate damping
-    /// alone the base rolled ±1 rad per flight.
-    pub momentum_kd: f64,
-    /// Base yaw stiffness toward the starting heading [N·m/rad]; Bolt has no hip yaw joint, so
-    /// only the stance force's lever about the CoM can turn it (default: 1.0).
-    pub yaw_kp: f64,
-    /// Base yaw damping [N·m·s/rad] (default: 0.05).
-    pub yaw_kd: f64,
+    /// Base attitude gains in the modes without flight (LIPM walking, walking, sneaking)
+    /// (default: roll/pitch 6.0 and 0.3, no momentum damping, yaw 3.0 and 0.4).
+    pub attitude: AttitudeGains,
+    /// Base attitude gains in running (default: roll/pitch 6.0 and 0.3, momentum damping 0.6,
+    /// yaw 1.0 and 0.1). A yaw moment needs a stance force across the lever from the foot to
+    /// the CoM; in a 0.1 s running stance that force is large and upsets the CoM: the walking
+    /// yaw gains made Bolt fall within 30 s of running.
+    pub attitude_running: AttitudeGains,
     /// Weight of the attitude moment against the virtual-constraint force in the stance-force
     /// least squares [1/m²] (default: 20.0).
     pub moment_weight: f64,
@@ -53,16 +46,45 @@ pub struct WbcConfig {
     pub gravity: f64,
 }
 
+/// Gains of the base attitude task in stance: the moment the stance force is tilted to make.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AttitudeGains {
+    /// Base roll and pitch stiffness [N·m/rad].
+    pub kp: f64,
+    /// Roll and pitch damping on the base's own angular velocity [N·m·s/rad].
+    pub kd: f64,
+    /// Roll and pitch damping on the robot's average angular velocity I_c⁻¹L [N·m·s/rad]. The
+    /// ground's moment is the only thing that changes L, and whatever L is left at take-off
+    /// spins the light base through the whole flight: with base-rate damping alone the base
+    /// rolled ±1 rad per flight.
+    pub momentum_kd: f64,
+    /// Base yaw stiffness toward the starting heading [N·m/rad]. Bolt has no hip yaw joint and
+    /// point feet: only the stance force's lever about the CoM can turn it.
+    pub yaw_kp: f64,
+    /// Base yaw damping [N·m·s/rad].
+    pub yaw_kd: f64,
+}
+
 impl Default for WbcConfig {
     fn default() -> Self {
         Self {
             height_kp: 400.0,
             height_kd: 40.0,
-            attitude_kp: 6.0,
-            attitude_kd: 0.3,
-            momentum_kd: 0.6,
-            yaw_kp: 1.0,
-            yaw_kd: 0.1,
+            attitude: AttitudeGains {
+                kp: 6.0,
+                kd: 0.3,
+                momentum_kd: 0.0,
+                yaw_kp: 3.0,
+                yaw_kd: 0.4,
+            },
+            attitude_running: AttitudeGains {
+                kp: 6.0,
+                kd: 0.3,
+                momentum_kd: 0.6,
+                yaw_kp: 1.0,
+                yaw_kd: 0.1,
+            },
             moment_weight: 20.0,
             friction: 0.8,
             swing_kp: 800.0,
@@ -303,10 +325,12 @@ impl WholeBodyController {
                 let yaw = r[(1, 0)].atan2(r[(0, 0)]);
                 let heading = Rotation3::from_axis_angle(&Vector3::z_axis(), yaw);
                 let tilt = heading * (heading.inverse() * r).scaled_axis();
-                // Before a flight, roll and pitch are also damped on the whole robot's average
-                // angular velocity I_c⁻¹L: the ground's moment is all that changes L, and
-                // whatever L is left at take-off spins the light base through the flight.
-                let average = if n.mode.has_flight() {
+                let gains = if n.mode.has_flight() {
+                    &c.attitude_running
+                } else {
+                    &c.attitude
+                };
+                let average = if gains.momentum_kd != 0.0 {
                     let (momentum, locked) = kin.centroidal_momentum(model);
                     locked.lu().solve(&momentum).unwrap_or(momentum)
                 } else {
@@ -318,9 +342,9 @@ impl WholeBodyController {
                     .rem_euclid(std::f64::consts::TAU)
                     - std::f64::consts::PI;
                 let moment = Vector3::new(
-                    -c.attitude_kp * tilt.x - c.attitude_kd * wb.x - c.momentum_kd * average.x,
-                    -c.attitude_kp * tilt.y - c.attitude_kd * wb.y - c.momentum_kd * average.y,
-                    -c.yaw_kp * yaw_error - c.yaw_kd * wb.z,
+                    -gains.kp * tilt.x - gains.kd * wb.x - gains.momentum_kd * average.x,
+                    -gains.kp * tilt.y - gains.kd * wb.y - gains.momentum_kd * average.y,
+                    -gains.yaw_kp * yaw_error - gains.yaw_kd * wb.z,
                 );
                 let s = skew(&(cop - com));
                 let lhs = Matrix3::identity() + c.moment_weight * s.transpose() * s;

@@ -22,5 +22,5 @@
 mod controller;
 mod layout;
 
-pub use controller::{WbcConfig, WbcOutput, WholeBodyController};
+pub use controller::{AttitudeGains, WbcConfig, WbcOutput, WholeBodyController};
 pub use layout::{BipedLayout, LegLayout};
