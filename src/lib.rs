@@ -10,8 +10,10 @@
 //! [`template`] (the point-mass closed loop). [`robot`] turns a URDF into the controller's model
 //! (kinematics, Jacobians, CoM); [`wbc`] enforces the virtual constraint on it; [`sim`] is the only
 //! module that knows rapier; [`runner`] owns the fixed-rate loop that both front-ends share;
-//! [`scenario`] reads TOML scenarios, [`headless`] runs them, [`record`] writes rerun recordings.
-//! Nothing before [`sim`] needs a simulator, a window, a GPU or a recorder.
+//! [`scenario`] reads TOML scenarios, [`headless`] runs them, [`record`] writes rerun recordings,
+//! [`viewer`] shows them (winit, wgpu, egui) and renders them offscreen.
+//! Nothing before [`sim`] needs a simulator, a window, a GPU or a recorder; only [`viewer`]
+//! touches a GPU.
 
 // Poses are named `a_T_b`, the pose of frame b in frame a (README, conventions).
 #![allow(non_snake_case)]
@@ -28,4 +30,5 @@ pub mod scenario;
 pub mod sim;
 pub mod stepper;
 pub mod template;
+pub mod viewer;
 pub mod wbc;

@@ -14,8 +14,7 @@ use std::process::ExitCode;
     about = "Make the biped Bolt walk and run with one controller"
 )]
 struct Cli {
-    /// What to do; without one, gaitlab runs the default scenario (walk-forward) headless, until
-    /// the viewer exists.
+    /// What to do; without one, gaitlab opens the viewer on the default scenario.
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -26,6 +25,50 @@ enum Command {
     Gait(GaitArgs),
     /// Run a scenario headless: simulate, print a summary, fail when its expectations fail.
     Run(RunArgs),
+    /// Open the interactive viewer (the default).
+    View(ViewArgs),
+    /// Render one instant of a scenario to a PNG, with the viewer's renderer and no window.
+    Render(RenderArgs),
+}
+
+/// The viewer's default scenario.
+const DEFAULT_SCENARIO: &str = "walk-forward";
+
+#[derive(clap::Args)]
+struct ViewArgs {
+    /// A built-in scenario or a TOML file.
+    #[arg(long, default_value = DEFAULT_SCENARIO)]
+    scenario: String,
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// A built-in scenario or a TOML file.
+    #[arg(long, default_value = DEFAULT_SCENARIO)]
+    scenario: String,
+    /// The instant to render [s].
+    #[arg(long, default_value_t = 1.0)]
+    at: f64,
+    /// The PNG to write.
+    #[arg(long)]
+    out: std::path::PathBuf,
+    /// Image size, WIDTHxHEIGHT [px].
+    #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+    size: (u32, u32),
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("`{s}` is not WIDTHxHEIGHT, e.g. 1280x720"))?;
+    let parse = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .ok()
+            .filter(|&n| (1..=8192).contains(&n))
+            .ok_or_else(|| format!("`{v}` in `{s}` is not a size between 1 and 8192"))
+    };
+    Ok((parse(w)?, parse(h)?))
 }
 
 #[derive(clap::Args)]
@@ -114,18 +157,28 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
-    let command = cli.command.unwrap_or_else(|| {
-        eprintln!(
-            "gaitlab: no viewer yet; running the default scenario headless (see `gaitlab --help`)"
-        );
-        Command::Run(RunArgs {
-            scenario: "walk-forward".into(),
-            duration: None,
-            summary: None,
-            rrd: None,
-        })
-    });
+    let command = cli.command.unwrap_or(Command::View(ViewArgs {
+        scenario: DEFAULT_SCENARIO.into(),
+    }));
     match command {
+        Command::View(args) => {
+            let scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
+            gaitlab::viewer::app::run(scenario)?;
+        }
+        Command::Render(args) => {
+            let scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
+            let start = std::time::Instant::now();
+            let (image, _, _, adapter) =
+                gaitlab::viewer::render_scenario(scenario, args.at, args.size.0, args.size.1)?;
+            image.save_png(&args.out)?;
+            eprintln!(
+                "wrote {} ({}x{}, {adapter}, {:.1} s with the simulation)",
+                args.out.display(),
+                image.width,
+                image.height,
+                start.elapsed().as_secs_f64()
+            );
+        }
         Command::Gait(args) => {
             let gait = Gait::try_from(args.params()).context("invalid gait")?;
             let step = gait.nominal(args.stance_foot);

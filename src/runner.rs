@@ -264,6 +264,14 @@ impl Runner {
         self.sim.time()
     }
 
+    /// Replaces the stepper's weights and bounds from the next tick; an invalid set is refused
+    /// and the old one kept.
+    pub fn set_stepper_config(&mut self, config: StepperConfig) -> Result<(), StepperError> {
+        self.stepper.set_config(config)?;
+        self.config.stepper = config;
+        Ok(())
+    }
+
     /// Sets the gait for the next touchdown.
     pub fn set_gait(&mut self, gait: GaitParams) -> Result<(), StepperError> {
         self.stepper.set_gait(self.trimmed(gait))?;

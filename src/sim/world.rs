@@ -109,6 +109,8 @@ pub struct Ball {
     pub handle: RigidBodyHandle,
     /// When it is removed [s].
     pub expires: f64,
+    /// Its radius [m].
+    pub radius: f64,
 }
 
 /// Bolt in its world.
@@ -464,9 +466,31 @@ impl Sim {
         let ball = Ball {
             handle,
             expires: self.time + lifetime,
+            radius,
         };
         self.balls.push(ball);
         ball
+    }
+
+    /// The first robot link hit by a ray from `origin` along `direction` within `max` metres:
+    /// the link's index and the hit point, world frame. The ground and balls are ignored.
+    pub fn ray_cast(
+        &self,
+        origin: &Vector3<f64>,
+        direction: &Vector3<f64>,
+        max: f64,
+    ) -> Option<(usize, Vector3<f64>)> {
+        let norm = direction.norm();
+        if !(norm.is_finite() && norm > 0.0 && origin.iter().all(|v| v.is_finite())) {
+            return None;
+        }
+        let dir = direction / norm;
+        let ray = Ray::new(v3(origin), v3(&dir));
+        let robot = |handle: ColliderHandle, _: &Collider| self.link_of_collider.contains_key(&handle);
+        let filter = QueryFilter::default().predicate(&robot);
+        let (handle, toi) = self.world.cast_ray(&ray, max as f32, true, filter)?;
+        let link = *self.link_of_collider.get(&handle)?;
+        Some((link, origin + dir * f64::from(toi)))
     }
 
     /// Position of a ball still in the world.

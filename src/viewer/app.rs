@@ -1,0 +1,599 @@
+//! The interactive window: winit events → camera, picking and panels; each redraw advances the
+//! session at the chosen speed, then draws the scene and egui on top.
+
+use super::camera::OrbitCamera;
+use super::gpu::{Gpu, ViewerError};
+use super::panels::{self, Controls, History, Sample, Status};
+use super::renderer::Renderer;
+use super::scene::Scene;
+use super::session::{Command, Session};
+use crate::robot::Kinematics;
+use crate::scenario::Scenario;
+use crate::stepper::Phase;
+use nalgebra::Vector3;
+use std::sync::Arc;
+use std::time::Instant;
+use winit::application::ApplicationHandler;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::keyboard::{Key, ModifiersState, NamedKey};
+use winit::window::{Window, WindowId};
+
+/// Most control ticks simulated per drawn frame; beyond it the simulation runs slower than asked
+/// (the status shows the real-time factor).
+const MAX_TICKS_PER_FRAME: usize = 40;
+/// Stiffness of the Ctrl+drag spring [N/m] and the most it stretches [m].
+const SPRING: (f64, f64) = (60.0, 0.15);
+/// Width of the side panel [logical px].
+const PANEL_WIDTH: f32 = 330.0;
+
+/// Opens the viewer on `scenario` and runs until the window closes.
+pub fn run(scenario: Scenario) -> anyhow::Result<()> {
+    let event_loop = EventLoop::new().map_err(|e| ViewerError::NoDisplay(e.to_string()))?;
+    event_loop.set_control_flow(ControlFlow::Poll);
+    let mut app = App::new(scenario)?;
+    event_loop.run_app(&mut app)?;
+    match app.error.take() {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+struct Gfx {
+    window: Arc<Window>,
+    surface: wgpu::Surface<'static>,
+    gpu: Gpu,
+    config: wgpu::SurfaceConfiguration,
+    renderer: Renderer,
+    egui: egui::Context,
+    egui_state: egui_winit::State,
+    egui_renderer: egui_wgpu::Renderer,
+}
+
+/// A drag in progress.
+#[derive(Debug, Clone, Copy)]
+enum Drag {
+    Orbit,
+    Pan,
+    /// A spring from a point fixed to `link` (in its frame) to the cursor.
+    Spring {
+        link: usize,
+        local: Vector3<f64>,
+        depth: f64,
+    },
+    /// A press on the robot that becomes a push when released without moving.
+    Press {
+        link: usize,
+        point: Vector3<f64>,
+        at: [f32; 2],
+    },
+}
+
+struct App {
+    session: Session,
+    controls: Controls,
+    history: History,
+    camera: OrbitCamera,
+    kin: Kinematics,
+    gfx: Option<Gfx>,
+    error: Option<anyhow::Error>,
+    cursor: [f32; 2],
+    drag: Option<Drag>,
+    modifiers: ModifiersState,
+    last_frame: Instant,
+    backlog: f64,
+    fps: f64,
+    rtf: f64,
+}
+
+impl App {
+    fn new(scenario: Scenario) -> anyhow::Result<Self> {
+        let terrain = scenario.file.sim.terrain.map_or(0.0, |t| t.amplitude);
+        let name = scenario.name.clone();
+        let session = Session::new(scenario)?;
+        let config = session.runner().config();
+        let controls = Controls::new(&name, config.gait, config.stepper, terrain);
+        let kin = Kinematics::new(&session.runner().robot().model);
+        Ok(Self {
+            session,
+            controls,
+            history: History::new(4.0),
+            camera: OrbitCamera::default(),
+            kin,
+            gfx: None,
+            error: None,
+            cursor: [0.0; 2],
+            drag: None,
+            modifiers: ModifiersState::empty(),
+            last_frame: Instant::now(),
+            backlog: 0.0,
+            fps: 0.0,
+            rtf: 0.0,
+        })
+    }
+
+    fn fail(&mut self, event_loop: &ActiveEventLoop, e: anyhow::Error) {
+        self.error = Some(e);
+        event_loop.exit();
+    }
+
+    fn init(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<Gfx> {
+        let attributes = Window::default_attributes()
+            .with_title(format!("gaitlab — {}", self.session.scenario.name))
+            .with_inner_size(winit::dpi::LogicalSize::new(1280.0, 720.0));
+        let window = Arc::new(
+            event_loop
+                .create_window(attributes)
+                .map_err(|e| ViewerError::NoDisplay(e.to_string()))?,
+        );
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle_from_env(
+            Box::new(event_loop.owned_display_handle()),
+        ));
+        let surface = instance
+            .create_surface(window.clone())
+            .map_err(|e| ViewerError::NoDisplay(e.to_string()))?;
+        let gpu = Gpu::with_instance(instance, Some(&surface))?;
+        let size = window.inner_size();
+        let mut config = surface
+            .get_default_config(&gpu.adapter, size.width.max(1), size.height.max(1))
+            .ok_or_else(|| ViewerError::NoDisplay("the surface fits no adapter format".into()))?;
+        let caps = surface.get_capabilities(&gpu.adapter);
+        if let Some(srgb) = caps.formats.iter().find(|f| f.is_srgb()) {
+            config.format = *srgb;
+        }
+        config.present_mode = wgpu::PresentMode::AutoVsync;
+        surface.configure(&gpu.device, &config);
+        let mut renderer = Renderer::new(&gpu.device, config.format);
+        renderer.set_terrain(&gpu.device, self.session.runner().sim().terrain());
+        let egui = egui::Context::default();
+        let egui_state = egui_winit::State::new(
+            egui.clone(),
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            Some(gpu.device.limits().max_texture_dimension_2d as usize),
+        );
+        let egui_renderer = egui_wgpu::Renderer::new(
+            &gpu.device,
+            config.format,
+            egui_wgpu::RendererOptions::default(),
+        );
+        Ok(Gfx {
+            window,
+            surface,
+            gpu,
+            config,
+            renderer,
+            egui,
+            egui_state,
+            egui_renderer,
+        })
+    }
+
+    /// Applies a command; a refused one is shown, not fatal.
+    fn command(&mut self, command: Command) {
+        let reloads = matches!(
+            command,
+            Command::Reset | Command::Load(_) | Command::SetTerrain(_)
+        );
+        let is_push = matches!(
+            command,
+            Command::Push { .. } | Command::Ball { .. }
+        );
+        match self.session.apply(command) {
+            Ok(()) => {
+                self.controls.refused = None;
+                if reloads {
+                    let config = self.session.runner().config();
+                    self.controls.gait = config.gait;
+                    self.controls.stepper = config.stepper;
+                    self.history = History::new(self.history.span);
+                    if let Some(g) = &mut self.gfx {
+                        g.renderer
+                            .set_terrain(&g.gpu.device, self.session.runner().sim().terrain());
+                    }
+                }
+                if is_push {
+                    self.history.pushes.push(self.session.time());
+                }
+            }
+            Err(e) => self.controls.refused = Some(format!("{e:#}")),
+        }
+    }
+
+    /// Advances the simulation by the wall time since the last frame, times the speed.
+    fn advance(&mut self, wall: f64) -> anyhow::Result<()> {
+        let dt = self.session.runner().config().sim.dt;
+        let fallen = self.session.frame.as_ref().is_some_and(|f| f.fall.is_some());
+        let ticks = if self.controls.single_step {
+            self.controls.single_step = false;
+            1
+        } else if self.controls.paused || fallen {
+            self.backlog = 0.0;
+            0
+        } else {
+            self.backlog += wall.min(0.1) * self.controls.speed;
+            let n = (self.backlog / dt).floor() as usize;
+            self.backlog -= n as f64 * dt;
+            if n > MAX_TICKS_PER_FRAME {
+                self.backlog = 0.0;
+            }
+            n.min(MAX_TICKS_PER_FRAME)
+        };
+        for _ in 0..ticks {
+            if let Some(Drag::Spring { link, local, depth }) = self.drag
+                && let Some(g) = &self.gfx
+            {
+                let size = g.window.inner_size();
+                let pose = self.session.runner().sim().link_poses()[link];
+                let anchor = (pose * nalgebra::Point3::from(local)).coords;
+                let (eye, dir) = self.camera.ray(self.cursor, size.width, size.height);
+                let goal = eye.cast::<f64>() + dir.cast::<f64>() * depth;
+                let stretch = goal - anchor;
+                let stretch = stretch * (SPRING.1 / stretch.norm().max(SPRING.1)).min(1.0);
+                let force = SPRING.0 * stretch;
+                self.session.apply(Command::Pull {
+                    link,
+                    point: anchor,
+                    force,
+                })?;
+            }
+            let frame = self.session.step()?;
+            let st = &frame.stepper;
+            let vrp = st.vrp.map_or([f64::NAN; 3], |v| v.into());
+            self.history.push(Sample {
+                t: frame.time,
+                com: frame.com.com.into(),
+                dcm: st.dcm.into(),
+                vrp,
+                step_time: st.plan.step_time,
+            });
+            if frame.fall.is_some() {
+                break;
+            }
+        }
+        if wall > 0.0 {
+            let a = 0.1;
+            self.rtf = (1.0 - a) * self.rtf + a * (ticks as f64 * dt / wall);
+            self.fps = (1.0 - a) * self.fps + a / wall;
+        }
+        Ok(())
+    }
+
+    fn status(&self, adapter: String) -> Status {
+        let frame = self.session.frame.as_ref();
+        Status {
+            time: self.session.time(),
+            mode: frame.map(|f| f.stepper.nominal.mode),
+            stance_foot: frame
+                .map(|f| f.stepper.stance_foot.to_string())
+                .unwrap_or_default(),
+            phase: frame
+                .map(|f| match f.stepper.phase {
+                    Phase::Stance => "stance".to_string(),
+                    Phase::Flight => "flight".to_string(),
+                })
+                .unwrap_or_default(),
+            stepper_us: frame.map_or(0.0, |f| f.stepper.solve_time * 1e6),
+            real_time_factor: self.rtf,
+            fps: self.fps,
+            adapter,
+            fall: frame.and_then(|f| f.fall.as_ref().map(|x| format!("{x:?}"))),
+            last_event: self
+                .controls
+                .refused
+                .clone()
+                .or_else(|| self.session.log.last().map(|(t, e)| format!("{t:.2} s: {e}"))),
+        }
+    }
+
+    fn redraw(&mut self) -> anyhow::Result<()> {
+        let now = Instant::now();
+        let wall = now.duration_since(self.last_frame).as_secs_f64();
+        self.last_frame = now;
+        self.advance(wall)?;
+        if self.session.frame.is_none() {
+            self.session.step()?;
+        }
+        let Some(adapter) = self.gfx.as_ref().map(|g| g.gpu.describe()) else {
+            return Ok(());
+        };
+        let status = self.status(adapter);
+        let frame = self.session.frame.as_ref().expect("stepped above");
+        let scene = Scene::build(
+            self.session.runner(),
+            &mut self.kin,
+            frame,
+            &self.session.footsteps,
+            &self.session.recent_pushes(),
+        );
+        if self.controls.reset_view {
+            self.controls.reset_view = false;
+            self.camera = OrbitCamera {
+                follow: self.controls.follow,
+                ..OrbitCamera::default()
+            };
+        }
+        self.camera.follow = self.controls.follow;
+        if self.camera.follow {
+            self.camera.target = scene.focus;
+        }
+
+        let gfx = self.gfx.as_mut().expect("checked above");
+        let raw = gfx.egui_state.take_egui_input(&gfx.window);
+        let mut commands = Vec::new();
+        let controls = &mut self.controls;
+        let history = &self.history;
+        let output = gfx.egui.run_ui(raw, |ui| {
+            egui::Panel::left("controls")
+                .default_size(PANEL_WIDTH)
+                .resizable(true)
+                .show(ui, |ui| {
+                    egui::ScrollArea::vertical().show(ui, |ui| {
+                        commands.extend(panels::status_panel(ui, &status));
+                        ui.separator();
+                        commands.extend(panels::gait_panel(ui, controls));
+                        ui.separator();
+                        commands.extend(panels::simulation_panel(ui, controls));
+                        ui.separator();
+                        commands.extend(panels::push_panel(ui, controls));
+                        ui.separator();
+                        egui::CollapsingHeader::new("Stepper").show(ui, |ui| {
+                            commands.extend(panels::stepper_panel(ui, controls));
+                        });
+                        if let Some(r) = &controls.refused {
+                            ui.colored_label(egui::Color32::from_rgb(220, 60, 60), r);
+                        }
+                        ui.small("H: help");
+                    });
+                });
+            egui::Panel::right("plots")
+                .default_size(380.0)
+                .resizable(true)
+                .show(ui, |ui| {
+                    ui.heading("CoM / DCM / VRP (Fig. 2), step time (Fig. 3)");
+                    panels::plots(ui, history);
+                });
+            panels::help_window(ui.ctx(), &mut controls.help);
+        });
+        gfx.egui_state
+            .handle_platform_output(&gfx.window, output.platform_output);
+        let paint = gfx.egui.tessellate(output.shapes, output.pixels_per_point);
+        // Textures are applied (and freed) whether or not this frame reaches the screen.
+        let mut textures = output.textures_delta;
+        for (id, deltas) in textures.set.drain() {
+            for delta in &deltas {
+                gfx.egui_renderer
+                    .update_texture(&gfx.gpu.device, &gfx.gpu.queue, id, delta);
+            }
+        }
+        let freed: Vec<egui::TextureId> = textures.free.drain().collect();
+        textures.clear();
+
+        let texture = match gfx.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                gfx.surface.configure(&gfx.gpu.device, &gfx.config);
+                freed.iter().for_each(|id| gfx.egui_renderer.free_texture(id));
+                return Ok(());
+            }
+            _ => {
+                freed.iter().for_each(|id| gfx.egui_renderer.free_texture(id));
+                return Ok(());
+            }
+        };
+        let view = texture.texture.create_view(&Default::default());
+        let device = &gfx.gpu.device;
+        let queue = &gfx.gpu.queue;
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("viewer frame"),
+        });
+        let size = [gfx.config.width, gfx.config.height];
+        gfx.renderer
+            .render(device, queue, &mut encoder, &view, size, &scene, &self.camera);
+        let screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: size,
+            pixels_per_point: output.pixels_per_point,
+        };
+        let extra = gfx
+            .egui_renderer
+            .update_buffers(device, queue, &mut encoder, &paint, &screen);
+        {
+            let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("egui pass"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Load,
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            let mut pass = pass.forget_lifetime();
+            gfx.egui_renderer.render(&mut pass, &paint, &screen);
+        }
+        for id in &freed {
+            gfx.egui_renderer.free_texture(id);
+        }
+        queue.submit(extra.into_iter().chain([encoder.finish()]));
+        queue.present(texture);
+        for c in commands {
+            self.command(c);
+        }
+        Ok(())
+    }
+
+    /// The 3D viewport's size in physical pixels, and whether the cursor is over it (not over a
+    /// panel).
+    fn over_viewport(&self) -> bool {
+        self.gfx
+            .as_ref()
+            .is_some_and(|g| !g.egui.egui_wants_pointer_input() && !g.egui.is_pointer_over_egui())
+    }
+
+    fn pick(&self) -> Option<(usize, Vector3<f64>)> {
+        let g = self.gfx.as_ref()?;
+        let size = g.window.inner_size();
+        let (eye, dir) = self.camera.ray(self.cursor, size.width, size.height);
+        self.session
+            .runner()
+            .sim()
+            .ray_cast(&eye.cast(), &dir.cast(), 50.0)
+    }
+
+    fn mouse(&mut self, button: MouseButton, state: ElementState) {
+        match state {
+            ElementState::Pressed => {
+                if !self.over_viewport() {
+                    return;
+                }
+                self.drag = match button {
+                    MouseButton::Left => match self.pick() {
+                        Some((link, point)) if self.modifiers.control_key() => {
+                            let pose = self.session.runner().sim().link_poses()[link];
+                            let local = pose.inverse() * nalgebra::Point3::from(point);
+                            let eye = self.camera.eye().cast::<f64>();
+                            Some(Drag::Spring {
+                                link,
+                                local: local.coords,
+                                depth: (point - eye).norm(),
+                            })
+                        }
+                        Some((link, point)) => Some(Drag::Press {
+                            link,
+                            point,
+                            at: self.cursor,
+                        }),
+                        None => Some(Drag::Orbit),
+                    },
+                    MouseButton::Right | MouseButton::Middle => Some(Drag::Pan),
+                    _ => None,
+                };
+            }
+            ElementState::Released => {
+                if let Some(Drag::Press { link, point, at }) = self.drag {
+                    // Along the view, or along the drag when the mouse moved.
+                    let size = self.gfx.as_ref().map(|g| g.window.inner_size());
+                    let (w, h) = size.map_or((1, 1), |s| (s.width, s.height));
+                    let (eye, _) = self.camera.ray(at, w, h);
+                    let (_, now) = self.camera.ray(self.cursor, w, h);
+                    let view = (point - eye.cast::<f64>()).normalize();
+                    let moved = ((self.cursor[0] - at[0]).powi(2) + (self.cursor[1] - at[1]).powi(2)).sqrt();
+                    let dir = if moved > 8.0 {
+                        let end = eye.cast::<f64>() + now.cast::<f64>() * (point - eye.cast::<f64>()).norm();
+                        (end - point).normalize()
+                    } else {
+                        view
+                    };
+                    self.command(Command::Push {
+                        link,
+                        point,
+                        impulse: dir * self.controls.push_impulse,
+                    });
+                }
+                self.drag = None;
+            }
+        }
+    }
+
+    fn cursor_moved(&mut self, x: f32, y: f32) {
+        let (dx, dy) = (x - self.cursor[0], y - self.cursor[1]);
+        self.cursor = [x, y];
+        let height = self.gfx.as_ref().map_or(720, |g| g.window.inner_size().height);
+        match self.drag {
+            Some(Drag::Orbit) => self.camera.orbit(dx, dy),
+            Some(Drag::Pan) => {
+                self.camera.pan(dx, dy, height);
+                self.controls.follow = false;
+            }
+            _ => {}
+        }
+    }
+
+    fn key(&mut self, key: &Key) {
+        match key {
+            Key::Named(NamedKey::Space) => self.controls.paused = !self.controls.paused,
+            Key::Named(NamedKey::F1) => self.controls.help = !self.controls.help,
+            Key::Character(c) => match c.as_str() {
+                "r" | "R" => self.command(Command::Reset),
+                "." => {
+                    self.controls.paused = true;
+                    self.controls.single_step = true;
+                }
+                "f" | "F" => self.controls.follow = !self.controls.follow,
+                "v" | "V" => self.controls.reset_view = true,
+                "h" | "H" | "?" => self.controls.help = !self.controls.help,
+                _ => {}
+            },
+            _ => {}
+        }
+    }
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.gfx.is_some() {
+            return;
+        }
+        match self.init(event_loop) {
+            Ok(g) => {
+                g.window.request_redraw();
+                self.gfx = Some(g);
+                self.last_frame = Instant::now();
+            }
+            Err(e) => self.fail(event_loop, e),
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _: WindowId, event: WindowEvent) {
+        let Some(g) = self.gfx.as_mut() else {
+            return;
+        };
+        let response = g.egui_state.on_window_event(&g.window, &event);
+        match event {
+            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::Resized(size) => {
+                g.config.width = size.width.max(1);
+                g.config.height = size.height.max(1);
+                g.surface.configure(&g.gpu.device, &g.config);
+            }
+            WindowEvent::RedrawRequested => {
+                if let Err(e) = self.redraw() {
+                    self.fail(event_loop, e);
+                }
+            }
+            WindowEvent::ModifiersChanged(m) => self.modifiers = m.state(),
+            _ if response.consumed => {}
+            WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
+                self.key(&event.logical_key)
+            }
+            WindowEvent::MouseInput { state, button, .. } => self.mouse(button, state),
+            WindowEvent::CursorMoved { position, .. } => {
+                self.cursor_moved(position.x as f32, position.y as f32)
+            }
+            WindowEvent::MouseWheel { delta, .. } => {
+                if self.over_viewport() {
+                    let steps = match delta {
+                        MouseScrollDelta::LineDelta(_, y) => y,
+                        MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
+                    };
+                    self.camera.zoom(steps);
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn about_to_wait(&mut self, _: &ActiveEventLoop) {
+        if let Some(g) = &self.gfx {
+            g.window.request_redraw();
+        }
+    }
+}

@@ -1,0 +1,491 @@
+//! The egui panels: gait, stepper, simulation, push, status, live plots and the help overlay.
+//! Each panel edits [`Controls`] and returns the [`Command`]s the session must apply, so panel
+//! logic is testable without a window.
+
+use super::scene::colors;
+use super::session::Command;
+use crate::gait::{Gait, GaitParams, Mode};
+use crate::scenario::BUILT_IN;
+use crate::stepper::StepperConfig;
+use egui::{Color32, Ui};
+use egui_plot::{Legend, Line, Plot, VLine};
+use std::collections::VecDeque;
+
+/// Gait presets the panel offers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Preset {
+    /// ω = ω0 = √(g/z0), Ts 0.2 s.
+    LipmWalking,
+    /// ω 5 rad/s (below ω0), Ts 0.2 s.
+    Walking,
+    /// ω 6.5 rad/s (above ω0, no flight), Ts 0.2 s.
+    Sneaking,
+    /// Bolt's running gait: ω 10.18 rad/s, Ts 0.1 s.
+    Running,
+}
+
+impl Preset {
+    /// Every preset, in panel order.
+    pub const ALL: [Preset; 4] = [
+        Preset::LipmWalking,
+        Preset::Walking,
+        Preset::Sneaking,
+        Preset::Running,
+    ];
+
+    /// Its button label.
+    pub fn label(self) -> &'static str {
+        match self {
+            Preset::LipmWalking => "LIPM walking",
+            Preset::Walking => "Walking",
+            Preset::Sneaking => "Sneaking",
+            Preset::Running => "Running",
+        }
+    }
+
+    /// Its gait, keeping the commanded velocity of `current`.
+    pub fn params(self, current: &GaitParams) -> GaitParams {
+        let base = match self {
+            Preset::LipmWalking => GaitParams::bolt_lipm_walking(),
+            Preset::Walking => GaitParams {
+                omega: 5.0,
+                mode: None,
+                ..GaitParams::bolt_lipm_walking()
+            },
+            Preset::Sneaking => GaitParams {
+                omega: 6.5,
+                mode: Some(Mode::Sneaking),
+                ..GaitParams::bolt_lipm_walking()
+            },
+            Preset::Running => GaitParams::bolt_running(),
+        };
+        base.with_velocity(current.vx, current.vy)
+    }
+}
+
+/// What the panels edit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Controls {
+    /// The gait being edited (sent when it changes).
+    pub gait: GaitParams,
+    /// The stepper's weights and bounds being edited.
+    pub stepper: StepperConfig,
+    /// Simulation paused.
+    pub paused: bool,
+    /// Ask for one control tick while paused.
+    pub single_step: bool,
+    /// Speed as a fraction of real time, 0.1–1.
+    pub speed: f64,
+    /// The scenario picked.
+    pub scenario: String,
+    /// Terrain on.
+    pub terrain: bool,
+    /// Terrain amplitude [m].
+    pub terrain_amplitude: f64,
+    /// Impulse of a click push [N·s].
+    pub push_impulse: f64,
+    /// Speed of a thrown ball [m/s].
+    pub ball_speed: f64,
+    /// The camera follows the robot.
+    pub follow: bool,
+    /// Ask to reset the camera.
+    pub reset_view: bool,
+    /// Help overlay shown.
+    pub help: bool,
+    /// Why the last gait or stepper edit was refused.
+    pub refused: Option<String>,
+}
+
+impl Controls {
+    /// Controls for a session that runs `scenario` with `gait` and `stepper`.
+    pub fn new(scenario: &str, gait: GaitParams, stepper: StepperConfig, terrain: f64) -> Self {
+        Self {
+            gait,
+            stepper,
+            paused: false,
+            single_step: false,
+            speed: 1.0,
+            scenario: scenario.to_string(),
+            terrain: terrain > 0.0,
+            terrain_amplitude: if terrain > 0.0 { terrain } else { 0.015 },
+            push_impulse: 0.15,
+            ball_speed: 5.0,
+            follow: true,
+            reset_view: false,
+            help: false,
+            refused: None,
+        }
+    }
+}
+
+/// What the status panel shows.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Status {
+    /// Simulated time [s].
+    pub time: f64,
+    /// Mode of the gait in force.
+    pub mode: Option<Mode>,
+    /// "left" or "right".
+    pub stance_foot: String,
+    /// "stance" or "flight".
+    pub phase: String,
+    /// Stepper time of the last tick [µs].
+    pub stepper_us: f64,
+    /// Simulated seconds per wall second over the last frames.
+    pub real_time_factor: f64,
+    /// Frames per second.
+    pub fps: f64,
+    /// The adapter.
+    pub adapter: String,
+    /// A fall, in words.
+    pub fall: Option<String>,
+    /// The last event or action.
+    pub last_event: Option<String>,
+}
+
+fn mode_name(mode: Mode) -> &'static str {
+    match mode {
+        Mode::LipmWalking => "LIPM walking",
+        Mode::Walking => "walking",
+        Mode::Sneaking => "sneaking",
+        Mode::Running => "running",
+    }
+}
+
+/// The gait panel: ω with ω0 and the resulting mode, stance time, velocity, presets.
+pub fn gait_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
+    let mut changed = false;
+    ui.heading("Gait");
+    let g = &mut c.gait;
+    let omega0 = (g.gravity / g.com_height).sqrt();
+    changed |= ui
+        .add(egui::Slider::new(&mut g.omega, 3.0..=14.0).text("ω [rad/s]"))
+        .changed();
+    changed |= ui
+        .add(egui::Slider::new(&mut g.stance_time, 0.05..=0.5).text("stance time [s]"))
+        .changed();
+    changed |= ui
+        .add(egui::Slider::new(&mut g.vx, -0.6..=1.5).text("vx [m/s]"))
+        .changed();
+    changed |= ui
+        .add(egui::Slider::new(&mut g.vy, -0.3..=0.3).text("vy [m/s]"))
+        .changed();
+    let sneaking = g.mode == Some(Mode::Sneaking);
+    let mut ask_sneaking = sneaking;
+    if ui
+        .checkbox(&mut ask_sneaking, "sneaking (ω > ω0 without flight)")
+        .changed()
+    {
+        g.mode = ask_sneaking.then_some(Mode::Sneaking);
+        changed = true;
+    }
+    match Gait::try_from(*g) {
+        Ok(gait) => {
+            let n = gait.nominal(crate::gait::Foot::Right);
+            ui.label(format!(
+                "ω0 = {omega0:.3} rad/s → {}; flight {:.3} s, step {:.3} s",
+                mode_name(n.mode),
+                n.flight_time,
+                n.step_time
+            ));
+        }
+        Err(e) => {
+            ui.colored_label(Color32::from_rgb(220, 60, 60), format!("{e}"));
+        }
+    }
+    ui.horizontal_wrapped(|ui| {
+        for preset in Preset::ALL {
+            if ui.button(preset.label()).clicked() {
+                c.gait = preset.params(&c.gait);
+                changed = true;
+            }
+        }
+    });
+    ui.small("Changes apply at the next touchdown, as in the paper.");
+    if changed && Gait::try_from(c.gait).is_ok() {
+        vec![Command::SetGait(c.gait)]
+    } else {
+        Vec::new()
+    }
+}
+
+/// The stepper panel: cost weights and bounds of the QP (30).
+pub fn stepper_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
+    let mut changed = false;
+    let s = &mut c.stepper;
+    ui.heading("Stepper");
+    let w = &mut s.weights;
+    let log_slider = |ui: &mut Ui, v: &mut f64, range: std::ops::RangeInclusive<f64>, text| {
+        ui.add(egui::Slider::new(v, range).logarithmic(true).text(text))
+            .changed()
+    };
+    changed |= log_slider(ui, &mut w.step, 0.01..=100.0, "α1 step [1/m²]");
+    changed |= log_slider(ui, &mut w.stance_time, 0.01..=1e4, "α2 stance time [1/s²]");
+    changed |= log_slider(
+        ui,
+        &mut w.stance_time_flight,
+        0.01..=1e4,
+        "α2 running [1/s²]",
+    );
+    changed |= log_slider(ui, &mut w.flight_time, 0.1..=1e4, "α3 flight time [1/s²]");
+    changed |= log_slider(ui, &mut w.dcm_offset, 1.0..=1e5, "α4 DCM offset [1/m²]");
+    changed |= ui
+        .add(egui::Slider::new(&mut s.min_stance_time, 0.02..=0.3).text("min stance [s]"))
+        .changed();
+    changed |= ui
+        .add(egui::Slider::new(&mut s.max_stance_time, 0.2..=1.0).text("max stance [s]"))
+        .changed();
+    changed |= ui
+        .add(egui::Slider::new(&mut s.step_length[1], 0.05..=0.4).text("max step length [m]"))
+        .changed();
+    if changed {
+        s.step_length[0] = -s.step_length[1];
+        vec![Command::SetStepper(c.stepper)]
+    } else {
+        Vec::new()
+    }
+}
+
+/// The simulation panel: pause, step, speed, reset, scenario, terrain.
+pub fn simulation_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
+    let mut out = Vec::new();
+    ui.heading("Simulation");
+    ui.horizontal(|ui| {
+        let label = if c.paused { "▶ Play" } else { "⏸ Pause" };
+        if ui.button(label).clicked() {
+            c.paused = !c.paused;
+        }
+        if ui.button("Step").clicked() {
+            c.paused = true;
+            c.single_step = true;
+        }
+        if ui.button("Reset").clicked() {
+            out.push(Command::Reset);
+        }
+    });
+    ui.add(egui::Slider::new(&mut c.speed, 0.1..=1.0).text("× real time"));
+    let mut picked = c.scenario.clone();
+    egui::ComboBox::from_label("scenario")
+        .selected_text(picked.clone())
+        .show_ui(ui, |ui| {
+            for (name, _) in BUILT_IN {
+                ui.selectable_value(&mut picked, name.to_string(), name);
+            }
+        });
+    if picked != c.scenario {
+        c.scenario = picked.clone();
+        out.push(Command::Load(picked));
+    }
+    let mut terrain_changed = ui.checkbox(&mut c.terrain, "terrain").changed();
+    terrain_changed |= ui
+        .add_enabled(
+            c.terrain,
+            egui::Slider::new(&mut c.terrain_amplitude, 0.0..=0.04).text("amplitude [m]"),
+        )
+        .drag_stopped();
+    if terrain_changed {
+        out.push(Command::SetTerrain(if c.terrain {
+            c.terrain_amplitude
+        } else {
+            0.0
+        }));
+    }
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut c.follow, "follow");
+        if ui.button("Reset view").clicked() {
+            c.reset_view = true;
+        }
+    });
+    out
+}
+
+/// The push panel: click impulse and thrown balls.
+pub fn push_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
+    let mut out = Vec::new();
+    ui.heading("Push");
+    ui.add(egui::Slider::new(&mut c.push_impulse, 0.01..=0.5).text("click impulse [N·s]"));
+    ui.add(egui::Slider::new(&mut c.ball_speed, 1.0..=10.0).text("ball speed [m/s]"));
+    ui.horizontal(|ui| {
+        for (label, dir) in [
+            ("ball ←", [0.0, 1.0, 0.0]),
+            ("ball →", [0.0, -1.0, 0.0]),
+            ("ball ↑", [1.0, 0.0, 0.0]),
+            ("ball ↓", [-1.0, 0.0, 0.0]),
+        ] {
+            if ui.button(label).clicked() {
+                out.push(Command::Ball {
+                    direction: nalgebra::Vector3::from(dir),
+                    speed: c.ball_speed,
+                });
+            }
+        }
+    });
+    ui.small("Click the robot to push it along the view; Ctrl+drag pulls it with a spring.");
+    out
+}
+
+/// The status panel; returns `Reset` when the fall's reset button is pressed.
+pub fn status_panel(ui: &mut Ui, s: &Status) -> Vec<Command> {
+    let mut out = Vec::new();
+    ui.heading("Status");
+    ui.label(format!("t = {:.3} s", s.time));
+    ui.label(format!(
+        "mode {}, {} foot, {}",
+        s.mode.map(mode_name).unwrap_or("–"),
+        s.stance_foot,
+        s.phase
+    ));
+    ui.label(format!(
+        "stepper {:.1} µs/tick · {:.2}× real time · {:.0} fps",
+        s.stepper_us, s.real_time_factor, s.fps
+    ));
+    ui.small(&s.adapter);
+    if let Some(e) = &s.last_event {
+        ui.small(e);
+    }
+    if let Some(fall) = &s.fall {
+        ui.colored_label(Color32::from_rgb(230, 50, 50), format!("Fell: {fall}"));
+        if ui.button("Reset").clicked() {
+            out.push(Command::Reset);
+        }
+    }
+    out
+}
+
+/// One sample of the live plots.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time [s].
+    pub t: f64,
+    /// CoM [m].
+    pub com: [f64; 3],
+    /// DCM [m].
+    pub dcm: [f64; 3],
+    /// VRP [m], NaN in flight.
+    pub vrp: [f64; 3],
+    /// Planned step time T [s].
+    pub step_time: f64,
+}
+
+/// The last seconds of CoM, DCM, VRP and step time, and the pushes, for the plots.
+#[derive(Debug, Clone, Default)]
+pub struct History {
+    /// Samples, oldest first.
+    pub samples: VecDeque<Sample>,
+    /// Times of pushes and balls [s].
+    pub pushes: Vec<f64>,
+    /// Seconds kept.
+    pub span: f64,
+}
+
+impl History {
+    /// A history of the last `span` seconds.
+    pub fn new(span: f64) -> Self {
+        Self {
+            samples: VecDeque::new(),
+            pushes: Vec::new(),
+            span,
+        }
+    }
+
+    /// Adds a sample and forgets what is older than the span.
+    pub fn push(&mut self, s: Sample) {
+        if self.samples.back().is_some_and(|b| s.t < b.t) {
+            self.samples.clear();
+            self.pushes.clear();
+        }
+        self.samples.push_back(s);
+        while self.samples.front().is_some_and(|f| s.t - f.t > self.span) {
+            self.samples.pop_front();
+        }
+        let from = s.t - self.span;
+        self.pushes.retain(|&p| p >= from);
+    }
+}
+
+fn rgb(c: [f32; 4]) -> Color32 {
+    Color32::from_rgb(
+        (255.0 * c[0]) as u8,
+        (255.0 * c[1]) as u8,
+        (255.0 * c[2]) as u8,
+    )
+}
+
+/// The paper's Fig. 2 (CoM, DCM, VRP per axis) and Fig. 3 (step time with pushes).
+pub fn plots(ui: &mut Ui, h: &History) {
+    let height = ((ui.available_height() - 40.0) / 4.0).max(60.0);
+    let link = egui::Id::unique("gaitlab time axis");
+    for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+        Plot::new(format!("plot {name}"))
+            .height(height)
+            .legend(Legend::default())
+            .link_axis(link, [true, false])
+            .allow_scroll(false)
+            .show(ui, |p| {
+                for (label, color, pick) in [
+                    ("CoM", colors::COM, 0usize),
+                    ("DCM", colors::DCM, 1),
+                    ("VRP", colors::VRP, 2),
+                ] {
+                    let points: Vec<[f64; 2]> = h
+                        .samples
+                        .iter()
+                        .map(|s| {
+                            let v = [s.com, s.dcm, s.vrp][pick][axis];
+                            [s.t, v]
+                        })
+                        .collect();
+                    p.line(
+                        Line::new(format!("{label} {name} [m]"), points)
+                            .color(rgb(color))
+                            .width(1.5),
+                    );
+                }
+                for &t in &h.pushes {
+                    p.vline(VLine::new("push", t).color(rgb(colors::PUSH)));
+                }
+            });
+    }
+    Plot::new("plot step time")
+        .height(height)
+        .legend(Legend::default())
+        .link_axis(link, [true, false])
+        .allow_scroll(false)
+        .show(ui, |p| {
+            let points: Vec<[f64; 2]> = h.samples.iter().map(|s| [s.t, s.step_time]).collect();
+            p.line(Line::new("step time T [s]", points).width(1.5));
+            for &t in &h.pushes {
+                p.vline(VLine::new("push", t).color(rgb(colors::PUSH)));
+            }
+        });
+}
+
+/// Every shortcut, for the help overlay.
+pub const SHORTCUTS: [(&str, &str); 9] = [
+    ("Space", "pause / play"),
+    ("R", "reset the scenario"),
+    (". (period)", "one control tick (pauses)"),
+    ("F", "follow the robot on / off"),
+    ("V", "reset the view"),
+    ("H or F1", "this help"),
+    ("left drag", "orbit; click on the robot: push along the view"),
+    ("right or middle drag", "pan; wheel: zoom"),
+    ("Ctrl + left drag on the robot", "pull it with a spring"),
+];
+
+/// The help overlay.
+pub fn help_window(ctx: &egui::Context, open: &mut bool) {
+    egui::Window::new("Help")
+        .open(open)
+        .collapsible(false)
+        .resizable(false)
+        .show(ctx, |ui| {
+            egui::Grid::new("shortcuts").striped(true).show(ui, |ui| {
+                for (key, what) in SHORTCUTS {
+                    ui.strong(key);
+                    ui.label(what);
+                    ui.end_row();
+                }
+            });
+        });
+}

@@ -1,0 +1,243 @@
+//! One scenario running in the viewer: the runner, the scenario's events on time, and what the
+//! scene shows besides the robot (footsteps taken, recent pushes). The viewer changes the
+//! simulation only through [`Command`]s.
+
+use super::scene::PushMark;
+use crate::gait::GaitParams;
+use crate::headless::apply_event;
+use crate::robot::RobotDescription;
+use crate::runner::{Frame, Runner};
+use crate::scenario::{EventSpec, Scenario};
+use crate::stepper::{StepEvent, StepperConfig};
+use anyhow::Context;
+use nalgebra::Vector3;
+
+/// What the viewer asks of the simulation.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Command {
+    /// Start the scenario again from its first instant.
+    Reset,
+    /// Load another scenario (a built-in name or a file) and start it.
+    Load(String),
+    /// A new gait; it applies at the next touchdown.
+    SetGait(GaitParams),
+    /// New stepper weights and bounds; they apply from the next tick.
+    SetStepper(StepperConfig),
+    /// Terrain amplitude [m]; 0 is flat. Restarts the scenario on the new ground.
+    SetTerrain(f64),
+    /// An impulse [N·s] on `link` at `point` (world frame).
+    Push {
+        /// Link index.
+        link: usize,
+        /// Where, world frame [m].
+        point: Vector3<f64>,
+        /// Impulse [N·s].
+        impulse: Vector3<f64>,
+    },
+    /// A force [N] on `link` at `point` for this tick (the spring of a drag).
+    Pull {
+        /// Link index.
+        link: usize,
+        /// Where, world frame [m].
+        point: Vector3<f64>,
+        /// Force [N].
+        force: Vector3<f64>,
+    },
+    /// A 0.1 kg ball at `speed` [m/s] at the base from `direction`.
+    Ball {
+        /// Travel direction, world frame.
+        direction: Vector3<f64>,
+        /// Speed [m/s].
+        speed: f64,
+    },
+}
+
+/// How long a push arrow stays on screen [s].
+const PUSH_SHOWN: f64 = 0.4;
+
+/// The simulation behind the viewer.
+pub struct Session {
+    /// The scenario as loaded.
+    pub scenario: Scenario,
+    runner: Runner,
+    next_event: usize,
+    /// Stance feet so far, oldest first.
+    pub footsteps: Vec<Vector3<f64>>,
+    /// Pushes and the time they were applied.
+    pub pushes: Vec<(f64, PushMark)>,
+    /// The last frame.
+    pub frame: Option<Frame>,
+    /// Scenario events and viewer actions, with their time, for the status line and plots.
+    pub log: Vec<(f64, String)>,
+    /// Terrain amplitude override [m], kept across resets.
+    terrain: Option<f64>,
+}
+
+impl Session {
+    /// Starts `scenario`.
+    pub fn new(scenario: Scenario) -> anyhow::Result<Self> {
+        let runner = Runner::new(RobotDescription::bolt(), scenario.runner_config())
+            .with_context(|| format!("scenario `{}` cannot start", scenario.name))?;
+        Ok(Self {
+            scenario,
+            runner,
+            next_event: 0,
+            footsteps: Vec::new(),
+            pushes: Vec::new(),
+            frame: None,
+            log: Vec::new(),
+            terrain: None,
+        })
+    }
+
+    /// The runner.
+    pub fn runner(&self) -> &Runner {
+        &self.runner
+    }
+
+    /// Simulated time [s].
+    pub fn time(&self) -> f64 {
+        self.runner.time()
+    }
+
+    /// Pushes still on screen.
+    pub fn recent_pushes(&self) -> Vec<PushMark> {
+        let now = self.time();
+        self.pushes
+            .iter()
+            .filter(|(t, _)| now - t < PUSH_SHOWN)
+            .map(|(_, p)| *p)
+            .collect()
+    }
+
+    /// One control tick: the scenario's due events, then the runner.
+    pub fn step(&mut self) -> anyhow::Result<&Frame> {
+        let now = self.runner.time();
+        let dt = self.runner.config().sim.dt;
+        let events = self.scenario.events();
+        while self.next_event < events.len() && events[self.next_event].time() <= now + 0.5 * dt {
+            let event = &events[self.next_event];
+            let what = apply_event(&mut self.runner, event)?;
+            if let EventSpec::Push {
+                link,
+                impulse,
+                offset,
+                ..
+            } = event
+                && let Some(l) = self.runner.robot().model.link_index(link)
+            {
+                let pose = self.runner.sim().link_poses()[l];
+                let point = pose * nalgebra::Point3::from(Vector3::from(*offset));
+                self.pushes.push((
+                    now,
+                    PushMark {
+                        point: point.coords,
+                        vector: Vector3::from(*impulse),
+                    },
+                ));
+            }
+            self.log.push((now, what));
+            self.next_event += 1;
+        }
+        let frame = self.runner.step();
+        if frame.stepper.event == Some(StepEvent::Touchdown) || self.footsteps.is_empty() {
+            self.footsteps.push(frame.stepper.stance_position);
+        }
+        Ok(self.frame.insert(frame))
+    }
+
+    /// Runs until `time` [s] (or a fall).
+    pub fn run_until(&mut self, time: f64) -> anyhow::Result<()> {
+        while self.time() < time - 1e-9 {
+            if self.step()?.fall.is_some() {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    /// Applies a viewer command.
+    pub fn apply(&mut self, command: Command) -> anyhow::Result<()> {
+        let now = self.time();
+        match command {
+            Command::Reset => self.restart()?,
+            Command::Load(name) => {
+                self.scenario = Scenario::load(&name)?;
+                self.terrain = None;
+                self.restart()?;
+            }
+            Command::SetGait(gait) => {
+                self.runner
+                    .set_gait(gait)
+                    .context("the viewer's gait is refused")?;
+                self.log.push((now, "gait set; applies at the next touchdown".into()));
+            }
+            Command::SetStepper(config) => {
+                self.runner
+                    .set_stepper_config(config)
+                    .context("the viewer's stepper settings are refused")?;
+            }
+            Command::SetTerrain(amplitude) => {
+                self.terrain = Some(amplitude);
+                self.restart()?;
+            }
+            Command::Push {
+                link,
+                point,
+                impulse,
+            } => {
+                self.runner.push_link(link, point, impulse);
+                self.pushes.push((
+                    now,
+                    PushMark {
+                        point,
+                        vector: impulse,
+                    },
+                ));
+                self.log
+                    .push((now, format!("push {:.2} N·s", impulse.norm())));
+            }
+            Command::Pull { link, point, force } => {
+                let dt = self.runner.config().sim.dt;
+                self.runner.push_link(link, point, force * dt);
+                self.pushes.retain(|(t, _)| *t != now);
+                self.pushes.push((
+                    now,
+                    PushMark {
+                        point,
+                        vector: force * 0.05,
+                    },
+                ));
+            }
+            Command::Ball { direction, speed } => {
+                let dir = direction.normalize();
+                let base = self
+                    .frame
+                    .as_ref()
+                    .map(|f| f.state.world_T_base.translation.vector)
+                    .unwrap_or_else(Vector3::zeros);
+                self.runner.throw_ball(base - 0.3 * dir, speed * dir, 0.1);
+                self.log.push((now, format!("ball at {speed:.1} m/s")));
+            }
+        }
+        Ok(())
+    }
+
+    fn restart(&mut self) -> anyhow::Result<()> {
+        let mut config = self.scenario.runner_config();
+        if let Some(amplitude) = self.terrain {
+            config.sim.terrain = (amplitude > 0.0).then(|| crate::sim::TerrainConfig {
+                amplitude,
+                ..config.sim.terrain.unwrap_or_default()
+            });
+        }
+        self.runner = Runner::new(RobotDescription::bolt(), config)
+            .with_context(|| format!("scenario `{}` cannot start", self.scenario.name))?;
+        self.next_event = 0;
+        self.footsteps.clear();
+        self.pushes.clear();
+        self.frame = None;
+        self.log.clear();
+        Ok(())
+    }
+}
