@@ -10,4 +10,5 @@ mod all {
     pub mod sim;
     pub mod stepper;
     pub mod template;
+    pub mod viewer;
 }

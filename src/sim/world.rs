@@ -486,7 +486,8 @@ impl Sim {
         }
         let dir = direction / norm;
         let ray = Ray::new(v3(origin), v3(&dir));
-        let robot = |handle: ColliderHandle, _: &Collider| self.link_of_collider.contains_key(&handle);
+        let robot =
+            |handle: ColliderHandle, _: &Collider| self.link_of_collider.contains_key(&handle);
         let filter = QueryFilter::default().predicate(&robot);
         let (handle, toi) = self.world.cast_ray(&ray, max as f32, true, filter)?;
         let link = *self.link_of_collider.get(&handle)?;

@@ -78,6 +78,8 @@ struct App {
     gfx: Option<Gfx>,
     error: Option<anyhow::Error>,
     cursor: [f32; 2],
+    /// The 3D view's rectangle between the panels: x, y, width, height [physical px].
+    viewport: [f32; 4],
     drag: Option<Drag>,
     modifiers: ModifiersState,
     last_frame: Instant,
@@ -103,6 +105,7 @@ impl App {
             gfx: None,
             error: None,
             cursor: [0.0; 2],
+            viewport: [0.0, 0.0, 1280.0, 720.0],
             drag: None,
             modifiers: ModifiersState::empty(),
             last_frame: Instant::now(),
@@ -126,9 +129,10 @@ impl App {
                 .create_window(attributes)
                 .map_err(|e| ViewerError::NoDisplay(e.to_string()))?,
         );
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle_from_env(
-            Box::new(event_loop.owned_display_handle()),
-        ));
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle_from_env(
+                Box::new(event_loop.owned_display_handle()),
+            ));
         let surface = instance
             .create_surface(window.clone())
             .map_err(|e| ViewerError::NoDisplay(e.to_string()))?;
@@ -177,10 +181,7 @@ impl App {
             command,
             Command::Reset | Command::Load(_) | Command::SetTerrain(_)
         );
-        let is_push = matches!(
-            command,
-            Command::Push { .. } | Command::Ball { .. }
-        );
+        let is_push = matches!(command, Command::Push { .. } | Command::Ball { .. });
         match self.session.apply(command) {
             Ok(()) => {
                 self.controls.refused = None;
@@ -205,7 +206,11 @@ impl App {
     /// Advances the simulation by the wall time since the last frame, times the speed.
     fn advance(&mut self, wall: f64) -> anyhow::Result<()> {
         let dt = self.session.runner().config().sim.dt;
-        let fallen = self.session.frame.as_ref().is_some_and(|f| f.fall.is_some());
+        let fallen = self
+            .session
+            .frame
+            .as_ref()
+            .is_some_and(|f| f.fall.is_some());
         let ticks = if self.controls.single_step {
             self.controls.single_step = false;
             1
@@ -222,13 +227,10 @@ impl App {
             n.min(MAX_TICKS_PER_FRAME)
         };
         for _ in 0..ticks {
-            if let Some(Drag::Spring { link, local, depth }) = self.drag
-                && let Some(g) = &self.gfx
-            {
-                let size = g.window.inner_size();
+            if let Some(Drag::Spring { link, local, depth }) = self.drag {
                 let pose = self.session.runner().sim().link_poses()[link];
                 let anchor = (pose * nalgebra::Point3::from(local)).coords;
-                let (eye, dir) = self.camera.ray(self.cursor, size.width, size.height);
+                let (eye, dir) = self.ray(self.cursor);
                 let goal = eye.cast::<f64>() + dir.cast::<f64>() * depth;
                 let stretch = goal - anchor;
                 let stretch = stretch * (SPRING.1 / stretch.norm().max(SPRING.1)).min(1.0);
@@ -242,6 +244,11 @@ impl App {
             let frame = self.session.step()?;
             let st = &frame.stepper;
             let vrp = st.vrp.map_or([f64::NAN; 3], |v| v.into());
+            // The plots sample at 200 Hz: enough for 0.1 s stances, light to draw.
+            let tick = (frame.time / dt).round() as u64;
+            if !tick.is_multiple_of(5) && frame.fall.is_none() {
+                continue;
+            }
             self.history.push(Sample {
                 t: frame.time,
                 com: frame.com.com.into(),
@@ -280,11 +287,12 @@ impl App {
             fps: self.fps,
             adapter,
             fall: frame.and_then(|f| f.fall.as_ref().map(|x| format!("{x:?}"))),
-            last_event: self
-                .controls
-                .refused
-                .clone()
-                .or_else(|| self.session.log.last().map(|(t, e)| format!("{t:.2} s: {e}"))),
+            last_event: self.controls.refused.clone().or_else(|| {
+                self.session
+                    .log
+                    .last()
+                    .map(|(t, e)| format!("{t:.2} s: {e}"))
+            }),
         }
     }
 
@@ -296,6 +304,8 @@ impl App {
         if self.session.frame.is_none() {
             self.session.step()?;
         }
+        // The scenario's own events change the gait too: the panel shows the one in force.
+        self.controls.gait = *self.session.runner().command();
         let Some(adapter) = self.gfx.as_ref().map(|g| g.gpu.describe()) else {
             return Ok(());
         };
@@ -323,6 +333,7 @@ impl App {
         let gfx = self.gfx.as_mut().expect("checked above");
         let raw = gfx.egui_state.take_egui_input(&gfx.window);
         let mut commands = Vec::new();
+        let mut central = egui::Rect::NOTHING;
         let controls = &mut self.controls;
         let history = &self.history;
         let output = gfx.egui.run_ui(raw, |ui| {
@@ -356,7 +367,15 @@ impl App {
                     panels::plots(ui, history);
                 });
             panels::help_window(ui.ctx(), &mut controls.help);
+            central = ui.available_rect_before_wrap();
         });
+        let ppp = output.pixels_per_point;
+        self.viewport = [
+            central.min.x * ppp,
+            central.min.y * ppp,
+            central.width() * ppp,
+            central.height() * ppp,
+        ];
         gfx.egui_state
             .handle_platform_output(&gfx.window, output.platform_output);
         let paint = gfx.egui.tessellate(output.shapes, output.pixels_per_point);
@@ -372,14 +391,19 @@ impl App {
         textures.clear();
 
         let texture = match gfx.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+            wgpu::CurrentSurfaceTexture::Success(t)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
                 gfx.surface.configure(&gfx.gpu.device, &gfx.config);
-                freed.iter().for_each(|id| gfx.egui_renderer.free_texture(id));
+                freed
+                    .iter()
+                    .for_each(|id| gfx.egui_renderer.free_texture(id));
                 return Ok(());
             }
             _ => {
-                freed.iter().for_each(|id| gfx.egui_renderer.free_texture(id));
+                freed
+                    .iter()
+                    .for_each(|id| gfx.egui_renderer.free_texture(id));
                 return Ok(());
             }
         };
@@ -390,8 +414,16 @@ impl App {
             label: Some("viewer frame"),
         });
         let size = [gfx.config.width, gfx.config.height];
-        gfx.renderer
-            .render(device, queue, &mut encoder, &view, size, &scene, &self.camera);
+        gfx.renderer.render(
+            device,
+            queue,
+            &mut encoder,
+            &view,
+            size,
+            Some(self.viewport),
+            &scene,
+            &self.camera,
+        );
         let screen = egui_wgpu::ScreenDescriptor {
             size_in_pixels: size,
             pixels_per_point: output.pixels_per_point,
@@ -438,10 +470,18 @@ impl App {
             .is_some_and(|g| !g.egui.egui_wants_pointer_input() && !g.egui.is_pointer_over_egui())
     }
 
+    /// The camera ray through a window pixel.
+    fn ray(&self, pixel: [f32; 2]) -> (Vector3<f32>, Vector3<f32>) {
+        let [x, y, w, h] = self.viewport;
+        self.camera.ray(
+            [pixel[0] - x, pixel[1] - y],
+            w.max(1.0) as u32,
+            h.max(1.0) as u32,
+        )
+    }
+
     fn pick(&self) -> Option<(usize, Vector3<f64>)> {
-        let g = self.gfx.as_ref()?;
-        let size = g.window.inner_size();
-        let (eye, dir) = self.camera.ray(self.cursor, size.width, size.height);
+        let (eye, dir) = self.ray(self.cursor);
         self.session
             .runner()
             .sim()
@@ -480,14 +520,15 @@ impl App {
             ElementState::Released => {
                 if let Some(Drag::Press { link, point, at }) = self.drag {
                     // Along the view, or along the drag when the mouse moved.
-                    let size = self.gfx.as_ref().map(|g| g.window.inner_size());
-                    let (w, h) = size.map_or((1, 1), |s| (s.width, s.height));
-                    let (eye, _) = self.camera.ray(at, w, h);
-                    let (_, now) = self.camera.ray(self.cursor, w, h);
+                    let (eye, _) = self.ray(at);
+                    let (_, now) = self.ray(self.cursor);
                     let view = (point - eye.cast::<f64>()).normalize();
-                    let moved = ((self.cursor[0] - at[0]).powi(2) + (self.cursor[1] - at[1]).powi(2)).sqrt();
+                    let moved = ((self.cursor[0] - at[0]).powi(2)
+                        + (self.cursor[1] - at[1]).powi(2))
+                    .sqrt();
                     let dir = if moved > 8.0 {
-                        let end = eye.cast::<f64>() + now.cast::<f64>() * (point - eye.cast::<f64>()).norm();
+                        let end = eye.cast::<f64>()
+                            + now.cast::<f64>() * (point - eye.cast::<f64>()).norm();
                         (end - point).normalize()
                     } else {
                         view
@@ -506,7 +547,7 @@ impl App {
     fn cursor_moved(&mut self, x: f32, y: f32) {
         let (dx, dy) = (x - self.cursor[0], y - self.cursor[1]);
         self.cursor = [x, y];
-        let height = self.gfx.as_ref().map_or(720, |g| g.window.inner_size().height);
+        let height = self.viewport[3].max(1.0) as u32;
         match self.drag {
             Some(Drag::Orbit) => self.camera.orbit(dx, dy),
             Some(Drag::Pan) => {
@@ -578,14 +619,12 @@ impl ApplicationHandler for App {
             WindowEvent::CursorMoved { position, .. } => {
                 self.cursor_moved(position.x as f32, position.y as f32)
             }
-            WindowEvent::MouseWheel { delta, .. } => {
-                if self.over_viewport() {
-                    let steps = match delta {
-                        MouseScrollDelta::LineDelta(_, y) => y,
-                        MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
-                    };
-                    self.camera.zoom(steps);
-                }
+            WindowEvent::MouseWheel { delta, .. } if self.over_viewport() => {
+                let steps = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => y,
+                    MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
+                };
+                self.camera.zoom(steps);
             }
             _ => {}
         }

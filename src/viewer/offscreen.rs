@@ -121,6 +121,7 @@ impl Offscreen {
             &mut encoder,
             &view,
             self.size,
+            None,
             scene,
             camera,
         );

@@ -154,6 +154,8 @@ fn mode_name(mode: Mode) -> &'static str {
 
 /// The gait panel: ω with ω0 and the resulting mode, stance time, velocity, presets.
 pub fn gait_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
+    // Compared by value: a slider set through accesskit changes without reporting `changed`.
+    let before = c.gait;
     let mut changed = false;
     ui.heading("Gait");
     let g = &mut c.gait;
@@ -170,6 +172,11 @@ pub fn gait_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
     changed |= ui
         .add(egui::Slider::new(&mut g.vy, -0.3..=0.3).text("vy [m/s]"))
         .changed();
+    // A slider edit lets ω decide the mode again (LIPM walking at ω0, walking below, running
+    // above); only sneaking is asked for explicitly.
+    if (changed || *g != before) && g.mode != Some(Mode::Sneaking) {
+        g.mode = None;
+    }
     let sneaking = g.mode == Some(Mode::Sneaking);
     let mut ask_sneaking = sneaking;
     if ui
@@ -183,7 +190,7 @@ pub fn gait_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
         Ok(gait) => {
             let n = gait.nominal(crate::gait::Foot::Right);
             ui.label(format!(
-                "ω0 = {omega0:.3} rad/s → {}; flight {:.3} s, step {:.3} s",
+                "ω0 = {omega0:.3} rad/s: {}; flight {:.3} s, step {:.3} s",
                 mode_name(n.mode),
                 n.flight_time,
                 n.step_time
@@ -202,7 +209,7 @@ pub fn gait_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
         }
     });
     ui.small("Changes apply at the next touchdown, as in the paper.");
-    if changed && Gait::try_from(c.gait).is_ok() {
+    if (changed || c.gait != before) && Gait::try_from(c.gait).is_ok() {
         vec![Command::SetGait(c.gait)]
     } else {
         Vec::new()
@@ -211,6 +218,7 @@ pub fn gait_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
 
 /// The stepper panel: cost weights and bounds of the QP (30).
 pub fn stepper_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
+    let before = c.stepper;
     let mut changed = false;
     let s = &mut c.stepper;
     ui.heading("Stepper");
@@ -238,7 +246,7 @@ pub fn stepper_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
     changed |= ui
         .add(egui::Slider::new(&mut s.step_length[1], 0.05..=0.4).text("max step length [m]"))
         .changed();
-    if changed {
+    if changed || *s != before {
         s.step_length[0] = -s.step_length[1];
         vec![Command::SetStepper(c.stepper)]
     } else {
@@ -251,7 +259,7 @@ pub fn simulation_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
     let mut out = Vec::new();
     ui.heading("Simulation");
     ui.horizontal(|ui| {
-        let label = if c.paused { "▶ Play" } else { "⏸ Pause" };
+        let label = if c.paused { "Play" } else { "Pause" };
         if ui.button(label).clicked() {
             c.paused = !c.paused;
         }
@@ -307,10 +315,10 @@ pub fn push_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
     ui.add(egui::Slider::new(&mut c.ball_speed, 1.0..=10.0).text("ball speed [m/s]"));
     ui.horizontal(|ui| {
         for (label, dir) in [
-            ("ball ←", [0.0, 1.0, 0.0]),
-            ("ball →", [0.0, -1.0, 0.0]),
-            ("ball ↑", [1.0, 0.0, 0.0]),
-            ("ball ↓", [-1.0, 0.0, 0.0]),
+            ("ball from right", [0.0, 1.0, 0.0]),
+            ("from left", [0.0, -1.0, 0.0]),
+            ("from behind", [1.0, 0.0, 0.0]),
+            ("from front", [-1.0, 0.0, 0.0]),
         ] {
             if ui.button(label).clicked() {
                 out.push(Command::Ball {
@@ -403,6 +411,20 @@ impl History {
     }
 }
 
+/// Splits a series at its non-finite points.
+pub fn finite_runs(points: impl Iterator<Item = [f64; 2]>) -> Vec<Vec<[f64; 2]>> {
+    let mut runs = vec![Vec::new()];
+    for p in points {
+        if p[0].is_finite() && p[1].is_finite() {
+            runs.last_mut().expect("never empty").push(p);
+        } else if runs.last().is_some_and(|r| !r.is_empty()) {
+            runs.push(Vec::new());
+        }
+    }
+    runs.retain(|r| !r.is_empty());
+    runs
+}
+
 fn rgb(c: [f32; 4]) -> Color32 {
     Color32::from_rgb(
         (255.0 * c[0]) as u8,
@@ -427,19 +449,18 @@ pub fn plots(ui: &mut Ui, h: &History) {
                     ("DCM", colors::DCM, 1),
                     ("VRP", colors::VRP, 2),
                 ] {
-                    let points: Vec<[f64; 2]> = h
+                    // The VRP does not exist in flight: one line per run of finite samples.
+                    let values = h
                         .samples
                         .iter()
-                        .map(|s| {
-                            let v = [s.com, s.dcm, s.vrp][pick][axis];
-                            [s.t, v]
-                        })
-                        .collect();
-                    p.line(
-                        Line::new(format!("{label} {name} [m]"), points)
-                            .color(rgb(color))
-                            .width(1.5),
-                    );
+                        .map(|s| [s.t, [s.com, s.dcm, s.vrp][pick][axis]]);
+                    for run in finite_runs(values) {
+                        p.line(
+                            Line::new(format!("{label} {name} [m]"), run)
+                                .color(rgb(color))
+                                .width(1.5),
+                        );
+                    }
                 }
                 for &t in &h.pushes {
                     p.vline(VLine::new("push", t).color(rgb(colors::PUSH)));
@@ -452,8 +473,9 @@ pub fn plots(ui: &mut Ui, h: &History) {
         .link_axis(link, [true, false])
         .allow_scroll(false)
         .show(ui, |p| {
-            let points: Vec<[f64; 2]> = h.samples.iter().map(|s| [s.t, s.step_time]).collect();
-            p.line(Line::new("step time T [s]", points).width(1.5));
+            for run in finite_runs(h.samples.iter().map(|s| [s.t, s.step_time])) {
+                p.line(Line::new("step time T [s]", run).width(1.5));
+            }
             for &t in &h.pushes {
                 p.vline(VLine::new("push", t).color(rgb(colors::PUSH)));
             }
@@ -468,7 +490,10 @@ pub const SHORTCUTS: [(&str, &str); 9] = [
     ("F", "follow the robot on / off"),
     ("V", "reset the view"),
     ("H or F1", "this help"),
-    ("left drag", "orbit; click on the robot: push along the view"),
+    (
+        "left drag",
+        "orbit; click on the robot: push along the view",
+    ),
     ("right or middle drag", "pan; wheel: zoom"),
     ("Ctrl + left drag on the robot", "pull it with a spring"),
 ];

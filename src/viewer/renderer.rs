@@ -364,7 +364,9 @@ impl Renderer {
         &self.depth.as_ref().expect("just made").view
     }
 
-    /// Records the scene's draw into `encoder`, clearing `target` (of `size` pixels) first.
+    /// Records the scene's draw into `encoder`: clears `target` (of `size` pixels) and draws
+    /// into `viewport` (x, y, width, height in pixels; `None` is the whole target).
+    #[allow(clippy::too_many_arguments)]
     pub fn render(
         &mut self,
         device: &wgpu::Device,
@@ -372,9 +374,13 @@ impl Renderer {
         encoder: &mut wgpu::CommandEncoder,
         target: &wgpu::TextureView,
         size: [u32; 2],
+        viewport: Option<[f32; 4]>,
         scene: &Scene,
         camera: &OrbitCamera,
     ) {
+        let full = [0.0, 0.0, size[0] as f32, size[1] as f32];
+        let [vx, vy, vw, vh] = viewport.unwrap_or(full);
+        let (vw, vh) = (vw.clamp(1.0, size[0] as f32), vh.clamp(1.0, size[1] as f32));
         let light = nalgebra::Vector3::new(-0.35f32, -0.25, -1.0).normalize();
         let eye = camera.eye();
         let (shadow_height, grid_height) = match &self.terrain {
@@ -382,7 +388,9 @@ impl Renderer {
             None => (0.0005, 0.0),
         };
         let uniform = CameraUniform {
-            view_proj: camera.view_projection(size[0], size[1]).into(),
+            view_proj: camera
+                .view_projection(vw.round() as u32, vh.round() as u32)
+                .into(),
             eye: [eye.x, eye.y, eye.z, 1.0],
             light_dir: [light.x, light.y, light.z, 0.0],
             params: [shadow_height, 0.35, grid_height, 0.0],
@@ -442,6 +450,7 @@ impl Renderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
+        pass.set_viewport(vx, vy, vw, vh, 0.0, 1.0);
         pass.set_bind_group(0, &self.camera_group, &[]);
         pass.set_pipeline(&self.grid_pipeline);
         pass.draw(0..6, 0..1);

@@ -87,7 +87,12 @@ impl Scene {
     /// A sphere marker of radius `r` at `p`, drawn over the robot.
     pub fn marker(&mut self, p: &Vector3<f64>, r: f64, color: [f32; 4]) {
         let pose = Isometry3::translation(p.x, p.y, p.z);
-        self.add(MeshKind::Sphere, scaled(&pose, Vector3::repeat(r)), color, false);
+        self.add(
+            MeshKind::Sphere,
+            scaled(&pose, Vector3::repeat(r)),
+            color,
+            false,
+        );
         if let Some(last) = self.instances.last_mut() {
             last.overlay = true;
         }

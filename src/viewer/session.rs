@@ -170,7 +170,8 @@ impl Session {
                 self.runner
                     .set_gait(gait)
                     .context("the viewer's gait is refused")?;
-                self.log.push((now, "gait set; applies at the next touchdown".into()));
+                self.log
+                    .push((now, "gait set; applies at the next touchdown".into()));
             }
             Command::SetStepper(config) => {
                 self.runner

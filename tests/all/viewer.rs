@@ -1,0 +1,329 @@
+//! The viewer: WGSL validation, GPU layouts, the camera, offscreen rendering on the software
+//! adapter (pixel checks), picking, the session's commands and the panels (egui_kittest).
+
+use gaitlab::gait::GaitParams;
+use gaitlab::robot::Kinematics;
+use gaitlab::scenario::Scenario;
+use gaitlab::viewer::mesh::{MeshKind, Vertex};
+use gaitlab::viewer::panels::{self, Controls, Preset};
+use gaitlab::viewer::renderer::{CameraUniform, InstanceRaw, SHADERS};
+use gaitlab::viewer::{Command, Offscreen, OrbitCamera, Scene, Session};
+use nalgebra::Vector3;
+
+#[test]
+fn every_wgsl_file_validates_with_naga() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".wgsl"))
+        .collect();
+    files.sort();
+    let mut listed: Vec<String> = SHADERS.iter().map(|(n, _)| n.to_string()).collect();
+    listed.sort();
+    assert_eq!(
+        files, listed,
+        "every file in shaders/ is built into a pipeline"
+    );
+    for (name, source) in SHADERS {
+        let module = naga::front::wgsl::parse_str(source)
+            .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::empty(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{name}: {e:?}"));
+        for entry in ["vs_main", "fs_main"] {
+            assert!(
+                module.entry_points.iter().any(|e| e.name == entry),
+                "{name} has {entry}"
+            );
+        }
+    }
+}
+
+#[test]
+fn gpu_structs_have_the_layouts_the_shaders_read() {
+    // Camera: mat4x4 + 3 vec4 = 112 bytes; instance: mat4x4 + vec4 = 80; vertex: 2 vec3.
+    assert_eq!(std::mem::size_of::<CameraUniform>(), 112);
+    assert_eq!(std::mem::size_of::<InstanceRaw>(), 80);
+    assert_eq!(std::mem::size_of::<Vertex>(), 24);
+    for kind in MeshKind::ALL {
+        let m = kind.mesh();
+        assert!(m.indices.len() % 3 == 0 && !m.indices.is_empty());
+        assert!(m.indices.iter().all(|&i| (i as usize) < m.vertices.len()));
+        for v in &m.vertices {
+            let n = Vector3::from(v.normal);
+            assert!((n.norm() - 1.0).abs() < 1e-5, "{kind:?}: unit normals");
+        }
+    }
+}
+
+#[test]
+fn the_camera_ray_through_a_projected_point_passes_through_it() {
+    let mut cam = OrbitCamera::default();
+    cam.orbit(120.0, -40.0);
+    cam.zoom(2.0);
+    let p = Vector3::new(0.3f32, -0.2, 0.25);
+    let px = cam.project(&p, 800, 600).unwrap();
+    let (origin, dir) = cam.ray(px, 800, 600);
+    let t = (p - origin).dot(&dir);
+    assert!((origin + dir * t - p).norm() < 1e-4);
+    // The target projects to the image centre.
+    let c = cam.project(&cam.target, 800, 600).unwrap();
+    assert!((c[0] - 400.0).abs() < 0.5 && (c[1] - 300.0).abs() < 0.5);
+    // Pitch stays below the pole, zoom within its range.
+    cam.orbit(0.0, 1e5);
+    assert!(cam.pitch < 1.51);
+    cam.zoom(1e3);
+    assert!(cam.distance >= 0.2);
+}
+
+/// A session of `name` run to `at` seconds, and its scene.
+fn scene_at(name: &str, at: f64) -> (Session, Scene) {
+    let mut session = Session::new(Scenario::load(name).unwrap()).unwrap();
+    session.run_until(at).unwrap();
+    let mut kin = Kinematics::new(&session.runner().robot().model);
+    let frame = session.frame.clone().unwrap();
+    let scene = Scene::build(
+        session.runner(),
+        &mut kin,
+        &frame,
+        &session.footsteps,
+        &session.recent_pushes(),
+    );
+    (session, scene)
+}
+
+fn offscreen(w: u32, h: u32) -> Offscreen {
+    Offscreen::new(w, h).unwrap_or_else(|e| {
+        panic!("{e}\n(the rendering tests need a GPU or Mesa's lavapipe; .ci/run installs it)")
+    })
+}
+
+fn differs(a: [u8; 4], b: [u8; 4]) -> u32 {
+    (0..3).map(|i| a[i].abs_diff(b[i]) as u32).sum()
+}
+
+#[test]
+fn offscreen_render_draws_the_robot_where_the_camera_says_and_the_markers() {
+    let (w, h) = (320, 240);
+    let (session, scene) = scene_at("walk-in-place", 0.5);
+    let camera = OrbitCamera {
+        target: scene.focus,
+        ..OrbitCamera::default()
+    };
+    let mut r = offscreen(w, h);
+    let with = r.render(&scene, &camera).unwrap();
+    let mut empty = scene.clone();
+    empty.instances.clear();
+    let without = r.render(&empty, &camera).unwrap();
+    if let Ok(dir) = std::env::var("GAITLAB_RENDER_DEBUG") {
+        with.save_png(&std::path::Path::new(&dir).join("with.png"))
+            .unwrap();
+    }
+    assert_eq!(with.rgba.len(), (w * h * 4) as usize);
+
+    // The robot's base (the first instance, a box) covers the pixels around its projection;
+    // without the robot they are ground and sky.
+    let base = scene.instances[0].model.column(3).xyz();
+    let [bx, by] = camera.project(&base, w, h).unwrap();
+    let changed = |x0: f32, y0: f32, r: i64| {
+        let mut n = 0;
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let (x, y) = (x0 as i64 + dx, y0 as i64 + dy);
+                if let (Some(a), Some(b)) = (with.pixel(x, y), without.pixel(x, y))
+                    && differs(a, b) > 15
+                {
+                    n += 1;
+                }
+            }
+        }
+        n
+    };
+    assert!(
+        changed(bx, by, 3) >= 40,
+        "the base is drawn at ({bx}, {by})"
+    );
+    assert!(changed(5.0, 5.0, 3) == 0, "the corner is sky in both");
+
+    // The markers are drawn over the robot: the DCM (blue) at its projection, and the larger
+    // CoM marker (amber) around it.
+    let dcm = session.frame.as_ref().unwrap().stepper.dcm.cast::<f32>();
+    let [dx, dy] = camera.project(&dcm, w, h).unwrap();
+    let p = with.pixel(dx.round() as i64, dy.round() as i64).unwrap();
+    assert!(
+        p[2] > 150 && p[0] < 90,
+        "the DCM marker at ({dx}, {dy}): {p:?}"
+    );
+    let [cx, cy] = camera.project(&scene.focus, w, h).unwrap();
+    let amber = (-8..=8)
+        .flat_map(|y| (-8..=8).map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            with.pixel(cx as i64 + x, cy as i64 + y)
+                .is_some_and(|q| q[0] > 150 && q[1] > 90 && q[2] < 90)
+        })
+        .count();
+    assert!(
+        amber >= 5,
+        "the CoM marker around ({cx}, {cy}): {amber} amber pixels"
+    );
+}
+
+#[test]
+fn the_terrain_renders_and_the_png_is_written() {
+    let (session, scene) = scene_at("rough-terrain", 0.2);
+    let mut r = offscreen(160, 120);
+    r.set_terrain(session.runner().sim().terrain());
+    let camera = OrbitCamera {
+        target: scene.focus,
+        ..OrbitCamera::default()
+    };
+    let image = r.render(&scene, &camera).unwrap();
+    let path = std::env::temp_dir().join(format!("gaitlab-render-{}.png", std::process::id()));
+    image.save_png(&path).unwrap();
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()));
+    let reader = decoder.read_info().unwrap();
+    assert_eq!((reader.info().width, reader.info().height), (160, 120));
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn a_ray_at_a_link_picks_it_and_the_push_moves_that_body() {
+    let (mut session, scene) = scene_at("walk-in-place", 0.3);
+    let camera = OrbitCamera {
+        target: scene.focus,
+        ..OrbitCamera::default()
+    };
+    let model = session.runner().robot().model.clone();
+    let base = model.root();
+    let poses = session.runner().sim().link_poses();
+    let base_at = poses[base].translation.vector.cast::<f32>();
+    // Through the base's projection, as a click there would cast it.
+    let px = camera.project(&base_at, 640, 480).unwrap();
+    let (eye, dir) = camera.ray(px, 640, 480);
+    let (link, point) = session
+        .runner()
+        .sim()
+        .ray_cast(&eye.cast(), &dir.cast(), 10.0)
+        .expect("the ray hits the robot");
+    assert_eq!(model.links()[link].name, "base_link");
+    assert!((point - poses[base].translation.vector).norm() < 0.1);
+    // A ray that misses the robot picks nothing (the ground is not pickable).
+    assert!(
+        session
+            .runner()
+            .sim()
+            .ray_cast(
+                &Vector3::new(3.0, 3.0, 1.0),
+                &Vector3::new(0.0, 0.0, -1.0),
+                10.0
+            )
+            .is_none()
+    );
+    // The push goes to that body: its velocity changes along the impulse.
+    let v0 = session.frame.as_ref().unwrap().state.base_linear_velocity;
+    let impulse = dir.cast::<f64>() * 0.2;
+    session
+        .apply(Command::Push {
+            link,
+            point,
+            impulse,
+        })
+        .unwrap();
+    // The frame measures before its step, and rapier's link velocities lag one step.
+    for _ in 0..3 {
+        session.step().unwrap();
+    }
+    let v1 = session.frame.as_ref().unwrap().state.base_linear_velocity;
+    let dv = v1 - v0;
+    assert!(
+        dv.dot(&impulse.normalize()) > 0.05,
+        "base velocity change {dv:?} along {impulse:?}"
+    );
+    assert_eq!(session.recent_pushes().len(), 1);
+}
+
+#[test]
+fn session_commands_reset_load_and_change_the_terrain() {
+    let mut s = Session::new(Scenario::load("walk-in-place").unwrap()).unwrap();
+    s.run_until(0.2).unwrap();
+    s.apply(Command::Reset).unwrap();
+    assert_eq!(s.time(), 0.0);
+    assert!(s.footsteps.is_empty());
+    s.apply(Command::SetTerrain(0.02)).unwrap();
+    let t = s.runner().sim().terrain().expect("terrain on");
+    let peak = t.heights.iter().fold(0.0f64, |a, h| a.max(h.abs()));
+    assert!(peak > 0.005 && peak <= 0.02 + 1e-9);
+    s.apply(Command::SetTerrain(0.0)).unwrap();
+    assert!(s.runner().sim().terrain().is_none());
+    s.apply(Command::Load("run-in-place".into())).unwrap();
+    assert_eq!(s.scenario.name, "run-in-place");
+    assert!(s.apply(Command::Load("no-such-scenario".into())).is_err());
+    // A bad gait is refused and the running one kept.
+    let before = *s.runner().command();
+    let bad = GaitParams {
+        stance_time: -1.0,
+        ..before
+    };
+    assert!(s.apply(Command::SetGait(bad)).is_err());
+    assert_eq!(*s.runner().command(), before);
+}
+
+struct PanelState {
+    controls: Controls,
+    sent: Vec<Command>,
+}
+
+fn gait_harness(gait: GaitParams) -> egui_kittest::Harness<'static, PanelState> {
+    let state = PanelState {
+        controls: Controls::new("walk-in-place", gait, Default::default(), 0.0),
+        sent: Vec::new(),
+    };
+    egui_kittest::Harness::new_ui_state(
+        |ui, s: &mut PanelState| {
+            let c = panels::gait_panel(ui, &mut s.controls);
+            s.sent.extend(c);
+        },
+        state,
+    )
+}
+
+#[test]
+fn moving_the_omega_slider_sends_the_new_gait() {
+    use egui_kittest::kittest::Queryable;
+    let mut h = gait_harness(GaitParams::bolt_lipm_walking());
+    h.run();
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "ω [rad/s]")
+        .set_value_accesskit(8.0);
+    h.run();
+    let sent = &h.state().sent;
+    let Some(Command::SetGait(g)) = sent.last() else {
+        panic!("no gait sent: {sent:?}");
+    };
+    assert!((g.omega - 8.0).abs() < 1e-9, "{g:?}");
+    assert_eq!(g.stance_time, GaitParams::bolt_lipm_walking().stance_time);
+}
+
+#[test]
+fn a_preset_sets_its_values_and_keeps_the_velocity() {
+    use egui_kittest::kittest::Queryable;
+    let mut h = gait_harness(GaitParams::bolt_lipm_walking().with_velocity(0.3, 0.0));
+    h.run();
+    h.get_by_label("Running").click();
+    h.run();
+    let expected = Preset::Running.params(&GaitParams::bolt_lipm_walking().with_velocity(0.3, 0.0));
+    assert_eq!(expected.omega, GaitParams::bolt_running().omega);
+    assert_eq!(h.state().controls.gait, expected);
+    assert_eq!(h.state().sent.last(), Some(&Command::SetGait(expected)));
+}
+
+#[test]
+fn the_help_lists_every_shortcut_the_issue_names() {
+    let keys: Vec<&str> = panels::SHORTCUTS.iter().map(|(k, _)| *k).collect();
+    for k in ["Space", "R", ". (period)"] {
+        assert!(keys.contains(&k), "{k}");
+    }
+}
