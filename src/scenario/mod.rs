@@ -36,7 +36,7 @@ use crate::wbc::WbcConfig;
 use serde::{Deserialize, Serialize};
 
 /// The scenarios shipped in `assets/scenarios/`, built into the binary.
-pub const BUILT_IN: [(&str, &str); 8] = [
+pub const BUILT_IN: [(&str, &str); 10] = [
     (
         "walk-in-place",
         include_str!("../../assets/scenarios/walk-in-place.toml"),
@@ -68,6 +68,14 @@ pub const BUILT_IN: [(&str, &str); 8] = [
     (
         "rough-terrain",
         include_str!("../../assets/scenarios/rough-terrain.toml"),
+    ),
+    (
+        "walking",
+        include_str!("../../assets/scenarios/walking.toml"),
+    ),
+    (
+        "sneaking",
+        include_str!("../../assets/scenarios/sneaking.toml"),
     ),
 ];
 

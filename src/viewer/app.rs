@@ -181,7 +181,6 @@ impl App {
             command,
             Command::Reset | Command::Load(_) | Command::SetTerrain(_)
         );
-        let is_push = matches!(command, Command::Push { .. } | Command::Ball { .. });
         match self.session.apply(command) {
             Ok(()) => {
                 self.controls.refused = None;
@@ -194,9 +193,6 @@ impl App {
                         g.renderer
                             .set_terrain(&g.gpu.device, self.session.runner().sim().terrain());
                     }
-                }
-                if is_push {
-                    self.history.pushes.push(self.session.time());
                 }
             }
             Err(e) => self.controls.refused = Some(format!("{e:#}")),
@@ -260,6 +256,11 @@ impl App {
                 break;
             }
         }
+        let from = self.session.time() - self.history.span;
+        self.history.pushes.clear();
+        self.history
+            .pushes
+            .extend(self.session.push_times.iter().filter(|&&t| t >= from));
         if wall > 0.0 {
             let a = 0.1;
             self.rtf = (1.0 - a) * self.rtf + a * (ticks as f64 * dt / wall);

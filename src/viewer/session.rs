@@ -69,6 +69,8 @@ pub struct Session {
     pub frame: Option<Frame>,
     /// Scenario events and viewer actions, with their time, for the status line and plots.
     pub log: Vec<(f64, String)>,
+    /// Times of every push and ball, the scenario's and the viewer's [s].
+    pub push_times: Vec<f64>,
     /// Terrain amplitude override [m], kept across resets.
     terrain: Option<f64>,
 }
@@ -86,6 +88,7 @@ impl Session {
             pushes: Vec::new(),
             frame: None,
             log: Vec::new(),
+            push_times: Vec::new(),
             terrain: None,
         })
     }
@@ -135,6 +138,9 @@ impl Session {
                         vector: Vector3::from(*impulse),
                     },
                 ));
+            }
+            if matches!(event, EventSpec::Push { .. } | EventSpec::Ball { .. }) {
+                self.push_times.push(now);
             }
             self.log.push((now, what));
             self.next_event += 1;
@@ -197,6 +203,7 @@ impl Session {
                 ));
                 self.log
                     .push((now, format!("push {:.2} N·s", impulse.norm())));
+                self.push_times.push(now);
             }
             Command::Pull { link, point, force } => {
                 let dt = self.runner.config().sim.dt;
@@ -219,6 +226,7 @@ impl Session {
                     .unwrap_or_else(Vector3::zeros);
                 self.runner.throw_ball(base - 0.3 * dir, speed * dir, 0.1);
                 self.log.push((now, format!("ball at {speed:.1} m/s")));
+                self.push_times.push(now);
             }
         }
         Ok(())
@@ -239,6 +247,7 @@ impl Session {
         self.pushes.clear();
         self.frame = None;
         self.log.clear();
+        self.push_times.clear();
         Ok(())
     }
 }

@@ -163,3 +163,52 @@ fn run_records_a_readable_rrd_and_writes_a_json_summary() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_viewer_without_a_display_says_what_to_do_instead() {
+    let out = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .args(["view", "--scenario", "walk-in-place"])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("gaitlab runs");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("gaitlab run") && err.contains("gaitlab render"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn render_writes_a_png_of_the_asked_size_and_refuses_bad_sizes() {
+    let path = std::env::temp_dir().join(format!("gaitlab-cli-{}.png", std::process::id()));
+    let p = path.to_str().unwrap();
+    let out = gaitlab(&[
+        "render",
+        "--scenario",
+        "walk-in-place",
+        "--at",
+        "0.1",
+        "--out",
+        p,
+        "--size",
+        "96x64",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()));
+    let reader = decoder.read_info().unwrap();
+    assert_eq!((reader.info().width, reader.info().height), (96, 64));
+    std::fs::remove_file(&path).unwrap();
+    let bad = gaitlab(&["render", "--out", p, "--size", "0x10"]);
+    assert!(!bad.status.success());
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains("WIDTHxHEIGHT")
+            || String::from_utf8_lossy(&bad.stderr).contains("between 1 and 8192")
+    );
+}

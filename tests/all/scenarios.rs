@@ -83,6 +83,16 @@ fn malformed_scenarios_are_clear_errors() {
 }
 
 #[test]
+fn walking_below_omega0() {
+    passes("walking");
+}
+
+#[test]
+fn sneaking_above_omega0_without_flight() {
+    passes("sneaking");
+}
+
+#[test]
 fn run_in_place() {
     passes("run-in-place");
 }
