@@ -10,6 +10,8 @@ use serde::Serialize;
 #[derive(Debug, Clone, Copy)]
 struct StepStat {
     start: f64,
+    /// The CoM at the step's touchdown.
+    com: Vector3<f64>,
     foot: Vector3<f64>,
     takeoff: Option<f64>,
     end: Option<f64>,
@@ -29,7 +31,8 @@ pub struct Summary {
     pub fall: Option<String>,
     /// Horizontal distance travelled by the CoM [m].
     pub distance: f64,
-    /// Mean CoM velocity over the last window [m/s].
+    /// Mean CoM velocity over the whole gait cycles in the last window, or over the window when
+    /// it holds fewer than two [m/s].
     pub mean_speed: [f64; 2],
     /// The speed the scenario expects over that window [m/s], if it sets one.
     pub commanded_speed: Option<[f64; 2]>,
@@ -196,6 +199,7 @@ impl SummaryBuilder {
             .push((f.time, [com.x, com.y], f.stepper.phase == Phase::Flight));
         let begins = StepStat {
             start: f.time,
+            com,
             foot: f.stepper.stance_position,
             takeoff: None,
             end: None,
@@ -216,12 +220,23 @@ impl SummaryBuilder {
     pub fn finish(mut self, scenario: &str, expect: &Expectations, wall: f64) -> Summary {
         let from = self.time - expect.window;
         let window: Vec<_> = self.track.iter().filter(|(t, _, _)| *t >= from).collect();
-        let mean_speed = match (window.first(), window.last()) {
-            (Some(a), Some(b)) if b.0 > a.0 => [
-                (b.1[0] - a.1[0]) / (b.0 - a.0),
-                (b.1[1] - a.1[1]) / (b.0 - a.0),
-            ],
-            _ => [0.0, 0.0],
+        // Over whole gait cycles (touchdown to touchdown of the same foot) where the window
+        // holds two or more: the lateral sway then cancels, which it does not between two
+        // arbitrary instants (a 3 cm sway over 2 s reads as 0.03 m/s).
+        let touchdowns: Vec<&StepStat> = self.steps.iter().filter(|s| s.start >= from).collect();
+        let cycles = touchdowns.len().saturating_sub(1) / 2;
+        let mean_speed = if cycles >= 2 {
+            let (a, b) = (touchdowns[0], touchdowns[2 * cycles]);
+            let d = b.com - a.com;
+            [d.x / (b.start - a.start), d.y / (b.start - a.start)]
+        } else {
+            match (window.first(), window.last()) {
+                (Some(a), Some(b)) if b.0 > a.0 => [
+                    (b.1[0] - a.1[0]) / (b.0 - a.0),
+                    (b.1[1] - a.1[1]) / (b.0 - a.0),
+                ],
+                _ => [0.0, 0.0],
+            }
         };
         let flight_fraction =
             window.iter().filter(|w| w.2).count() as f64 / window.len().max(1) as f64;
