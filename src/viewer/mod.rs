@@ -41,6 +41,8 @@ pub fn render_scenario(
     if width == 0 || height == 0 || width > 8192 || height > 8192 {
         anyhow::bail!("--size {width}x{height} must be between 1x1 and 8192x8192");
     }
+    // The GPU first: without one, fail before simulating.
+    let mut offscreen = Offscreen::new(width, height)?;
     let mut session = Session::new(scenario)?;
     session.step()?;
     session.run_until(at)?;
@@ -58,7 +60,6 @@ pub fn render_scenario(
         target: scene.focus,
         ..OrbitCamera::default()
     };
-    let mut offscreen = Offscreen::new(width, height)?;
     offscreen.set_terrain(session.runner().sim().terrain());
     let image = offscreen.render(&scene, &camera)?;
     Ok((image, camera, scene, offscreen.describe()))

@@ -212,3 +212,25 @@ fn render_writes_a_png_of_the_asked_size_and_refuses_bad_sizes() {
             || String::from_utf8_lossy(&bad.stderr).contains("between 1 and 8192")
     );
 }
+
+#[test]
+fn render_without_an_adapter_says_what_to_do_instead() {
+    // No Metal on Linux: wgpu finds no adapter at all.
+    if cfg!(target_os = "macos") {
+        return;
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .args(["render", "--out", "/dev/null", "--at", "0"])
+        .env("WGPU_BACKEND", "metal")
+        .output()
+        .expect("gaitlab runs");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("no GPU adapter")
+            && err.contains("mesa-vulkan-drivers")
+            && err.contains("gaitlab run"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}
