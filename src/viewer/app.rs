@@ -86,6 +86,7 @@ struct App {
     backlog: f64,
     fps: f64,
     rtf: f64,
+    cpu_ms: f64,
 }
 
 impl App {
@@ -112,6 +113,7 @@ impl App {
             backlog: 0.0,
             fps: 0.0,
             rtf: 0.0,
+            cpu_ms: 0.0,
         })
     }
 
@@ -286,6 +288,7 @@ impl App {
             stepper_us: frame.map_or(0.0, |f| f.stepper.solve_time * 1e6),
             real_time_factor: self.rtf,
             fps: self.fps,
+            cpu_ms: self.cpu_ms,
             adapter,
             fall: frame.and_then(|f| f.fall.as_ref().map(|x| format!("{x:?}"))),
             last_event: self.controls.refused.clone().or_else(|| {
@@ -391,6 +394,7 @@ impl App {
         let freed: Vec<egui::TextureId> = textures.free.drain().collect();
         textures.clear();
 
+        let cpu_before_acquire = now.elapsed();
         let texture = match gfx.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t)
             | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
@@ -408,6 +412,7 @@ impl App {
                 return Ok(());
             }
         };
+        let acquired = Instant::now();
         let view = texture.texture.create_view(&Default::default());
         let device = &gfx.gpu.device;
         let queue = &gfx.gpu.queue;
@@ -456,6 +461,8 @@ impl App {
             gfx.egui_renderer.free_texture(id);
         }
         queue.submit(extra.into_iter().chain([encoder.finish()]));
+        let cpu = (cpu_before_acquire + acquired.elapsed()).as_secs_f64() * 1e3;
+        self.cpu_ms = 0.9 * self.cpu_ms + 0.1 * cpu;
         queue.present(texture);
         for c in commands {
             self.command(c);

@@ -135,6 +135,8 @@ pub struct Status {
     pub real_time_factor: f64,
     /// Frames per second.
     pub fps: f64,
+    /// CPU time of a frame without waiting for the GPU: simulation, scene, egui, encoding [ms].
+    pub cpu_ms: f64,
     /// The adapter.
     pub adapter: String,
     /// A fall, in words.
@@ -344,8 +346,12 @@ pub fn status_panel(ui: &mut Ui, s: &Status) -> Vec<Command> {
         s.phase
     ));
     ui.label(format!(
-        "stepper {:.1} µs/tick · {:.2}× real time · {:.0} fps",
-        s.stepper_us, s.real_time_factor, s.fps
+        "stepper {:.1} µs/tick · {:.2}× real time",
+        s.stepper_us, s.real_time_factor
+    ));
+    ui.label(format!(
+        "{:.0} fps · CPU {:.1} ms/frame without the GPU wait",
+        s.fps, s.cpu_ms
     ));
     ui.small(&s.adapter);
     if let Some(e) = &s.last_event {
