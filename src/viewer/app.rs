@@ -242,9 +242,10 @@ impl App {
             let frame = self.session.step()?;
             let st = &frame.stepper;
             let vrp = st.vrp.map_or([f64::NAN; 3], |v| v.into());
-            // The plots sample at 200 Hz: enough for 0.1 s stances, light to draw.
+            // The plots sample at 100 Hz: 10 samples per 0.1 s stance, and light enough to draw
+            // on a software rasteriser (at 200 Hz the plots halved its frame rate).
             let tick = (frame.time / dt).round() as u64;
-            if !tick.is_multiple_of(5) && frame.fall.is_none() {
+            if !tick.is_multiple_of(10) && frame.fall.is_none() {
                 continue;
             }
             self.history.push(Sample {
