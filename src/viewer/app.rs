@@ -50,21 +50,21 @@ struct Gfx {
     egui_renderer: egui_wgpu::Renderer,
 }
 
-/// A drag in progress.
+/// A drag in progress, ended by the release of the button that began it.
 #[derive(Debug, Clone, Copy)]
 enum Drag {
     Orbit,
-    Pan,
+    Pan(MouseButton),
     /// A spring from a point fixed to `link` (in its frame) to the cursor.
     Spring {
         link: usize,
         local: Vector3<f64>,
         depth: f64,
     },
-    /// A press on the robot that becomes a push when released without moving.
+    /// A press on the robot that becomes a push on release; the point is in the link's frame.
     Press {
         link: usize,
-        point: Vector3<f64>,
+        local: Vector3<f64>,
         at: [f32; 2],
     },
 }
@@ -190,14 +190,31 @@ impl App {
                     let config = self.session.runner().config();
                     self.controls.gait = config.gait;
                     self.controls.stepper = config.stepper;
+                    self.controls.scenario = self.session.scenario.name.clone();
+                    if let Some(t) = config.sim.terrain {
+                        self.controls.terrain = t.amplitude > 0.0;
+                        self.controls.terrain_amplitude = t.amplitude;
+                    } else {
+                        self.controls.terrain = false;
+                    }
                     self.history = History::new(self.history.span);
+                    self.drag = None;
+                    self.backlog = 0.0;
                     if let Some(g) = &mut self.gfx {
                         g.renderer
                             .set_terrain(&g.gpu.device, self.session.runner().sim().terrain());
+                        g.window
+                            .set_title(&format!("gaitlab — {}", self.session.scenario.name));
                     }
                 }
             }
-            Err(e) => self.controls.refused = Some(format!("{e:#}")),
+            Err(e) => {
+                // The panels show what runs, not what was refused.
+                let config = self.session.runner().config();
+                self.controls.stepper = config.stepper;
+                self.controls.scenario = self.session.scenario.name.clone();
+                self.controls.refused = Some(format!("{e:#}"));
+            }
         }
     }
 
@@ -332,7 +349,9 @@ impl App {
         }
         self.camera.follow = self.controls.follow;
         if self.camera.follow {
-            self.camera.target = scene.focus;
+            // Eased over 0.2 s, so that the view does not bob with every step and flight.
+            let k = 1.0 - (-wall as f32 / 0.2).exp();
+            self.camera.target += k * (scene.focus - self.camera.target);
         }
 
         let gfx = self.gfx.as_mut().expect("checked above");
@@ -500,7 +519,7 @@ impl App {
     fn mouse(&mut self, button: MouseButton, state: ElementState) {
         match state {
             ElementState::Pressed => {
-                if !self.over_viewport() {
+                if !self.over_viewport() || self.drag.is_some() {
                     return;
                 }
                 self.drag = match button {
@@ -515,19 +534,34 @@ impl App {
                                 depth: (point - eye).norm(),
                             })
                         }
-                        Some((link, point)) => Some(Drag::Press {
-                            link,
-                            point,
-                            at: self.cursor,
-                        }),
+                        Some((link, point)) => {
+                            let pose = self.session.runner().sim().link_poses()[link];
+                            let local = pose.inverse() * nalgebra::Point3::from(point);
+                            Some(Drag::Press {
+                                link,
+                                local: local.coords,
+                                at: self.cursor,
+                            })
+                        }
                         None => Some(Drag::Orbit),
                     },
-                    MouseButton::Right | MouseButton::Middle => Some(Drag::Pan),
+                    b @ (MouseButton::Right | MouseButton::Middle) => Some(Drag::Pan(b)),
                     _ => None,
                 };
             }
             ElementState::Released => {
-                if let Some(Drag::Press { link, point, at }) = self.drag {
+                let began_with = match self.drag {
+                    Some(Drag::Pan(b)) => Some(b),
+                    Some(_) => Some(MouseButton::Left),
+                    None => None,
+                };
+                if began_with != Some(button) {
+                    return;
+                }
+                if let Some(Drag::Press { link, local, at }) = self.drag {
+                    // Where that point of the link is now: the robot moved since the press.
+                    let pose = self.session.runner().sim().link_poses()[link];
+                    let point = (pose * nalgebra::Point3::from(local)).coords;
                     // Along the view, or along the drag when the mouse moved.
                     let (eye, _) = self.ray(at);
                     let (_, now) = self.ray(self.cursor);
@@ -559,7 +593,7 @@ impl App {
         let height = self.viewport[3].max(1.0) as u32;
         match self.drag {
             Some(Drag::Orbit) => self.camera.orbit(dx, dy),
-            Some(Drag::Pan) => {
+            Some(Drag::Pan(_)) => {
                 self.camera.pan(dx, dy, height);
                 self.controls.follow = false;
             }
@@ -622,8 +656,13 @@ impl ApplicationHandler for App {
             WindowEvent::ModifiersChanged(m) => self.modifiers = m.state(),
             _ if response.consumed => {}
             WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
-                self.key(&event.logical_key)
+                let chorded = self.modifiers.control_key() || self.modifiers.alt_key();
+                let steps = event.logical_key == Key::Character(".".into());
+                if !chorded && (!event.repeat || steps) {
+                    self.key(&event.logical_key)
+                }
             }
+            WindowEvent::Focused(false) => self.drag = None,
             WindowEvent::MouseInput { state, button, .. } => self.mouse(button, state),
             WindowEvent::CursorMoved { position, .. } => {
                 self.cursor_moved(position.x as f32, position.y as f32)

@@ -174,11 +174,14 @@ fn cone(n: usize) -> Mesh {
 pub fn height_map(heights: &[f64], samples: usize, cell: f64, size: f64) -> Mesh {
     let mut m = Mesh::default();
     let half = size / 2.0;
-    let h = |i: usize, j: usize| heights[i.min(samples - 1) * samples + j.min(samples - 1)];
+    let last = samples - 1;
+    let h = |i: usize, j: usize| heights[i.min(last) * samples + j.min(last)];
+    // Central differences inside, one-sided at the border.
+    let span = |k: usize| ((k + 1).min(last) - k.saturating_sub(1)).max(1) as f64 * cell;
     for i in 0..samples {
         for j in 0..samples {
-            let dx = (h(i, j + 1) - h(i, j.saturating_sub(1))) / (2.0 * cell);
-            let dy = (h(i + 1, j) - h(i.saturating_sub(1), j)) / (2.0 * cell);
+            let dx = (h(i, j + 1) - h(i, j.saturating_sub(1))) / span(j);
+            let dy = (h(i + 1, j) - h(i.saturating_sub(1), j)) / span(i);
             let n = nalgebra::Vector3::new(-dx, -dy, 1.0).normalize();
             m.push(
                 [

@@ -287,12 +287,12 @@ pub fn simulation_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
         out.push(Command::Load(picked));
     }
     let mut terrain_changed = ui.checkbox(&mut c.terrain, "terrain").changed();
-    terrain_changed |= ui
-        .add_enabled(
-            c.terrain,
-            egui::Slider::new(&mut c.terrain_amplitude, 0.0..=0.04).text("amplitude [m]"),
-        )
-        .drag_stopped();
+    let amplitude = ui.add_enabled(
+        c.terrain,
+        egui::Slider::new(&mut c.terrain_amplitude, 0.0..=0.04).text("amplitude [m]"),
+    );
+    // A new terrain restarts the scenario: once a drag ends, or at once for a click or a key.
+    terrain_changed |= amplitude.drag_stopped() || (amplitude.changed() && !amplitude.dragged());
     if terrain_changed {
         out.push(Command::SetTerrain(if c.terrain {
             c.terrain_amplitude

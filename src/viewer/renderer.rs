@@ -8,8 +8,8 @@ use crate::sim::Terrain;
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
-/// The depth buffer's format.
-pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// The depth buffer's format; the stencil lets each shadow pixel darken once.
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
 
 /// The camera and light, as every shader sees them (`Camera` in `shaders/*.wgsl`).
 #[repr(C)]
@@ -133,6 +133,7 @@ struct PipelineSpec<'a> {
     depth_compare: wgpu::CompareFunction,
     cull: Option<wgpu::Face>,
     bias: wgpu::DepthBiasState,
+    stencil: wgpu::StencilState,
 }
 
 fn pipeline(
@@ -164,7 +165,7 @@ fn pipeline(
             format: DEPTH_FORMAT,
             depth_write_enabled: Some(spec.depth_write),
             depth_compare: Some(spec.depth_compare),
-            stencil: Default::default(),
+            stencil: spec.stencil,
             bias: spec.bias,
         }),
         multisample: Default::default(),
@@ -233,6 +234,7 @@ impl Renderer {
                 depth_compare: wgpu::CompareFunction::LessEqual,
                 cull: Some(wgpu::Face::Back),
                 bias: no_bias,
+                stencil: Default::default(),
             },
         );
         let overlay_pipeline = pipeline(
@@ -248,6 +250,7 @@ impl Renderer {
                 depth_compare: wgpu::CompareFunction::Always,
                 cull: Some(wgpu::Face::Back),
                 bias: no_bias,
+                stencil: Default::default(),
             },
         );
         let shadow_pipeline = pipeline(
@@ -267,6 +270,22 @@ impl Renderer {
                     slope_scale: -1.0,
                     clamp: 0.0,
                 },
+                // Draw where the stencil is still 0 and mark it: overlapping and back-facing
+                // shadow triangles darken a pixel once.
+                stencil: {
+                    let face = wgpu::StencilFaceState {
+                        compare: wgpu::CompareFunction::Equal,
+                        fail_op: wgpu::StencilOperation::Keep,
+                        depth_fail_op: wgpu::StencilOperation::Keep,
+                        pass_op: wgpu::StencilOperation::IncrementClamp,
+                    };
+                    wgpu::StencilState {
+                        front: face,
+                        back: face,
+                        read_mask: 0xff,
+                        write_mask: 0xff,
+                    }
+                },
             },
         );
         let grid_pipeline = pipeline(
@@ -282,6 +301,7 @@ impl Renderer {
                 depth_compare: wgpu::CompareFunction::LessEqual,
                 cull: None,
                 bias: no_bias,
+                stencil: Default::default(),
             },
         );
         let meshes = MeshKind::ALL
@@ -383,8 +403,10 @@ impl Renderer {
         let (vw, vh) = (vw.clamp(1.0, size[0] as f32), vh.clamp(1.0, size[1] as f32));
         let light = nalgebra::Vector3::new(-0.35f32, -0.25, -1.0).normalize();
         let eye = camera.eye();
+        // On terrain the shadows fall on the plane of the stance foot: where the ground is
+        // higher they are hidden, where it is lower they float a little.
         let (shadow_height, grid_height) = match &self.terrain {
-            Some((_, _, lowest)) => (lowest - 0.001, lowest - 0.002),
+            Some((_, _, lowest)) => (scene.ground + 0.001, lowest - 0.002),
             None => (0.0005, 0.0),
         };
         let uniform = CameraUniform {
@@ -444,13 +466,17 @@ impl Renderer {
                     load: wgpu::LoadOp::Clear(1.0),
                     store: wgpu::StoreOp::Store,
                 }),
-                stencil_ops: None,
+                stencil_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(0),
+                    store: wgpu::StoreOp::Discard,
+                }),
             }),
             timestamp_writes: None,
             occlusion_query_set: None,
             multiview_mask: None,
         });
         pass.set_viewport(vx, vy, vw, vh, 0.0, 1.0);
+        pass.set_stencil_reference(0);
         pass.set_bind_group(0, &self.camera_group, &[]);
         pass.set_pipeline(&self.grid_pipeline);
         pass.draw(0..6, 0..1);

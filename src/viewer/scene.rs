@@ -57,6 +57,8 @@ pub struct Scene {
     pub instances: Vec<Instance>,
     /// Where a following camera looks: the CoM [m].
     pub focus: Vector3<f32>,
+    /// Height of the ground under the robot, where shadows fall: the stance foot's contact [m].
+    pub ground: f32,
 }
 
 fn scaled(pose: &Isometry3<f64>, scale: Vector3<f64>) -> Matrix4<f32> {
@@ -226,6 +228,7 @@ impl Scene {
             s.arrow(&(p.point - dir * length), &p.vector, length, colors::PUSH);
         }
         s.focus = frame.com.com.cast::<f32>();
+        s.ground = st.stance_position.z as f32;
         s
     }
 }

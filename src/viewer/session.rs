@@ -60,11 +60,15 @@ pub struct Session {
     /// The scenario as loaded.
     pub scenario: Scenario,
     runner: Runner,
+    /// The scenario's events in time order.
+    events: Vec<EventSpec>,
     next_event: usize,
     /// Stance feet so far, oldest first.
     pub footsteps: Vec<Vector3<f64>>,
     /// Pushes and the time they were applied.
     pub pushes: Vec<(f64, PushMark)>,
+    /// The spring of a drag and the tick it last pulled.
+    spring: Option<(f64, PushMark)>,
     /// The last frame.
     pub frame: Option<Frame>,
     /// Scenario events and viewer actions, with their time, for the status line and plots.
@@ -81,11 +85,13 @@ impl Session {
         let runner = Runner::new(RobotDescription::bolt(), scenario.runner_config())
             .with_context(|| format!("scenario `{}` cannot start", scenario.name))?;
         Ok(Self {
+            events: scenario.events(),
             scenario,
             runner,
             next_event: 0,
             footsteps: Vec::new(),
             pushes: Vec::new(),
+            spring: None,
             frame: None,
             log: Vec::new(),
             push_times: Vec::new(),
@@ -103,12 +109,14 @@ impl Session {
         self.runner.time()
     }
 
-    /// Pushes still on screen.
+    /// Pushes still on screen, and the spring while a drag pulls.
     pub fn recent_pushes(&self) -> Vec<PushMark> {
         let now = self.time();
+        let dt = self.runner.config().sim.dt;
         self.pushes
             .iter()
             .filter(|(t, _)| now - t < PUSH_SHOWN)
+            .chain(self.spring.iter().filter(|(t, _)| now - t <= 2.0 * dt))
             .map(|(_, p)| *p)
             .collect()
     }
@@ -117,9 +125,11 @@ impl Session {
     pub fn step(&mut self) -> anyhow::Result<&Frame> {
         let now = self.runner.time();
         let dt = self.runner.config().sim.dt;
-        let events = self.scenario.events();
-        while self.next_event < events.len() && events[self.next_event].time() <= now + 0.5 * dt {
-            let event = &events[self.next_event];
+        self.pushes.retain(|(t, _)| now - t < PUSH_SHOWN);
+        while self.next_event < self.events.len()
+            && self.events[self.next_event].time() <= now + 0.5 * dt
+        {
+            let event = &self.events[self.next_event];
             let what = apply_event(&mut self.runner, event)?;
             if let EventSpec::Push {
                 link,
@@ -168,9 +178,13 @@ impl Session {
         match command {
             Command::Reset => self.restart()?,
             Command::Load(name) => {
-                self.scenario = Scenario::load(&name)?;
+                // Both the file and its runner first: a refused scenario leaves this one running.
+                let scenario = Scenario::load(&name)?;
+                let runner = Runner::new(RobotDescription::bolt(), scenario.runner_config())
+                    .with_context(|| format!("scenario `{}` cannot start", scenario.name))?;
+                self.scenario = scenario;
                 self.terrain = None;
-                self.restart()?;
+                self.restart_with(runner);
             }
             Command::SetGait(gait) => {
                 self.runner
@@ -193,6 +207,7 @@ impl Session {
                 point,
                 impulse,
             } => {
+                self.check_push(link, &point, &impulse)?;
                 self.runner.push_link(link, point, impulse);
                 self.pushes.push((
                     now,
@@ -206,19 +221,23 @@ impl Session {
                 self.push_times.push(now);
             }
             Command::Pull { link, point, force } => {
+                self.check_push(link, &point, &force)?;
                 let dt = self.runner.config().sim.dt;
                 self.runner.push_link(link, point, force * dt);
-                self.pushes.retain(|(t, _)| *t != now);
-                self.pushes.push((
-                    now,
-                    PushMark {
-                        point,
-                        vector: force * 0.05,
-                    },
-                ));
+                let mark = PushMark {
+                    point,
+                    vector: force * 0.05,
+                };
+                self.spring = Some((now, mark));
             }
             Command::Ball { direction, speed } => {
-                let dir = direction.normalize();
+                let dir = direction
+                    .try_normalize(1e-9)
+                    .filter(|d| d.iter().all(|v| v.is_finite()))
+                    .context("a ball needs a non-zero, finite direction")?;
+                if !(speed.is_finite() && speed > 0.0) {
+                    anyhow::bail!("a ball needs a positive speed, not {speed}");
+                }
                 let base = self
                     .frame
                     .as_ref()
@@ -232,6 +251,35 @@ impl Session {
         Ok(())
     }
 
+    /// Refuses a push on a link that does not exist or with a non-finite point or vector.
+    fn check_push(
+        &self,
+        link: usize,
+        point: &Vector3<f64>,
+        vector: &Vector3<f64>,
+    ) -> anyhow::Result<()> {
+        let links = self.runner.robot().model.links().len();
+        if link >= links {
+            anyhow::bail!("no link {link}: the robot has {links}");
+        }
+        if !point.iter().chain(vector.iter()).all(|v| v.is_finite()) {
+            anyhow::bail!("a push needs a finite point and vector");
+        }
+        Ok(())
+    }
+
+    fn restart_with(&mut self, runner: Runner) {
+        self.runner = runner;
+        self.events = self.scenario.events();
+        self.next_event = 0;
+        self.footsteps.clear();
+        self.pushes.clear();
+        self.spring = None;
+        self.frame = None;
+        self.log.clear();
+        self.push_times.clear();
+    }
+
     fn restart(&mut self) -> anyhow::Result<()> {
         let mut config = self.scenario.runner_config();
         if let Some(amplitude) = self.terrain {
@@ -240,14 +288,9 @@ impl Session {
                 ..config.sim.terrain.unwrap_or_default()
             });
         }
-        self.runner = Runner::new(RobotDescription::bolt(), config)
+        let runner = Runner::new(RobotDescription::bolt(), config)
             .with_context(|| format!("scenario `{}` cannot start", self.scenario.name))?;
-        self.next_event = 0;
-        self.footsteps.clear();
-        self.pushes.clear();
-        self.frame = None;
-        self.log.clear();
-        self.push_times.clear();
+        self.restart_with(runner);
         Ok(())
     }
 }

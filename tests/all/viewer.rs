@@ -57,6 +57,25 @@ fn gpu_structs_have_the_layouts_the_shaders_read() {
             let n = Vector3::from(v.normal);
             assert!((n.norm() - 1.0).abs() < 1e-5, "{kind:?}: unit normals");
         }
+        // Counter-clockwise seen from outside (back faces are culled): each triangle's winding
+        // normal agrees with its vertices' normals.
+        for t in m.indices.chunks(3) {
+            let p = |i: u32| Vector3::from(m.vertices[i as usize].position);
+            let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
+            let winding = (b - a).cross(&(c - a));
+            // The sphere's pole triangles are degenerate (f32 noise of sin π).
+            if winding.norm() < 1e-6 {
+                continue;
+            }
+            let n: Vector3<f32> = t
+                .iter()
+                .map(|&i| Vector3::from(m.vertices[i as usize].normal))
+                .sum();
+            assert!(
+                winding.dot(&n) > 0.0,
+                "{kind:?}: triangle {t:?} faces inward"
+            );
+        }
     }
 }
 
@@ -244,6 +263,48 @@ fn a_ray_at_a_link_picks_it_and_the_push_moves_that_body() {
         "base velocity change {dv:?} along {impulse:?}"
     );
     assert_eq!(session.recent_pushes().len(), 1);
+}
+
+#[test]
+fn bad_viewer_commands_are_refused_and_the_session_keeps_running() {
+    let mut s = Session::new(Scenario::load("walk-in-place").unwrap()).unwrap();
+    s.run_until(0.1).unwrap();
+    let ball = |direction| Command::Ball {
+        direction,
+        speed: 5.0,
+    };
+    assert!(s.apply(ball(Vector3::zeros())).is_err());
+    assert!(s.apply(ball(Vector3::new(f64::NAN, 0.0, 0.0))).is_err());
+    let push = |link, impulse| Command::Push {
+        link,
+        point: Vector3::new(0.0, 0.0, 0.3),
+        impulse,
+    };
+    assert!(s.apply(push(99, Vector3::x())).is_err());
+    assert!(
+        s.apply(push(0, Vector3::new(f64::INFINITY, 0.0, 0.0)))
+            .is_err()
+    );
+    // A refused scenario leaves the running one as it was.
+    assert!(s.apply(Command::Load("no-such-scenario".into())).is_err());
+    assert_eq!(s.scenario.name, "walk-in-place");
+    assert!(s.time() > 0.09);
+    // A spring pulling every tick shows as one arrow, gone once it stops.
+    for _ in 0..50 {
+        s.apply(Command::Pull {
+            link: 0,
+            point: Vector3::new(0.0, 0.0, 0.3),
+            force: Vector3::new(5.0, 0.0, 0.0),
+        })
+        .unwrap();
+        s.step().unwrap();
+    }
+    assert_eq!(s.recent_pushes().len(), 1);
+    for _ in 0..5 {
+        s.step().unwrap();
+    }
+    assert!(s.recent_pushes().is_empty());
+    assert!(s.frame.as_ref().unwrap().fall.is_none());
 }
 
 #[test]
