@@ -39,6 +39,9 @@ struct ViewArgs {
     /// A built-in scenario or a TOML file.
     #[arg(long, default_value = DEFAULT_SCENARIO)]
     scenario: String,
+    /// Close the window after this many seconds (demos, smoke tests).
+    #[arg(long)]
+    quit_after: Option<f64>,
 }
 
 #[derive(clap::Args)]
@@ -159,11 +162,17 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> anyhow::Result<()> {
     let command = cli.command.unwrap_or(Command::View(ViewArgs {
         scenario: DEFAULT_SCENARIO.into(),
+        quit_after: None,
     }));
     match command {
         Command::View(args) => {
             let scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
-            gaitlab::viewer::app::run(scenario)?;
+            if let Some(s) = args.quit_after
+                && !(s.is_finite() && s >= 0.0)
+            {
+                anyhow::bail!("--quit-after {s} must be a non-negative number of seconds");
+            }
+            gaitlab::viewer::app::run(scenario, args.quit_after)?;
         }
         Command::Render(args) => {
             let scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;

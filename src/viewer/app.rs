@@ -27,11 +27,13 @@ const SPRING: (f64, f64) = (60.0, 0.15);
 /// Width of the side panel [logical px].
 const PANEL_WIDTH: f32 = 330.0;
 
-/// Opens the viewer on `scenario` and runs until the window closes.
-pub fn run(scenario: Scenario) -> anyhow::Result<()> {
+/// Opens the viewer on `scenario` and runs until the window closes, or for `quit_after`
+/// seconds of wall time when given (demos, smoke tests).
+pub fn run(scenario: Scenario, quit_after: Option<f64>) -> anyhow::Result<()> {
     let event_loop = EventLoop::new().map_err(|e| ViewerError::NoDisplay(e.to_string()))?;
     event_loop.set_control_flow(ControlFlow::Poll);
     let mut app = App::new(scenario)?;
+    app.quit_after = quit_after.map(|s| (Instant::now(), s));
     event_loop.run_app(&mut app)?;
     match app.error.take() {
         Some(e) => Err(e),
@@ -87,6 +89,8 @@ struct App {
     fps: f64,
     rtf: f64,
     cpu_ms: f64,
+    /// When the window opened and how long it stays [s].
+    quit_after: Option<(Instant, f64)>,
 }
 
 impl App {
@@ -114,6 +118,7 @@ impl App {
             fps: 0.0,
             rtf: 0.0,
             cpu_ms: 0.0,
+            quit_after: None,
         })
     }
 
@@ -678,7 +683,13 @@ impl ApplicationHandler for App {
         }
     }
 
-    fn about_to_wait(&mut self, _: &ActiveEventLoop) {
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        if let Some((start, seconds)) = self.quit_after
+            && start.elapsed().as_secs_f64() >= seconds
+        {
+            event_loop.exit();
+            return;
+        }
         if let Some(g) = &self.gfx {
             g.window.request_redraw();
         }

@@ -234,3 +234,42 @@ fn render_without_an_adapter_says_what_to_do_instead() {
     );
     assert!(!err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn the_viewer_opens_runs_and_closes_on_a_virtual_display() {
+    // The README's first command, as far as CI can run it: a window under Xvfb on the software
+    // adapter, running into flights (the VRP plots' gaps), then closing cleanly.
+    let n = 200 + std::process::id() % 500;
+    let display = format!(":{n}");
+    let mut xvfb = Command::new("Xvfb")
+        .args([
+            display.as_str(),
+            "-screen",
+            "0",
+            "1280x720x24",
+            "-nolisten",
+            "tcp",
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("Xvfb runs (apt install xvfb; .ci/run installs it)");
+    let socket = format!("/tmp/.X11-unix/X{n}");
+    for _ in 0..100 {
+        if std::path::Path::new(&socket).exists() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .args(["view", "--scenario", "run-forward", "--quit-after", "6"])
+        .env("DISPLAY", &display)
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("gaitlab runs");
+    let _ = xvfb.kill();
+    let _ = xvfb.wait();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
