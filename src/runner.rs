@@ -4,7 +4,7 @@
 
 use crate::centroidal::CentroidalState;
 use crate::gait::{Foot, GaitParams};
-use crate::robot::{Kinematics, RobotDescription, RobotError, RobotModel, RobotState};
+use crate::robot::{JointVector, Kinematics, RobotDescription, RobotError, RobotModel, RobotState};
 use crate::sim::{ContactReport, Sim, SimConfig, SimError};
 use crate::stepper::{Stepper, StepperConfig, StepperError, StepperInput, StepperOutput};
 use crate::wbc::{BipedLayout, WbcConfig, WbcOutput, WholeBodyController};
@@ -107,7 +107,7 @@ pub struct Frame {
     /// The whole-body controller's commands.
     pub wbc: WbcOutput,
     /// Torques applied after the simulator's clamp [N·m].
-    pub applied_torques: Vec<f64>,
+    pub applied_torques: JointVector,
     /// Contacts after the step.
     pub contacts: ContactReport,
     /// Set once the robot has fallen.
@@ -371,7 +371,7 @@ impl Runner {
             com,
             stepper,
             wbc,
-            applied_torques: self.sim.applied_torques().to_vec(),
+            applied_torques: JointVector::from_slice(self.sim.applied_torques()),
             contacts,
             fall: self.fall.clone(),
             command: self.command,

@@ -2,9 +2,11 @@
 //! Jacobians, centre of mass. No simulator here: the controller reads a measured state and this
 //! model, as on hardware.
 
+mod joints;
 mod model;
 mod urdf;
 
+pub use joints::{JointVector, MAX_DOFS};
 pub use model::{
     JointKind, JointModel, Kinematics, LinkModel, RobotModel, RobotState, Shape, Visual,
 };

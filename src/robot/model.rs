@@ -6,6 +6,7 @@
 //! at the child frame's origin. A point's Jacobian column for joint j is a_j × (p − p_j) when j is
 //! an ancestor of the point's link.
 
+use super::joints::{JointVector, MAX_DOFS};
 use nalgebra::{Isometry3, Matrix3, UnitQuaternion, Vector3};
 
 /// A primitive shape for collision and drawing, in its own frame (cylinders and capsules along z).
@@ -122,21 +123,21 @@ pub struct RobotState {
     /// Angular velocity of the root link, world frame [rad/s].
     pub base_angular_velocity: Vector3<f64>,
     /// Joint positions, by degree of freedom [rad].
-    pub q: Vec<f64>,
+    pub q: JointVector,
     /// Joint velocities, by degree of freedom [rad/s].
-    pub qd: Vec<f64>,
+    pub qd: JointVector,
 }
 
 impl RobotState {
     /// The robot at rest with the base at `world_T_base` and the joints at `q`.
-    pub fn at_rest(world_T_base: Isometry3<f64>, q: Vec<f64>) -> Self {
-        let n = q.len();
+    pub fn at_rest(world_T_base: Isometry3<f64>, q: impl Into<JointVector>) -> Self {
+        let q = q.into();
         Self {
             world_T_base,
             base_linear_velocity: Vector3::zeros(),
             base_angular_velocity: Vector3::zeros(),
+            qd: JointVector::zeros(q.len()),
             q,
-            qd: vec![0.0; n],
         }
     }
 }
@@ -172,6 +173,14 @@ impl RobotModel {
         let mut dofs = Vec::new();
         for (j, joint) in joints.iter_mut().enumerate() {
             if matches!(joint.kind, JointKind::Revolute { .. }) {
+                if dofs.len() == MAX_DOFS {
+                    return Err((
+                        format!("joint \"{}\"", joint.name),
+                        format!(
+                            "the robot has more than {MAX_DOFS} moving joints, the most gaitlab handles"
+                        ),
+                    ));
+                }
                 joint.dof = Some(dofs.len());
                 dofs.push(j);
             }

@@ -1,7 +1,7 @@
 //! The rapier world that holds Bolt, the ground and the balls.
 
 use super::terrain::{Terrain, TerrainConfig};
-use crate::robot::{JointKind, RobotDescription, RobotModel, RobotState};
+use crate::robot::{JointKind, JointVector, RobotDescription, RobotModel, RobotState};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use rapier3d::glamx::{Pose3, Quat, Vec3};
 use rapier3d::prelude::*;
@@ -401,8 +401,8 @@ impl Sim {
         let com = from_v3(base.center_of_mass());
         let v_origin =
             from_v3(base.linvel()) + omega.cross(&(world_T_base.translation.vector - com));
-        let mut q = vec![0.0; model.dof_count()];
-        let mut qd = vec![0.0; model.dof_count()];
+        let mut q = JointVector::zeros(model.dof_count());
+        let mut qd = JointVector::zeros(model.dof_count());
         for dof in 0..model.dof_count() {
             let joint = model.dof_joint(dof);
             let JointKind::Revolute { axis, .. } = joint.kind else {

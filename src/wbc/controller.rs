@@ -2,7 +2,7 @@
 
 use super::layout::BipedLayout;
 use crate::gait::Foot;
-use crate::robot::{Kinematics, RobotModel, RobotState};
+use crate::robot::{JointVector, Kinematics, RobotModel, RobotState};
 use crate::stepper::{Phase, StepEvent, StepperOutput};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -102,7 +102,7 @@ impl Default for WbcConfig {
 #[derive(Debug, Clone, PartialEq)]
 pub struct WbcOutput {
     /// Joint torques by degree of freedom, before the simulator's clamp [N·m].
-    pub torques: Vec<f64>,
+    pub torques: JointVector,
     /// The ground force the stance leg pushes for, world frame; `None` in flight [N].
     pub stance_force: Option<Vector3<f64>>,
     /// The swing foot's reference position (foot frame), world frame [m].
@@ -275,7 +275,7 @@ impl WholeBodyController {
         step: &StepperOutput,
     ) -> WbcOutput {
         let c = self.config;
-        let mut torques = vec![0.0; model.dof_count()];
+        let mut torques = JointVector::zeros(model.dof_count());
         let stance = step.stance_foot;
         let swing = stance.other();
         let n = &step.nominal;

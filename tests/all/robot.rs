@@ -1,6 +1,6 @@
 //! Bolt's URDF and the controller's robot model: mass, CoM, kinematics, Jacobians, bad files.
 
-use gaitlab::robot::{BOLT_URDF, Kinematics, RobotError, RobotModel, RobotState};
+use gaitlab::robot::{BOLT_URDF, JointVector, Kinematics, RobotError, RobotModel, RobotState};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 fn bolt() -> RobotModel {
@@ -90,7 +90,7 @@ fn random_state(seed: u64) -> RobotState {
     let mut u = |k: f64| rng.uniform(-k, k);
     let rot = UnitQuaternion::from_euler_angles(u(0.5), u(0.5), u(3.0));
     let base = Isometry3::from_parts(Translation3::new(u(1.0), u(1.0), 0.3 + u(0.1)), rot);
-    let mut s = RobotState::at_rest(base, (0..6).map(|_| u(1.2)).collect());
+    let mut s = RobotState::at_rest(base, (0..6).map(|_| u(1.2)).collect::<JointVector>());
     s.base_linear_velocity = Vector3::new(u(1.0), u(1.0), u(1.0));
     s.base_angular_velocity = Vector3::new(u(2.0), u(2.0), u(2.0));
     s.qd = (0..6).map(|_| u(5.0)).collect();
