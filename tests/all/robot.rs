@@ -1,6 +1,8 @@
 //! Bolt's URDF and the controller's robot model: mass, CoM, kinematics, Jacobians, bad files.
 
-use gaitlab::robot::{BOLT_URDF, JointVector, Kinematics, RobotError, RobotModel, RobotState};
+use gaitlab::robot::{
+    BOLT_URDF, JointVector, Kinematics, MAX_DOFS, RobotError, RobotModel, RobotState,
+};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 fn bolt() -> RobotModel {
@@ -261,4 +263,32 @@ fn centroidal_momentum_of_a_rigid_motion_is_the_locked_inertia_times_the_rate() 
         k.update(&model, &moved);
         assert!((k.centroidal_momentum(&model).0 - l).norm() < 1e-12);
     }
+}
+
+#[test]
+fn a_robot_with_more_joints_than_gaitlab_holds_is_refused_by_name() {
+    let chain = |n: usize| {
+        let mut s = String::from(r#"<robot name="snake"><link name="l0"/>"#);
+        for i in 1..=n {
+            s += &format!(
+                r#"<link name="l{i}"/><joint name="j{i}" type="revolute"><parent link="l{p}"/><child link="l{i}"/><axis xyz="0 0 1"/><limit effort="1" velocity="1" lower="-1" upper="1"/></joint>"#,
+                p = i - 1
+            );
+        }
+        s + "</robot>"
+    };
+    assert_eq!(
+        RobotModel::from_urdf_str(&chain(MAX_DOFS), "snake.urdf")
+            .unwrap()
+            .dof_count(),
+        MAX_DOFS
+    );
+    let err = RobotModel::from_urdf_str(&chain(MAX_DOFS + 1), "snake.urdf").unwrap_err();
+    let text = err.to_string();
+    assert!(
+        text.contains("snake.urdf")
+            && text.contains(&format!("j{}", MAX_DOFS + 1))
+            && text.contains("32"),
+        "{text}"
+    );
 }
