@@ -40,9 +40,9 @@ pub struct TrimConfig {
     /// Largest trim, per axis [m/s] (default: 0.2).
     pub limit: f64,
     /// Largest two-step velocity error that is integrated, per axis [m/s] (default: 0.1). A
-    /// larger one is a push or a new command, a transient the stepper absorbs: integrated, it
-    /// acted as position feedback and walked the robot back to where a 0.1 kg ball had pushed
-    /// it from, for seconds.
+    /// larger one is a push or a new command, a transient the stepper absorbs: integrated (or
+    /// clamped and integrated), it acted as position feedback and walked the robot back to where
+    /// a 0.1 kg ball had pushed it from, for seconds. A steady bias above it is not corrected.
     pub error_limit: f64,
 }
 
@@ -68,6 +68,9 @@ pub enum RunnerError {
     /// The gait or stepper settings are invalid.
     #[error(transparent)]
     Stepper(#[from] StepperError),
+    /// The velocity trim's settings are out of range.
+    #[error("the velocity trim needs gain ≥ 0, limit ≥ 0 and error_limit > 0, all finite: {0:?}")]
+    Trim(TrimConfig),
     /// The stepper's and the simulation's periods differ.
     #[error("the control period ({control} s) must equal the simulation step ({sim} s)")]
     Periods {
@@ -180,6 +183,13 @@ impl Runner {
                 sim: config.sim.dt,
             });
         }
+        let t = &config.trim;
+        let legal = [t.gain, t.limit].iter().all(|v| v.is_finite() && *v >= 0.0)
+            && t.error_limit.is_finite()
+            && t.error_limit > 0.0;
+        if !legal {
+            return Err(RunnerError::Trim(*t));
+        }
         let model = &robot.model;
         let layout = BipedLayout::bolt(model, &robot.source)?;
         let half_width = 0.5 * config.gait.pelvis_width;
@@ -244,7 +254,8 @@ impl Runner {
         &self.robot
     }
 
-    /// The configuration the run started with.
+    /// The configuration in force: the run's, with the stepper settings of the last
+    /// [`set_stepper_config`](Self::set_stepper_config).
     pub fn config(&self) -> &RunnerConfig {
         &self.config
     }
@@ -264,9 +275,15 @@ impl Runner {
         self.sim.time()
     }
 
-    /// Replaces the stepper's weights and bounds from the next tick; an invalid set is refused
-    /// and the old one kept.
-    pub fn set_stepper_config(&mut self, config: StepperConfig) -> Result<(), StepperError> {
+    /// Replaces the stepper's weights and bounds from the next tick; an invalid set, or one
+    /// with another control period than the simulation's, is refused and the old one kept.
+    pub fn set_stepper_config(&mut self, config: StepperConfig) -> Result<(), RunnerError> {
+        if (config.dt - self.config.sim.dt).abs() > 1e-12 {
+            return Err(RunnerError::Periods {
+                control: config.dt,
+                sim: self.config.sim.dt,
+            });
+        }
         self.stepper.set_config(config)?;
         self.config.stepper = config;
         Ok(())

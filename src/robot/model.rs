@@ -356,8 +356,18 @@ impl Kinematics {
     /// I_c⁻¹L is the robot's average angular velocity: what a rigid body with the same momentum
     /// would turn at. Gravity exerts no moment about the CoM, so L is constant in flight.
     pub fn centroidal_momentum(&self, model: &RobotModel) -> (Vector3<f64>, Matrix3<f64>) {
-        let c = self.com(model);
-        let cd = self.com_velocity(model);
+        self.centroidal_momentum_about(model, &self.com(model), &self.com_velocity(model))
+    }
+
+    /// [`centroidal_momentum`](Self::centroidal_momentum) with the CoM `c` and its velocity
+    /// `cd` already known.
+    pub fn centroidal_momentum_about(
+        &self,
+        model: &RobotModel,
+        c: &Vector3<f64>,
+        cd: &Vector3<f64>,
+    ) -> (Vector3<f64>, Matrix3<f64>) {
+        let (c, cd) = (*c, *cd);
         let mut l = Vector3::zeros();
         let mut inertia = Matrix3::zeros();
         for (i, link) in model.links.iter().enumerate() {

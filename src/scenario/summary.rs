@@ -223,7 +223,13 @@ impl SummaryBuilder {
         // Over whole gait cycles (touchdown to touchdown of the same foot) where the window
         // holds two or more: the lateral sway then cancels, which it does not between two
         // arbitrary instants (a 3 cm sway over 2 s reads as 0.03 m/s).
-        let touchdowns: Vec<&StepStat> = self.steps.iter().filter(|s| s.start >= from).collect();
+        // The first entry is the start from rest, not a touchdown.
+        let touchdowns: Vec<&StepStat> = self
+            .steps
+            .iter()
+            .skip(1)
+            .filter(|s| s.start >= from)
+            .collect();
         let cycles = touchdowns.len().saturating_sub(1) / 2;
         let mean_speed = if cycles >= 2 {
             let (a, b) = (touchdowns[0], touchdowns[2 * cycles]);

@@ -540,6 +540,10 @@ impl Sim {
                     point += from_v3(frame1.transform_point(p.local_p1));
                     count += 1.0;
                 }
+            }
+            // The impulses live on the manifolds the solver saw: contact clusters where rapier
+            // merged a pair's manifolds (a foot on a heightfield edge), the plain ones otherwise.
+            for m in pair.solver_manifolds() {
                 // rapier keeps the last substep's friction impulse in world axes; the step's
                 // total has the same direction when there is one substep, and its magnitude
                 // is `tangent_impulse`, in a tangent basis rapier does not expose.

@@ -331,8 +331,8 @@ impl WholeBodyController {
                     &c.attitude
                 };
                 let average = if gains.momentum_kd != 0.0 {
-                    let (momentum, locked) = kin.centroidal_momentum(model);
-                    locked.lu().solve(&momentum).unwrap_or(momentum)
+                    let (momentum, locked) = kin.centroidal_momentum_about(model, &com, &com_vel);
+                    locked.lu().solve(&momentum).unwrap_or_else(Vector3::zeros)
                 } else {
                     Vector3::zeros()
                 };

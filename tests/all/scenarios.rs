@@ -173,3 +173,24 @@ fn paper_fig2_runs_with_a_flight_in_every_step() {
         }
     }
 }
+
+#[test]
+fn the_runner_refuses_a_bad_trim_and_a_stepper_with_another_period() {
+    use gaitlab::robot::RobotDescription;
+    use gaitlab::runner::{Runner, RunnerError};
+    let scenario = Scenario::load("walk-in-place").unwrap();
+    let mut config = scenario.runner_config();
+    config.trim.error_limit = f64::NAN;
+    assert!(matches!(
+        Runner::new(RobotDescription::bolt(), config),
+        Err(RunnerError::Trim(_))
+    ));
+    let mut runner = Runner::new(RobotDescription::bolt(), scenario.runner_config()).unwrap();
+    let mut stepper = runner.config().stepper;
+    stepper.dt = 0.002;
+    assert!(matches!(
+        runner.set_stepper_config(stepper),
+        Err(RunnerError::Periods { .. })
+    ));
+    assert_eq!(runner.config().stepper.dt, 0.001);
+}

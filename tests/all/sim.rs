@@ -247,10 +247,29 @@ fn internal_torques_keep_the_angular_momentum_up_to_rapiers_integration_error() 
 
 #[test]
 fn contact_forces_with_friction_balance_the_robots_momentum() {
-    // Standing Bolt pushed sideways: the ground forces on the feet, friction included, are all
-    // that changes its momentum besides gravity, m·Δċ = Σ (f_left + f_right − m·g)·dt.
-    let state = RobotState::at_rest(Isometry3::translation(0.0, 0.0, 0.36), standing());
-    let (robot, mut sim) = sim_with(SimConfig::default(), &state);
+    momentum_balance(SimConfig::default());
+}
+
+#[test]
+fn contact_forces_balance_the_momentum_on_a_heightfield_too() {
+    // Small features put the feet near the heightfield's triangle edges, where rapier merges a
+    // pair's manifolds into clusters for its solver.
+    momentum_balance(SimConfig {
+        terrain: Some(TerrainConfig {
+            amplitude: 0.01,
+            feature: 0.05,
+            flat_radius: 0.0,
+            ..TerrainConfig::default()
+        }),
+        ..SimConfig::default()
+    });
+}
+
+/// Standing Bolt pushed sideways: the ground forces on the feet, friction included, are all
+/// that changes its momentum besides gravity, m·Δċ = Σ (f_left + f_right − m·g)·dt.
+fn momentum_balance(config: SimConfig) {
+    let state = RobotState::at_rest(Isometry3::translation(0.0, 0.0, 0.38), standing());
+    let (robot, mut sim) = sim_with(config, &state);
     let model = &robot.model;
     let mass = model.total_mass();
     let dt = sim.config().dt;
