@@ -20,6 +20,33 @@ pub trait FrameSink {
     }
 }
 
+/// A scenario's events in time order, handed out when their time comes: the one schedule that
+/// headless runs and the viewer share.
+pub struct EventSchedule {
+    events: Vec<EventSpec>,
+    next: usize,
+}
+
+impl EventSchedule {
+    /// The events of `scenario`, from its start.
+    pub fn new(scenario: &Scenario) -> Self {
+        Self {
+            events: scenario.events(),
+            next: 0,
+        }
+    }
+
+    /// The next event due at `now` (within half a control period `dt`), once each.
+    pub fn next_due(&mut self, now: f64, dt: f64) -> Option<&EventSpec> {
+        let event = self.events.get(self.next)?;
+        if event.time() > now + 0.5 * dt {
+            return None;
+        }
+        self.next += 1;
+        Some(event)
+    }
+}
+
 /// Applies one scenario event to the runner.
 pub fn apply_event(runner: &mut Runner, event: &EventSpec) -> anyhow::Result<String> {
     match event {
@@ -87,18 +114,16 @@ pub fn run_scenario(
         .map(|d| model.dof_joint(d).name.clone())
         .collect();
     let mut summary = SummaryBuilder::new(joints, runner.sim().torque_limits().to_vec());
-    let events = scenario.events();
-    let mut next = 0;
+    let mut schedule = EventSchedule::new(scenario);
     let dt = runner.config().sim.dt;
     let ticks = (duration / dt).round() as usize;
     let show = progress && std::io::stderr().is_terminal();
     let wall = Instant::now();
     for k in 0..ticks {
         let now = runner.time();
-        while next < events.len() && events[next].time() <= now + 0.5 * dt {
-            let what = apply_event(&mut runner, &events[next])?;
+        while let Some(event) = schedule.next_due(now, dt) {
+            let what = apply_event(&mut runner, event)?;
             sink.event(now, &what)?;
-            next += 1;
         }
         let frame = runner.step();
         summary.add(&frame);

@@ -4,7 +4,7 @@
 
 use super::scene::PushMark;
 use crate::gait::GaitParams;
-use crate::headless::apply_event;
+use crate::headless::{EventSchedule, apply_event};
 use crate::robot::RobotDescription;
 use crate::runner::{Frame, Runner};
 use crate::scenario::{EventSpec, Scenario};
@@ -60,9 +60,7 @@ pub struct Session {
     /// The scenario as loaded.
     pub scenario: Scenario,
     runner: Runner,
-    /// The scenario's events in time order.
-    events: Vec<EventSpec>,
-    next_event: usize,
+    schedule: EventSchedule,
     /// Stance feet so far, oldest first.
     pub footsteps: Vec<Vector3<f64>>,
     /// Pushes and the time they were applied.
@@ -85,10 +83,9 @@ impl Session {
         let runner = Runner::new(RobotDescription::bolt(), scenario.runner_config())
             .with_context(|| format!("scenario `{}` cannot start", scenario.name))?;
         Ok(Self {
-            events: scenario.events(),
+            schedule: EventSchedule::new(&scenario),
             scenario,
             runner,
-            next_event: 0,
             footsteps: Vec::new(),
             pushes: Vec::new(),
             spring: None,
@@ -126,10 +123,7 @@ impl Session {
         let now = self.runner.time();
         let dt = self.runner.config().sim.dt;
         self.pushes.retain(|(t, _)| now - t < PUSH_SHOWN);
-        while self.next_event < self.events.len()
-            && self.events[self.next_event].time() <= now + 0.5 * dt
-        {
-            let event = &self.events[self.next_event];
+        while let Some(event) = self.schedule.next_due(now, dt) {
             let what = apply_event(&mut self.runner, event)?;
             if let EventSpec::Push {
                 link,
@@ -153,7 +147,6 @@ impl Session {
                 self.push_times.push(now);
             }
             self.log.push((now, what));
-            self.next_event += 1;
         }
         let frame = self.runner.step();
         if frame.stepper.event == Some(StepEvent::Touchdown) || self.footsteps.is_empty() {
@@ -270,8 +263,7 @@ impl Session {
 
     fn restart_with(&mut self, runner: Runner) {
         self.runner = runner;
-        self.events = self.scenario.events();
-        self.next_event = 0;
+        self.schedule = EventSchedule::new(&self.scenario);
         self.footsteps.clear();
         self.pushes.clear();
         self.spring = None;
