@@ -1,14 +1,6 @@
 // The ground: a large plane with a 0.1 m / 1 m grid, antialiased with screen-space
 // derivatives and faded with distance.
-
-struct Camera {
-    view_proj: mat4x4<f32>,
-    eye: vec4<f32>,
-    light_dir: vec4<f32>,
-    params: vec4<f32>,
-};
-
-@group(0) @binding(0) var<uniform> camera: Camera;
+// Built after scene.wgsl, which declares Camera, VertexIn and InstanceIn.
 
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,

@@ -1,29 +1,6 @@
 // Lit, instanced unit meshes: robot links, markers, footsteps, arrows, the terrain.
 // Hemispheric ambient + one directional light + a little Blinn-Phong; colours are linear.
-
-struct Camera {
-    view_proj: mat4x4<f32>,
-    eye: vec4<f32>,
-    // Direction the light travels (towards the ground), unit.
-    light_dir: vec4<f32>,
-    // x: shadow plane height [m], y: shadow opacity, z: grid height [m], w: unused.
-    params: vec4<f32>,
-};
-
-@group(0) @binding(0) var<uniform> camera: Camera;
-
-struct VertexIn {
-    @location(0) position: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-};
-
-struct InstanceIn {
-    @location(2) m0: vec4<f32>,
-    @location(3) m1: vec4<f32>,
-    @location(4) m2: vec4<f32>,
-    @location(5) m3: vec4<f32>,
-    @location(6) color: vec4<f32>,
-};
+// Built after scene.wgsl, which declares Camera, VertexIn and InstanceIn.
 
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
@@ -34,7 +11,7 @@ struct VertexOut {
 
 @vertex
 fn vs_main(v: VertexIn, i: InstanceIn) -> VertexOut {
-    let model = mat4x4<f32>(i.m0, i.m1, i.m2, i.m3);
+    let model = instance_model(i);
     let world = model * vec4<f32>(v.position, 1.0);
     // The inverse transpose of R·S applied to n is R·S⁻¹·n = M·(n / s²).
     let m3 = mat3x3<f32>(i.m0.xyz, i.m1.xyz, i.m2.xyz);

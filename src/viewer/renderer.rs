@@ -92,11 +92,23 @@ pub struct Renderer {
     pub clear: wgpu::Color,
 }
 
-const MESH_WGSL: &str = include_str!("../../shaders/mesh.wgsl");
-const SHADOW_WGSL: &str = include_str!("../../shaders/shadow.wgsl");
-const GRID_WGSL: &str = include_str!("../../shaders/grid.wgsl");
+/// The declarations every pipeline shares, prepended to each (WGSL has no includes).
+pub const PRELUDE: (&str, &str) = ("scene.wgsl", include_str!("../../shaders/scene.wgsl"));
 
-/// Every WGSL source, by file name, for validation.
+const MESH_WGSL: &str = concat!(
+    include_str!("../../shaders/scene.wgsl"),
+    include_str!("../../shaders/mesh.wgsl")
+);
+const SHADOW_WGSL: &str = concat!(
+    include_str!("../../shaders/scene.wgsl"),
+    include_str!("../../shaders/shadow.wgsl")
+);
+const GRID_WGSL: &str = concat!(
+    include_str!("../../shaders/scene.wgsl"),
+    include_str!("../../shaders/grid.wgsl")
+);
+
+/// Every pipeline's WGSL as built (the prelude and its own file), by its file name.
 pub const SHADERS: [(&str, &str); 3] = [
     ("mesh.wgsl", MESH_WGSL),
     ("shadow.wgsl", SHADOW_WGSL),

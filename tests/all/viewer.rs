@@ -6,7 +6,7 @@ use gaitlab::robot::Kinematics;
 use gaitlab::scenario::Scenario;
 use gaitlab::viewer::mesh::{MeshKind, Vertex};
 use gaitlab::viewer::panels::{self, Controls, Preset};
-use gaitlab::viewer::renderer::{CameraUniform, InstanceRaw, SHADERS};
+use gaitlab::viewer::renderer::{CameraUniform, InstanceRaw, PRELUDE, SHADERS};
 use gaitlab::viewer::{Command, Offscreen, OrbitCamera, Scene, Session};
 use nalgebra::Vector3;
 
@@ -19,12 +19,22 @@ fn every_wgsl_file_validates_with_naga() {
         .filter(|n| n.ends_with(".wgsl"))
         .collect();
     files.sort();
-    let mut listed: Vec<String> = SHADERS.iter().map(|(n, _)| n.to_string()).collect();
+    let mut listed: Vec<String> = SHADERS
+        .iter()
+        .chain([&PRELUDE])
+        .map(|(n, _)| n.to_string())
+        .collect();
     listed.sort();
     assert_eq!(
         files, listed,
         "every file in shaders/ is built into a pipeline"
     );
+    for (name, source) in SHADERS {
+        assert!(
+            source.starts_with(PRELUDE.1),
+            "{name} is built on the prelude"
+        );
+    }
     for (name, source) in SHADERS {
         let module = naga::front::wgsl::parse_str(source)
             .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(source)));
