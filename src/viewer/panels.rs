@@ -156,27 +156,19 @@ fn mode_name(mode: Mode) -> &'static str {
 
 /// The gait panel: ω with ω0 and the resulting mode, stance time, velocity, presets.
 pub fn gait_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
-    // Compared by value: a slider set through accesskit changes without reporting `changed`.
+    // Edits are found by comparing values: a slider set through accesskit changes without
+    // reporting `changed`.
     let before = c.gait;
-    let mut changed = false;
     ui.heading("Gait");
     let g = &mut c.gait;
     let omega0 = (g.gravity / g.com_height).sqrt();
-    changed |= ui
-        .add(egui::Slider::new(&mut g.omega, 3.0..=14.0).text("ω [rad/s]"))
-        .changed();
-    changed |= ui
-        .add(egui::Slider::new(&mut g.stance_time, 0.05..=0.5).text("stance time [s]"))
-        .changed();
-    changed |= ui
-        .add(egui::Slider::new(&mut g.vx, -0.6..=1.5).text("vx [m/s]"))
-        .changed();
-    changed |= ui
-        .add(egui::Slider::new(&mut g.vy, -0.3..=0.3).text("vy [m/s]"))
-        .changed();
+    ui.add(egui::Slider::new(&mut g.omega, 3.0..=14.0).text("ω [rad/s]"));
+    ui.add(egui::Slider::new(&mut g.stance_time, 0.05..=0.5).text("stance time [s]"));
+    ui.add(egui::Slider::new(&mut g.vx, -0.6..=1.5).text("vx [m/s]"));
+    ui.add(egui::Slider::new(&mut g.vy, -0.3..=0.3).text("vy [m/s]"));
     // A slider edit lets ω decide the mode again (LIPM walking at ω0, walking below, running
     // above); only sneaking is asked for explicitly.
-    if (changed || *g != before) && g.mode != Some(Mode::Sneaking) {
+    if *g != before && g.mode != Some(Mode::Sneaking) {
         g.mode = None;
     }
     let sneaking = g.mode == Some(Mode::Sneaking);
@@ -186,7 +178,6 @@ pub fn gait_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
         .changed()
     {
         g.mode = ask_sneaking.then_some(Mode::Sneaking);
-        changed = true;
     }
     match Gait::try_from(*g) {
         Ok(gait) => {
@@ -206,12 +197,11 @@ pub fn gait_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
         for preset in Preset::ALL {
             if ui.button(preset.label()).clicked() {
                 c.gait = preset.params(&c.gait);
-                changed = true;
             }
         }
     });
     ui.small("Changes apply at the next touchdown, as in the paper.");
-    if (changed || c.gait != before) && Gait::try_from(c.gait).is_ok() {
+    if c.gait != before && Gait::try_from(c.gait).is_ok() {
         vec![Command::SetGait(c.gait)]
     } else {
         Vec::new()
@@ -221,34 +211,26 @@ pub fn gait_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
 /// The stepper panel: cost weights and bounds of the QP (30).
 pub fn stepper_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
     let before = c.stepper;
-    let mut changed = false;
     let s = &mut c.stepper;
     ui.heading("Stepper");
     let w = &mut s.weights;
     let log_slider = |ui: &mut Ui, v: &mut f64, range: std::ops::RangeInclusive<f64>, text| {
-        ui.add(egui::Slider::new(v, range).logarithmic(true).text(text))
-            .changed()
+        ui.add(egui::Slider::new(v, range).logarithmic(true).text(text));
     };
-    changed |= log_slider(ui, &mut w.step, 0.01..=100.0, "α1 step [1/m²]");
-    changed |= log_slider(ui, &mut w.stance_time, 0.01..=1e4, "α2 stance time [1/s²]");
-    changed |= log_slider(
+    log_slider(ui, &mut w.step, 0.01..=100.0, "α1 step [1/m²]");
+    log_slider(ui, &mut w.stance_time, 0.01..=1e4, "α2 stance time [1/s²]");
+    log_slider(
         ui,
         &mut w.stance_time_flight,
         0.01..=1e4,
         "α2 running [1/s²]",
     );
-    changed |= log_slider(ui, &mut w.flight_time, 0.1..=1e4, "α3 flight time [1/s²]");
-    changed |= log_slider(ui, &mut w.dcm_offset, 1.0..=1e5, "α4 DCM offset [1/m²]");
-    changed |= ui
-        .add(egui::Slider::new(&mut s.min_stance_time, 0.02..=0.3).text("min stance [s]"))
-        .changed();
-    changed |= ui
-        .add(egui::Slider::new(&mut s.max_stance_time, 0.2..=1.0).text("max stance [s]"))
-        .changed();
-    changed |= ui
-        .add(egui::Slider::new(&mut s.step_length[1], 0.05..=0.4).text("max step length [m]"))
-        .changed();
-    if changed || *s != before {
+    log_slider(ui, &mut w.flight_time, 0.1..=1e4, "α3 flight time [1/s²]");
+    log_slider(ui, &mut w.dcm_offset, 1.0..=1e5, "α4 DCM offset [1/m²]");
+    ui.add(egui::Slider::new(&mut s.min_stance_time, 0.02..=0.3).text("min stance [s]"));
+    ui.add(egui::Slider::new(&mut s.max_stance_time, 0.2..=1.0).text("max stance [s]"));
+    ui.add(egui::Slider::new(&mut s.step_length[1], 0.05..=0.4).text("max step length [m]"));
+    if *s != before {
         s.step_length[0] = -s.step_length[1];
         vec![Command::SetStepper(c.stepper)]
     } else {
