@@ -7,7 +7,8 @@ use crate::gait::{Foot, GaitParams};
 use crate::robot::{JointVector, Kinematics, RobotDescription, RobotError, RobotModel, RobotState};
 use crate::sim::{ContactReport, Sim, SimConfig, SimError};
 use crate::stepper::{Stepper, StepperConfig, StepperError, StepperInput, StepperOutput};
-use crate::wbc::{BipedLayout, WbcConfig, WbcOutput, WholeBodyController};
+use crate::wbc::inverse_dynamics::IdError;
+use crate::wbc::{Actuation, BipedLayout, WbcConfig, WbcOutput, WholeBodyController};
 use nalgebra::{Isometry3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -68,6 +69,9 @@ pub enum RunnerError {
     /// The gait or stepper settings are invalid.
     #[error(transparent)]
     Stepper(#[from] StepperError),
+    /// The whole-body controller could not be built.
+    #[error(transparent)]
+    Wbc(#[from] IdError),
     /// The velocity trim's settings are out of range.
     #[error("the velocity trim needs gain ≥ 0, limit ≥ 0 and error_limit > 0, all finite: {0:?}")]
     Trim(TrimConfig),
@@ -228,7 +232,11 @@ impl Runner {
             &model.links()[layout.right.foot_link].name,
         )?;
         kin.update(model, &initial);
-        let wbc = WholeBodyController::new(config.wbc, layout, model);
+        let actuation = Actuation {
+            torque_limits: JointVector::from_slice(sim.torque_limits()),
+            armature: config.sim.armature,
+        };
+        let wbc = WholeBodyController::new(config.wbc, layout, model, &actuation, &initial.q)?;
         let right = wbc.foot_contact(&kin, Foot::Right);
         let stepper = Stepper::new(config.stepper, config.gait, Foot::Right, right)?;
         let start_height = base.translation.vector.z

@@ -3,6 +3,7 @@
 mod all {
     pub mod centroidal;
     pub mod cli;
+    pub mod dynamics;
     pub mod gait;
     pub mod rng;
     pub mod robot;
@@ -11,4 +12,5 @@ mod all {
     pub mod stepper;
     pub mod template;
     pub mod viewer;
+    pub mod wbc;
 }

@@ -9,7 +9,9 @@
   massless ankle link would add a degree of freedom with no inertia, which a 1 kHz simulation
   cannot integrate stably. Each FOOT link is fixed to its LOWER_LEG at the published ankle origin
   and carries a 0.016 m sphere: the contact point sits 0.016 m below the foot frame, as on the
-  robot. The feet are massless, so the total mass is the published 1.25387789 kg.
+  robot. The feet are massless, so the total mass is the published 1.25387789 kg. Their
+  <inertial> says so explicitly: a tool that defaults a link without one to 1 kg (PyBullet)
+  would otherwise weigh Bolt at 3.25 kg.
 
   Limits: effort 2.7 N·m is the hardware's peak joint torque (0.025 N·m/A × gear 9 × 12 A),
   velocity 80 rad/s. Position limits are generous ranges, not hardware stops.
@@ -85,6 +87,11 @@
     </collision>
   </link>
   <link name="FL_FOOT">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.016"/></geometry>
@@ -170,6 +177,11 @@
     </collision>
   </link>
   <link name="FR_FOOT">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.016"/></geometry>

@@ -12,9 +12,11 @@
 //! solutions in both phases and the projections the stepper uses to predict the take-off state
 //! from a measurement at any instant (22), (23), (34).
 
+mod constraint;
 mod flight;
 mod stance;
 
+pub use constraint::{HeightGains, MIN_LEVER_HEIGHT, constraint_acceleration};
 pub use flight::{flight_dcm, flight_state, project_to_takeoff};
 pub use stance::{stance_com, stance_dcm, stance_grow, stance_state};
 

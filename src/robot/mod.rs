@@ -1,11 +1,13 @@
 //! The robot model the controller uses: URDF → kinematic tree, forward kinematics, point
-//! Jacobians, centre of mass. No simulator here: the controller reads a measured state and this
+//! Jacobians, centre of mass, and its rigid-body dynamics (CRBA, RNEA, centroidal momentum). No simulator here: the controller reads a measured state and this
 //! model, as on hardware.
 
+mod dynamics;
 mod joints;
 mod model;
 mod urdf;
 
+pub use dynamics::{BASE_DOFS, Dynamics, MAX_VELOCITIES};
 pub use joints::{JointVector, MAX_DOFS};
 pub use model::{
     JointKind, JointModel, Kinematics, LinkModel, RobotModel, RobotState, Shape, Visual,

@@ -242,6 +242,11 @@ impl RobotModel {
         self.joints.iter().find(|j| j.name == joint)?.dof
     }
 
+    /// Link indices, parents before children (the root first).
+    pub fn order(&self) -> &[usize] {
+        &self.order
+    }
+
     /// Total mass [kg].
     pub fn total_mass(&self) -> f64 {
         self.total_mass
@@ -317,6 +322,11 @@ impl Kinematics {
     /// All link poses, by link index.
     pub fn poses(&self) -> &[Isometry3<f64>] {
         &self.poses
+    }
+
+    /// Angular velocity of a link, world frame [rad/s].
+    pub fn angular_velocity(&self, link: usize) -> Vector3<f64> {
+        self.angular[link]
     }
 
     /// Velocity of a point fixed to `link`, given in world coordinates [m/s].

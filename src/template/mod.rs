@@ -18,7 +18,7 @@
 //! touchdown the vertical CoM velocity is set to the new step's nominal touchdown velocity.
 //! Pushes are instantaneous changes of the CoM velocity.
 
-use crate::centroidal::CentroidalState;
+use crate::centroidal::{CentroidalState, HeightGains, constraint_acceleration};
 use crate::gait::{Foot, GaitParams, NominalStep};
 use crate::stepper::{
     Phase, StepEvent, Stepper, StepperConfig, StepperError, StepperInput, StepperOutput,
@@ -214,15 +214,15 @@ impl TemplateSim {
             }),
             Phase::Stance => {
                 let (n, cop, t0) = (&out.nominal, out.stance_position, out.phase_time);
-                let (kp, kd) = (self.config.height_kp, self.config.height_kd);
+                let gains = HeightGains {
+                    kp: self.config.height_kp,
+                    kd: self.config.height_kd,
+                };
                 rk4(&self.state, dt, |s, x, v| {
                     let reference = n.stance_state_at(t0 + s);
-                    let d = x - cop;
-                    let fz = n.omega * n.omega * d.z
-                        + kp * (reference.com.z - d.z)
-                        + kd * (reference.com_vel.z - v.z);
-                    let lateral = if d.z > 1e-3 { fz / d.z } else { 0.0 };
-                    Vector3::new(lateral * d.x, lateral * d.y, fz - n.gravity)
+                    let relative = CentroidalState::new(x - cop, *v);
+                    constraint_acceleration(n.omega, &relative, &reference, gains)
+                        - Vector3::new(0.0, 0.0, n.gravity)
                 })
             }
         };

@@ -1,10 +1,14 @@
 //! The whole-body controller: joint torques from the stepper's decisions and the measured state.
 
+use super::inverse_dynamics::{
+    ContactState, IdDynamics, IdError, IdLayout, IdLimits, IdSolution, IdTasks, InverseDynamicsQp,
+};
 use super::layout::BipedLayout;
+use crate::centroidal::{CentroidalState, HeightGains, constraint_acceleration};
 use crate::gait::Foot;
-use crate::robot::{JointVector, Kinematics, RobotModel, RobotState};
+use crate::robot::{BASE_DOFS, Dynamics, JointVector, Kinematics, RobotModel, RobotState};
 use crate::stepper::{Phase, StepEvent, StepperOutput};
-use nalgebra::{Matrix3, Rotation3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Gains and limits of the whole-body controller.
@@ -44,6 +48,100 @@ pub struct WbcConfig {
     pub landing_rate: f64,
     /// Gravity g [m/s²] (default: 9.81).
     pub gravity: f64,
+    /// How the references become joint torques (default: `jacobian-transpose`).
+    pub method: WbcMethod,
+    /// The inverse-dynamics QP's weights, gains and limits (used by `inverse-dynamics`).
+    pub inverse_dynamics: IdConfig,
+}
+
+/// How the whole-body controller turns its references into joint torques.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WbcMethod {
+    /// The stance leg maps the tilted virtual-constraint force through τ = −Jᵀf; the swing
+    /// leg is a Cartesian impedance with its weight compensated. Ignores the legs' inertia,
+    /// the swing leg's reaction and the torque limits.
+    JacobianTranspose,
+    /// The task-space inverse-dynamics QP ([`super::inverse_dynamics`]): the rigid-body
+    /// dynamics, the contact and the torque limits as constraints.
+    InverseDynamics,
+}
+
+/// Weights, gains and limits of the inverse-dynamics QP. A weight multiplies the squared error
+/// of its task in the task's units; the force task is the reference, at 1 per N².
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct IdConfig {
+    /// Weight of the ground-force task f = f_vc, the virtual constraint itself [1/N²]
+    /// (default: 1.0).
+    pub force_weight: f64,
+    /// Weight of the centroidal angular-momentum task L̇ = (p − x) × f = −k_L·L, the paper's
+    /// premise L ≈ 0 [1/(N·m)²] (default: 1.0).
+    pub momentum_weight: f64,
+    /// Rate k_L at which L is driven to zero [1/s] (default: 5.0).
+    pub momentum_gain: f64,
+    /// Weight of the base roll, pitch and heading task on ω̇_B [s⁴/rad²] (default: 0.01):
+    /// 1 rad/s² of the base is about 0.05 N of tilted stance force.
+    pub attitude_weight: f64,
+    /// Base roll and pitch stiffness [1/s²] (default: 100.0).
+    pub attitude_kp: f64,
+    /// Base roll and pitch damping [1/s] (default: 20.0).
+    pub attitude_kd: f64,
+    /// Base heading stiffness [1/s²] (default: 50.0).
+    pub yaw_kp: f64,
+    /// Base heading damping [1/s] (default: 10.0).
+    pub yaw_kd: f64,
+    /// Weight of the feet's acceleration tasks off the ground [s⁴/m²] (default: 0.1): 1 m/s²
+    /// of a 0.18 kg leg is about 0.2 N.
+    pub swing_weight: f64,
+    /// Swing-foot stiffness [1/s²] (default: 900.0).
+    pub swing_kp: f64,
+    /// Swing-foot damping [1/s] (default: 60.0).
+    pub swing_kd: f64,
+    /// Weight of the posture regulariser toward the standing joint angles [s⁴/rad²]
+    /// (default: 1e-5).
+    pub posture_weight: f64,
+    /// Posture stiffness [1/s²] (default: 25.0).
+    pub posture_kp: f64,
+    /// Posture damping [1/s] (default: 10.0).
+    pub posture_kd: f64,
+    /// ε of ε‖x‖², which makes the QP strictly convex (default: 1e-8).
+    pub regularisation: f64,
+    /// Smallest stance normal force [N] (default: 0.5).
+    pub normal_min: f64,
+    /// Largest stance normal force [N] (default: 80.0, about 6.5 body weights).
+    pub normal_max: f64,
+    /// Horizon over which the joint limits are kept [s] (default: 0.05).
+    pub joint_limit_horizon: f64,
+    /// Damping of the contact point's velocity, so that a slip does not persist [1/s]
+    /// (default: 0.0).
+    pub contact_damping: f64,
+}
+
+impl Default for IdConfig {
+    fn default() -> Self {
+        Self {
+            force_weight: 1.0,
+            momentum_weight: 1.0,
+            momentum_gain: 5.0,
+            attitude_weight: 0.01,
+            attitude_kp: 100.0,
+            attitude_kd: 20.0,
+            yaw_kp: 50.0,
+            yaw_kd: 10.0,
+            swing_weight: 0.1,
+            swing_kp: 900.0,
+            swing_kd: 60.0,
+            posture_weight: 1e-5,
+            posture_kp: 25.0,
+            posture_kd: 10.0,
+            regularisation: 1e-8,
+            normal_min: 0.5,
+            normal_max: 80.0,
+            joint_limit_horizon: 0.05,
+            contact_damping: 0.0,
+        }
+    }
 }
 
 /// Gains of the base attitude task in stance: the moment the stance force is tilted to make.
@@ -94,8 +192,19 @@ impl Default for WbcConfig {
             flight_lift: 0.03,
             landing_rate: 20.0,
             gravity: 9.81,
+            method: WbcMethod::JacobianTranspose,
+            inverse_dynamics: IdConfig::default(),
         }
     }
+}
+
+/// What the motors can do: the controller keeps its torques within these itself.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Actuation {
+    /// Largest |τ| per joint [N·m].
+    pub torque_limits: JointVector,
+    /// Reflected rotor inertia of every joint [kg·m²].
+    pub armature: f64,
 }
 
 /// What the controller commanded this tick.
@@ -107,6 +216,11 @@ pub struct WbcOutput {
     pub stance_force: Option<Vector3<f64>>,
     /// The swing foot's reference position (foot frame), world frame [m].
     pub swing_reference: Vector3<f64>,
+    /// The inverse-dynamics QP's answer, when it computed the torques.
+    pub inverse_dynamics: Option<IdSolution>,
+    /// Why the inverse-dynamics QP gave no answer this tick, when the Jacobian-transpose
+    /// mapping stood in for it.
+    pub fallback: Option<IdError>,
 }
 
 /// Where a foot should be, and whether its leg carries its own weight (not in free fall).
@@ -114,7 +228,52 @@ pub struct WbcOutput {
 struct FootTarget {
     position: Vector3<f64>,
     velocity: Vector3<f64>,
+    acceleration: Vector3<f64>,
     supported: bool,
+}
+
+/// What the stance phase asks for.
+#[derive(Debug, Clone, Copy)]
+struct StanceTargets {
+    /// The stance foot's contact point [m].
+    cop: Vector3<f64>,
+    /// The measured CoM and its velocity.
+    com: Vector3<f64>,
+    com_vel: Vector3<f64>,
+    /// The virtual-constraint force with the height task [N].
+    force: Vector3<f64>,
+    /// Whether the gait has flights (the running attitude gains).
+    running: bool,
+}
+
+/// This tick's references, before they become torques.
+#[derive(Debug, Clone, Copy)]
+struct Targets {
+    stance_foot: Foot,
+    stance: Option<StanceTargets>,
+    /// In flight: the foot of the leg that took off.
+    hold: Option<FootTarget>,
+    swing: FootTarget,
+    /// Base roll and pitch relative to the heading, as a rotation vector [rad].
+    tilt: Vector3<f64>,
+    /// Base yaw minus the starting heading [rad].
+    yaw_error: f64,
+}
+
+/// The inverse-dynamics workspace: built once, overwritten every tick.
+struct IdWorkspace {
+    dynamics: Dynamics,
+    qp: InverseDynamicsQp,
+    data: IdDynamics,
+    limits: IdLimits,
+    tasks: IdTasks,
+    /// A 3 × variables task block.
+    rows: DMatrix<f64>,
+    /// A 3 × nv point Jacobian.
+    jacobian: DMatrix<f64>,
+    nu: DVector<f64>,
+    /// The joint angles the posture task returns to [rad].
+    posture: JointVector,
 }
 
 /// A force on a point fixed to a link, world frame.
@@ -145,20 +304,26 @@ pub struct WholeBodyController {
     landing: (f64, f64),
     /// The heading the base keeps: its yaw at the first tick [rad].
     heading: Option<f64>,
+    /// The inverse-dynamics workspace (built with the `inverse-dynamics` method).
+    id: Option<Box<IdWorkspace>>,
 }
 
-fn min_jerk(s: f64) -> (f64, f64) {
+/// The minimum-jerk profile 10σ³ − 15σ⁴ + 6σ⁵ and its first two derivatives in σ.
+fn min_jerk(s: f64) -> (f64, f64, f64) {
     let s = s.clamp(0.0, 1.0);
     (
         s * s * s * (10.0 - 15.0 * s + 6.0 * s * s),
         30.0 * s * s * (1.0 - s) * (1.0 - s),
+        60.0 * s * (1.0 - s) * (1.0 - 2.0 * s),
     )
 }
 
-fn lift(s: f64) -> (f64, f64) {
+/// The lift 64σ³(1−σ)³ and its first two derivatives in σ.
+fn lift(s: f64) -> (f64, f64, f64) {
     let s = s.clamp(0.0, 1.0);
     let u = s * (1.0 - s);
-    (64.0 * u * u * u, 192.0 * u * u * (1.0 - 2.0 * s))
+    let w = 1.0 - 2.0 * s;
+    (64.0 * u * u * u, 192.0 * u * u * w, 384.0 * u * (w * w - u))
 }
 
 fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
@@ -167,8 +332,51 @@ fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
 
 impl WholeBodyController {
     /// A controller for the biped `layout`.
-    pub fn new(config: WbcConfig, layout: BipedLayout, model: &RobotModel) -> Self {
-        Self {
+    ///
+    /// `actuation` holds what the motors can do, `posture` the joint angles the posture task
+    /// returns to (the standing posture).
+    pub fn new(
+        config: WbcConfig,
+        layout: BipedLayout,
+        model: &RobotModel,
+        actuation: &Actuation,
+        posture: &[f64],
+    ) -> Result<Self, IdError> {
+        let id = match config.method {
+            WbcMethod::JacobianTranspose => None,
+            WbcMethod::InverseDynamics => {
+                let idc = &config.inverse_dynamics;
+                let ql = IdLayout {
+                    joints: model.dof_count(),
+                };
+                let position = (0..model.dof_count())
+                    .map(|d| match model.dof_joint(d).kind {
+                        crate::robot::JointKind::Revolute { range, .. } => range,
+                        crate::robot::JointKind::Fixed => [f64::NEG_INFINITY, f64::INFINITY],
+                    })
+                    .collect();
+                Some(Box::new(IdWorkspace {
+                    dynamics: Dynamics::new(model, actuation.armature, config.gravity),
+                    qp: InverseDynamicsQp::new(ql)?,
+                    data: IdDynamics::new(ql),
+                    limits: IdLimits {
+                        torque: actuation.torque_limits.to_vec(),
+                        position,
+                        horizon: idc.joint_limit_horizon,
+                        friction: config.friction,
+                        normal_min: idc.normal_min,
+                        normal_max: idc.normal_max,
+                        contact_damping: idc.contact_damping,
+                    },
+                    tasks: IdTasks::new(ql),
+                    rows: DMatrix::zeros(3, ql.variables()),
+                    jacobian: DMatrix::zeros(3, ql.velocities()),
+                    nu: DVector::zeros(ql.velocities()),
+                    posture: JointVector::from_slice(posture),
+                }))
+            }
+        };
+        Ok(Self {
             config,
             layout,
             cols: vec![Vector3::zeros(); model.dof_count()],
@@ -176,7 +384,8 @@ impl WholeBodyController {
             hold: None,
             landing: (0.0, 0.0),
             heading: None,
-        }
+            id,
+        })
     }
 
     /// Gains in force.
@@ -274,8 +483,35 @@ impl WholeBodyController {
         state: &RobotState,
         step: &StepperOutput,
     ) -> WbcOutput {
+        let targets = self.targets(model, kin, state, step);
+        let mut output = match self.config.method {
+            WbcMethod::JacobianTranspose => self.transpose_torques(model, kin, state, &targets),
+            WbcMethod::InverseDynamics => {
+                match self.inverse_dynamics_torques(model, kin, state, &targets) {
+                    Ok(out) => out,
+                    Err(error) => {
+                        // The robot keeps a controller: the Jacobian-transpose mapping of the
+                        // same references, clamped by the simulator, and the output says why.
+                        let mut out = self.transpose_torques(model, kin, state, &targets);
+                        out.fallback = Some(error);
+                        out
+                    }
+                }
+            }
+        };
+        output.swing_reference = targets.swing.position;
+        output
+    }
+
+    /// What this tick asks of the robot: the stance force, the attitude errors and the feet.
+    fn targets(
+        &mut self,
+        model: &RobotModel,
+        kin: &Kinematics,
+        state: &RobotState,
+        step: &StepperOutput,
+    ) -> Targets {
         let c = self.config;
-        let mut torques = JointVector::zeros(model.dof_count());
         let stance = step.stance_foot;
         let swing = stance.other();
         let n = &step.nominal;
@@ -299,8 +535,16 @@ impl WholeBodyController {
             self.landing = (z - td.com.z, com_vel.z - td.com_vel.z);
         }
 
-        let mut stance_force = None;
-        match step.phase {
+        // Roll and pitch of the base relative to its heading, and the heading error.
+        let r = state.world_T_base.rotation.to_rotation_matrix();
+        let yaw = r[(1, 0)].atan2(r[(0, 0)]);
+        let heading = Rotation3::from_axis_angle(&Vector3::z_axis(), yaw);
+        let tilt = heading * (heading.inverse() * r).scaled_axis();
+        let yaw_ref = *self.heading.get_or_insert(yaw);
+        let yaw_error = (yaw - yaw_ref + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+            - std::f64::consts::PI;
+
+        let (stance_targets, hold) = match step.phase {
             Phase::Stance => {
                 let cop = self.foot_contact(kin, stance);
                 let d = com - cop;
@@ -310,79 +554,39 @@ impl WholeBodyController {
                 let decay = (-l * t).exp();
                 reference.com.z += (dz + (dv + l * dz) * t) * decay;
                 reference.com_vel.z += (dv - l * (dv + l * dz) * t) * decay;
-                let m = model.total_mass();
-                let fz = m
-                    * (n.omega * n.omega * d.z
-                        + c.height_kp * (reference.com.z - d.z)
-                        + c.height_kd * (reference.com_vel.z - com_vel.z));
-                let f_vc = if d.z > 0.02 {
-                    fz / d.z * d
-                } else {
-                    Vector3::new(0.0, 0.0, fz)
+                let gains = HeightGains {
+                    kp: c.height_kp,
+                    kd: c.height_kd,
                 };
-                // Roll and pitch of the base relative to its heading.
-                let r = state.world_T_base.rotation.to_rotation_matrix();
-                let yaw = r[(1, 0)].atan2(r[(0, 0)]);
-                let heading = Rotation3::from_axis_angle(&Vector3::z_axis(), yaw);
-                let tilt = heading * (heading.inverse() * r).scaled_axis();
-                let gains = if n.mode.has_flight() {
-                    &c.attitude_running
-                } else {
-                    &c.attitude
+                let relative = CentroidalState::new(d, com_vel);
+                let force = model.total_mass()
+                    * constraint_acceleration(n.omega, &relative, &reference, gains);
+                let targets = StanceTargets {
+                    cop,
+                    com,
+                    com_vel,
+                    force,
+                    running: n.mode.has_flight(),
                 };
-                let average = if gains.momentum_kd != 0.0 {
-                    let (momentum, locked) = kin.centroidal_momentum_about(model, &com, &com_vel);
-                    locked.lu().solve(&momentum).unwrap_or_else(Vector3::zeros)
-                } else {
-                    Vector3::zeros()
-                };
-                let wb = &state.base_angular_velocity;
-                let yaw_ref = *self.heading.get_or_insert(yaw);
-                let yaw_error = (yaw - yaw_ref + std::f64::consts::PI)
-                    .rem_euclid(std::f64::consts::TAU)
-                    - std::f64::consts::PI;
-                let moment = Vector3::new(
-                    -gains.kp * tilt.x - gains.kd * wb.x - gains.momentum_kd * average.x,
-                    -gains.kp * tilt.y - gains.kd * wb.y - gains.momentum_kd * average.y,
-                    -gains.yaw_kp * yaw_error - gains.yaw_kd * wb.z,
-                );
-                let s = skew(&(cop - com));
-                let lhs = Matrix3::identity() + c.moment_weight * s.transpose() * s;
-                let rhs = f_vc + c.moment_weight * s.transpose() * moment;
-                let mut f = lhs.lu().solve(&rhs).unwrap_or(f_vc);
-                f.z = f.z.max(0.0);
-                let tangential = f.xy().norm();
-                if tangential > c.friction * f.z && tangential > 0.0 {
-                    let scale = c.friction * f.z / tangential;
-                    f.x *= scale;
-                    f.y *= scale;
-                }
-                let at = PointForce {
-                    link: self.layout.leg(stance).foot_link,
-                    point: cop,
-                    force: -f,
-                };
-                self.add_leg_force(model, kin, stance, at, &mut torques);
-                stance_force = Some(f);
+                (Some(targets), None)
             }
             Phase::Flight => {
                 // The leg that took off holds its foot under the base, a little raised.
                 let base = state.world_T_base.translation.vector;
                 let lifted = self.foot_frame(kin, stance) - base;
                 let hold = *self.hold.get_or_insert(lifted);
-                let (s, ds) = min_jerk(step.phase_time / 0.05);
-                let target = base + hold + Vector3::new(0.0, 0.0, c.flight_lift * s);
-                let target_vel =
-                    state.base_linear_velocity + Vector3::new(0.0, 0.0, c.flight_lift * ds / 0.05);
+                let (s, ds, dds) = min_jerk(step.phase_time / 0.05);
+                let lift = Vector3::new(0.0, 0.0, c.flight_lift);
                 // In free fall the legs weigh nothing relative to the base.
                 let target = FootTarget {
-                    position: target,
-                    velocity: target_vel,
+                    position: base + hold + lift * s,
+                    velocity: state.base_linear_velocity + lift * ds / 0.05,
+                    acceleration: Vector3::new(0.0, 0.0, -c.gravity) + lift * dds / 0.0025,
                     supported: false,
                 };
-                self.track_foot(model, kin, stance, target, &mut torques);
+                (None, Some(target))
             }
-        }
+        };
 
         // The swing foot: from where it lifted to the adapted footstep at the adapted time.
         let sw = self.swing.unwrap_or(Swing {
@@ -393,23 +597,199 @@ impl WholeBodyController {
         let sigma = (step_time - sw.start_time) / duration;
         let goal = step.plan.next_foot
             + Vector3::new(0.0, 0.0, self.layout.foot_radius - c.touchdown_depth);
-        let (s, ds) = min_jerk(sigma);
-        let (h, dh) = lift(sigma);
-        let reference =
-            sw.start + (goal - sw.start) * s + Vector3::new(0.0, 0.0, c.swing_height * h);
-        let reference_vel =
-            ((goal - sw.start) * ds + Vector3::new(0.0, 0.0, c.swing_height * dh)) / duration;
-        let target = FootTarget {
-            position: reference,
-            velocity: reference_vel,
+        let (s, ds, dds) = min_jerk(sigma);
+        let (h, dh, ddh) = lift(sigma);
+        let up = Vector3::new(0.0, 0.0, c.swing_height);
+        let swing_target = FootTarget {
+            position: sw.start + (goal - sw.start) * s + up * h,
+            velocity: ((goal - sw.start) * ds + up * dh) / duration,
+            acceleration: if (0.0..1.0).contains(&sigma) {
+                ((goal - sw.start) * dds + up * ddh) / (duration * duration)
+            } else {
+                Vector3::zeros()
+            },
             supported: step.phase == Phase::Stance,
         };
-        self.track_foot(model, kin, swing, target, &mut torques);
+        Targets {
+            stance_foot: stance,
+            stance: stance_targets,
+            hold,
+            swing: swing_target,
+            tilt,
+            yaw_error,
+        }
+    }
 
+    /// τ = −Jᵀf for the stance leg, impedances for the others.
+    fn transpose_torques(
+        &mut self,
+        model: &RobotModel,
+        kin: &Kinematics,
+        state: &RobotState,
+        targets: &Targets,
+    ) -> WbcOutput {
+        let c = self.config;
+        let mut torques = JointVector::zeros(model.dof_count());
+        let stance = targets.stance_foot;
+        let mut stance_force = None;
+        if let Some(st) = &targets.stance {
+            let gains = if st.running {
+                &c.attitude_running
+            } else {
+                &c.attitude
+            };
+            let average = if gains.momentum_kd != 0.0 {
+                let (momentum, locked) = kin.centroidal_momentum_about(model, &st.com, &st.com_vel);
+                locked.lu().solve(&momentum).unwrap_or_else(Vector3::zeros)
+            } else {
+                Vector3::zeros()
+            };
+            let (tilt, wb) = (targets.tilt, &state.base_angular_velocity);
+            let moment = Vector3::new(
+                -gains.kp * tilt.x - gains.kd * wb.x - gains.momentum_kd * average.x,
+                -gains.kp * tilt.y - gains.kd * wb.y - gains.momentum_kd * average.y,
+                -gains.yaw_kp * targets.yaw_error - gains.yaw_kd * wb.z,
+            );
+            let s = skew(&(st.cop - st.com));
+            let lhs = Matrix3::identity() + c.moment_weight * s.transpose() * s;
+            let rhs = st.force + c.moment_weight * s.transpose() * moment;
+            let mut f = lhs.lu().solve(&rhs).unwrap_or(st.force);
+            f.z = f.z.max(0.0);
+            let tangential = f.xy().norm();
+            if tangential > c.friction * f.z && tangential > 0.0 {
+                let scale = c.friction * f.z / tangential;
+                f.x *= scale;
+                f.y *= scale;
+            }
+            let at = PointForce {
+                link: self.layout.leg(stance).foot_link,
+                point: st.cop,
+                force: -f,
+            };
+            self.add_leg_force(model, kin, stance, at, &mut torques);
+            stance_force = Some(f);
+        }
+        if let Some(hold) = targets.hold {
+            self.track_foot(model, kin, stance, hold, &mut torques);
+        }
+        self.track_foot(model, kin, stance.other(), targets.swing, &mut torques);
         WbcOutput {
             torques,
             stance_force,
-            swing_reference: reference,
+            swing_reference: targets.swing.position,
+            inverse_dynamics: None,
+            fallback: None,
         }
+    }
+
+    /// The inverse-dynamics QP on the same references.
+    fn inverse_dynamics_torques(
+        &mut self,
+        model: &RobotModel,
+        kin: &Kinematics,
+        state: &RobotState,
+        targets: &Targets,
+    ) -> Result<WbcOutput, IdError> {
+        let idc = self.config.inverse_dynamics;
+        let Some(id) = self.id.as_mut() else {
+            return Err(IdError::Setup(
+                "the inverse-dynamics workspace was not built".into(),
+            ));
+        };
+        let layout = id.qp.layout();
+        let nv = layout.velocities();
+        let fcol = layout.force();
+        id.dynamics.update(model, kin, state);
+        let d = &mut id.data;
+        d.mass.copy_from(id.dynamics.mass_matrix());
+        d.bias.copy_from(id.dynamics.bias());
+        d.q.copy_from_slice(&state.q);
+        d.qd.copy_from_slice(&state.qd);
+        let nu = &mut id.nu;
+        nu.fixed_rows_mut::<3>(0)
+            .copy_from(&state.base_linear_velocity);
+        nu.fixed_rows_mut::<3>(3)
+            .copy_from(&state.base_angular_velocity);
+        for (k, v) in state.qd.iter().enumerate() {
+            nu[BASE_DOFS + k] = *v;
+        }
+        let stance = targets.stance_foot;
+        let tasks = &mut id.tasks;
+        tasks.clear(idc.regularisation);
+        let rows = &mut id.rows;
+        if let Some(st) = &targets.stance {
+            let link = self.layout.leg(stance).foot_link;
+            d.contact = ContactState::Stance;
+            id.dynamics
+                .point_jacobian(model, kin, link, &st.cop, &mut d.contact_jacobian);
+            d.contact_drift = id.dynamics.point_drift(kin, link, &st.cop);
+            d.contact_velocity = kin.point_velocity(link, &st.cop);
+            // The virtual constraint: f = f_vc.
+            for i in 0..3 {
+                tasks.add_variable(fcol + i, st.force[i], idc.force_weight);
+            }
+            // L̇ = (p − x) × f → −k_L·L.
+            let (l, _) = kin.centroidal_momentum_about(model, &st.com, &st.com_vel);
+            let lever = skew(&(st.cop - st.com));
+            rows.fill(0.0);
+            let target = -idc.momentum_gain * l;
+            for i in 0..3 {
+                for k in 0..3 {
+                    rows[(i, fcol + k)] = lever[(i, k)];
+                }
+            }
+            tasks.add(rows, target.as_slice(), idc.momentum_weight);
+        } else {
+            d.contact = ContactState::Flight;
+            d.contact_jacobian.fill(0.0);
+            d.contact_drift = Vector3::zeros();
+            d.contact_velocity = Vector3::zeros();
+        }
+        // Base roll, pitch and heading on ω̇_B.
+        let (tilt, wb) = (targets.tilt, state.base_angular_velocity);
+        let alpha = Vector3::new(
+            -idc.attitude_kp * tilt.x - idc.attitude_kd * wb.x,
+            -idc.attitude_kp * tilt.y - idc.attitude_kd * wb.y,
+            -idc.yaw_kp * targets.yaw_error - idc.yaw_kd * wb.z,
+        );
+        for i in 0..3 {
+            tasks.add_variable(3 + i, alpha[i], idc.attitude_weight);
+        }
+        // The feet off the ground: J·ν̇ = a_ref + k_p·e + k_d·ė − J̇ν.
+        let feet = [
+            (stance.other(), Some(targets.swing)),
+            (stance, targets.hold),
+        ];
+        for (foot, target) in feet {
+            let Some(target) = target else { continue };
+            let link = self.layout.leg(foot).foot_link;
+            let p = kin.pose(link).translation.vector;
+            id.dynamics
+                .point_jacobian(model, kin, link, &p, &mut id.jacobian);
+            let v = kin.point_velocity(link, &p);
+            let drift = id.dynamics.point_drift(kin, link, &p);
+            let a = target.acceleration
+                + idc.swing_kp * (target.position - p)
+                + idc.swing_kd * (target.velocity - v)
+                - drift;
+            rows.fill(0.0);
+            rows.view_mut((0, 0), (3, nv)).copy_from(&id.jacobian);
+            tasks.add(rows, a.as_slice(), idc.swing_weight);
+        }
+        // Posture.
+        for k in 0..layout.joints {
+            let target =
+                idc.posture_kp * (id.posture[k] - state.q[k]) - idc.posture_kd * state.qd[k];
+            tasks.add_variable(BASE_DOFS + k, target, idc.posture_weight);
+        }
+        let solution = id.qp.solve(&id.data, &id.limits, &id.tasks)?;
+        let stance_force = targets.stance.as_ref().map(|_| solution.force);
+        Ok(WbcOutput {
+            torques: solution.torques,
+            stance_force,
+            swing_reference: targets.swing.position,
+            inverse_dynamics: Some(solution),
+            fallback: None,
+        })
     }
 }

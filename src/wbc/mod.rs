@@ -20,7 +20,10 @@
 //! weight is compensated on the swinging legs.
 
 mod controller;
+pub mod inverse_dynamics;
 mod layout;
 
-pub use controller::{AttitudeGains, WbcConfig, WbcOutput, WholeBodyController};
+pub use controller::{
+    Actuation, AttitudeGains, IdConfig, WbcConfig, WbcMethod, WbcOutput, WholeBodyController,
+};
 pub use layout::{BipedLayout, LegLayout};

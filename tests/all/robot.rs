@@ -25,6 +25,33 @@ fn bolt_has_the_published_mass_and_six_actuated_joints() {
 }
 
 #[test]
+fn every_link_of_the_urdf_file_states_its_mass_and_they_sum_to_bolts() {
+    // Read from the file's text, not through our loader: a tool that gives a link without an
+    // <inertial> 1 kg (PyBullet) must find one on every link, the massless feet included.
+    let text = std::fs::read_to_string(BOLT_URDF).unwrap();
+    let mut total = 0.0;
+    let mut links = 0;
+    for block in text.split("<link name=").skip(1) {
+        let block = &block[..block.find("</link>").expect("a closed link")];
+        let name = block.split('"').nth(1).unwrap();
+        let inertial = block
+            .find("<inertial>")
+            .unwrap_or_else(|| panic!("link {name} has no <inertial>"));
+        let mass = block[inertial..]
+            .split("<mass value=\"")
+            .nth(1)
+            .and_then(|m| m.split('"').next())
+            .and_then(|m| m.parse::<f64>().ok())
+            .unwrap_or_else(|| panic!("link {name} has no mass"));
+        total += mass;
+        links += 1;
+    }
+    assert_eq!(links, 9);
+    assert!((total - 1.25387789).abs() < 1e-8, "{total}");
+    assert!((bolt().total_mass() - total).abs() < 1e-12);
+}
+
+#[test]
 fn com_at_zero_configuration_matches_a_hand_computation() {
     // Link frames at q = 0 (all origins rpy = 0): sums of the published joint origins.
     // (mass, frame origin, CoM in the frame), left side; the right side mirrors y.

@@ -1,0 +1,493 @@
+//! The task-space inverse-dynamics QP on clarabel: joint torques that realise the virtual
+//! constraint on the real multibody, within the torque limits.
+//!
+//! ```text
+//! x = [ν̇, f]      ν̇: generalized accelerations (base v̇_B, ω̇_B, q̈), f: stance-foot force
+//! minimise   Σ_t w_t‖A_t·x − b_t‖² + ε‖x‖²
+//! subject to M_b·ν̇ − J_bᵀ·f = −h_b                     floating-base rows of M·ν̇ + h = Sᵀτ + Jᵀf
+//!            J·ν̇ = −J̇ν − k_v·Jν        (stance)       the contact point does not accelerate
+//!            f = 0                       (flight)
+//!            |f_x|, |f_y| ≤ μ·f_z,   f_min ≤ f_z ≤ f_max  friction pyramid
+//!            −τ_max ≤ M_j·ν̇ + h_j − J_jᵀ·f ≤ τ_max       joint torques, τ = the joint rows
+//!            q_lo ≤ q + q̇·T + ½q̈·T² ≤ q_hi              joint limits over the horizon T
+//! ```
+//!
+//! The tasks (their rows A_t, b_t) are the caller's: [`IdTasks`]. The layout of the variables
+//! and rows is [`IdLayout`]; one sparsity pattern serves stance and flight, so each tick only
+//! overwrites clarabel's data.
+
+use crate::robot::{BASE_DOFS, JointVector};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use nalgebra::{DMatrix, DVector, Vector3};
+
+/// Where each variable and row of the QP lives, for a robot with `joints` degrees of freedom.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct IdLayout {
+    /// Joint degrees of freedom.
+    pub joints: usize,
+}
+
+impl IdLayout {
+    /// Generalized accelerations: 6 + joints.
+    pub fn velocities(&self) -> usize {
+        BASE_DOFS + self.joints
+    }
+    /// Column of f_x (f_y, f_z follow).
+    pub fn force(&self) -> usize {
+        self.velocities()
+    }
+    /// Number of variables.
+    pub fn variables(&self) -> usize {
+        self.velocities() + 3
+    }
+    /// First of the six floating-base rows.
+    pub const BASE: usize = 0;
+    /// First of the three contact rows (f = 0 in flight).
+    pub const CONTACT: usize = 6;
+    /// Number of equality rows.
+    pub const EQUALITIES: usize = 9;
+    /// First of the four friction rows: f_x ≤ μf_z, −f_x ≤ μf_z, f_y ≤ μf_z, −f_y ≤ μf_z.
+    pub const FRICTION: usize = 9;
+    /// −f_z ≤ −f_min.
+    pub const NORMAL_MIN: usize = 13;
+    /// f_z ≤ f_max.
+    pub const NORMAL_MAX: usize = 14;
+    /// First of the rows τ_k ≤ τ_max.
+    pub fn torque_hi(&self) -> usize {
+        15
+    }
+    /// First of the rows −τ_k ≤ τ_max.
+    pub fn torque_lo(&self) -> usize {
+        15 + self.joints
+    }
+    /// First of the rows q̈_k ≤ upper joint-limit bound.
+    pub fn limit_hi(&self) -> usize {
+        15 + 2 * self.joints
+    }
+    /// First of the rows −q̈_k ≤ −lower joint-limit bound.
+    pub fn limit_lo(&self) -> usize {
+        15 + 3 * self.joints
+    }
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        15 + 4 * self.joints
+    }
+
+    /// Every structurally non-zero entry of the constraint matrix, as (row, column).
+    fn pattern(&self) -> Vec<(usize, usize)> {
+        let n = self.variables();
+        let f = self.force();
+        let mut p = Vec::new();
+        for r in 0..Self::EQUALITIES {
+            p.extend((0..n).map(|c| (r, c)));
+        }
+        for (k, axis) in [0, 0, 1, 1].into_iter().enumerate() {
+            p.push((Self::FRICTION + k, f + axis));
+            p.push((Self::FRICTION + k, f + 2));
+        }
+        p.push((Self::NORMAL_MIN, f + 2));
+        p.push((Self::NORMAL_MAX, f + 2));
+        for k in 0..self.joints {
+            p.extend((0..n).map(|c| (self.torque_hi() + k, c)));
+            p.extend((0..n).map(|c| (self.torque_lo() + k, c)));
+            p.push((self.limit_hi() + k, BASE_DOFS + k));
+            p.push((self.limit_lo() + k, BASE_DOFS + k));
+        }
+        p
+    }
+}
+
+/// Whether the stance foot carries the robot this tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ContactState {
+    /// The stance foot's point is fixed: its Jacobian J (3 × nv, world), its drift J̇ν and its
+    /// velocity Jν.
+    Stance,
+    /// No contact: f = 0.
+    Flight,
+}
+
+/// The robot's dynamics and contact at this tick, as the QP needs them.
+#[derive(Debug, Clone)]
+pub struct IdDynamics {
+    /// Mass matrix M (nv × nv).
+    pub mass: DMatrix<f64>,
+    /// Bias forces h (nv).
+    pub bias: DVector<f64>,
+    /// Stance-foot contact Jacobian J (3 × nv).
+    pub contact_jacobian: DMatrix<f64>,
+    /// J̇ν of the contact point [m/s²].
+    pub contact_drift: Vector3<f64>,
+    /// Jν of the contact point [m/s].
+    pub contact_velocity: Vector3<f64>,
+    /// Stance or flight.
+    pub contact: ContactState,
+    /// Joint positions and speeds [rad], [rad/s].
+    pub q: Vec<f64>,
+    /// Joint speeds [rad/s].
+    pub qd: Vec<f64>,
+}
+
+impl IdDynamics {
+    /// Zeroed buffers for `layout`.
+    pub fn new(layout: IdLayout) -> Self {
+        let nv = layout.velocities();
+        Self {
+            mass: DMatrix::zeros(nv, nv),
+            bias: DVector::zeros(nv),
+            contact_jacobian: DMatrix::zeros(3, nv),
+            contact_drift: Vector3::zeros(),
+            contact_velocity: Vector3::zeros(),
+            contact: ContactState::Flight,
+            q: vec![0.0; layout.joints],
+            qd: vec![0.0; layout.joints],
+        }
+    }
+}
+
+/// Limits the QP enforces.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IdLimits {
+    /// Largest |τ| per joint [N·m].
+    pub torque: Vec<f64>,
+    /// Joint position range per joint [rad] (±∞ where the URDF has none).
+    pub position: Vec<[f64; 2]>,
+    /// Horizon T over which the joint limits are kept [s].
+    pub horizon: f64,
+    /// Friction coefficient μ of the pyramid.
+    pub friction: f64,
+    /// Smallest normal force in stance [N].
+    pub normal_min: f64,
+    /// Largest normal force [N].
+    pub normal_max: f64,
+    /// Contact-velocity damping k_v [1/s].
+    pub contact_damping: f64,
+}
+
+/// The weighted tasks of one tick, accumulated as ½xᵀPx + qᵀx by [`IdTasks::add`].
+#[derive(Debug, Clone)]
+pub struct IdTasks {
+    p: DMatrix<f64>,
+    q: DVector<f64>,
+}
+
+impl IdTasks {
+    /// An empty set for `layout`.
+    pub fn new(layout: IdLayout) -> Self {
+        let n = layout.variables();
+        Self {
+            p: DMatrix::zeros(n, n),
+            q: DVector::zeros(n),
+        }
+    }
+
+    /// Removes every task, leaving the regulariser ε‖x‖².
+    pub fn clear(&mut self, regularisation: f64) {
+        self.p.fill(0.0);
+        self.p.fill_diagonal(regularisation);
+        self.q.fill(0.0);
+    }
+
+    /// Adds w‖A·x − b‖² (`a`: k × variables).
+    pub fn add(&mut self, a: &DMatrix<f64>, b: &[f64], weight: f64) {
+        let b = nalgebra::DVectorView::from_slice(b, b.len());
+        // ½xᵀ(2wAᵀA)x − (2wAᵀb)ᵀx
+        self.p.gemm_tr(2.0 * weight, a, a, 1.0);
+        self.q.gemv_tr(-2.0 * weight, a, &b, 1.0);
+    }
+
+    /// Adds w·(x_k − target)² for one variable.
+    pub fn add_variable(&mut self, k: usize, target: f64, weight: f64) {
+        self.p[(k, k)] += 2.0 * weight;
+        self.q[k] -= 2.0 * weight * target;
+    }
+}
+
+/// Why the QP gave no answer.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IdError {
+    /// clarabel could not be set up or updated.
+    #[error("the inverse-dynamics QP could not be set up: {0}")]
+    Setup(String),
+    /// clarabel did not reach a solution (infeasible or stalled).
+    #[error("the inverse-dynamics QP was not solved: clarabel status {0:?}")]
+    NotSolved(SolverStatus),
+    /// A datum was NaN or infinite.
+    #[error("the inverse-dynamics QP got a non-finite input")]
+    NonFiniteInput,
+}
+
+/// The QP's answer, held inline (no allocation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IdSolution {
+    /// Base acceleration v̇_B, world frame [m/s²].
+    pub base_linear: Vector3<f64>,
+    /// Base angular acceleration ω̇_B, world frame [rad/s²].
+    pub base_angular: Vector3<f64>,
+    /// Joint accelerations q̈ [rad/s²].
+    pub joint: JointVector,
+    /// Stance-foot ground force, world frame [N] (zero in flight).
+    pub force: Vector3<f64>,
+    /// Joint torques τ = M_j·ν̇ + h_j − J_jᵀ·f [N·m].
+    pub torques: JointVector,
+    /// Joints whose torque bound is active (within 1e-6 N·m).
+    pub torque_bound_active: usize,
+    /// Interior-point iterations.
+    pub iterations: u32,
+}
+
+impl IdSolution {
+    /// ν̇ component `k`.
+    pub fn nu_dot(&self, k: usize) -> f64 {
+        match k {
+            0..3 => self.base_linear[k],
+            3..6 => self.base_angular[k - 3],
+            _ => self.joint[k - BASE_DOFS],
+        }
+    }
+}
+
+/// A reusable inverse-dynamics QP: one clarabel solver built once, its data overwritten every
+/// tick.
+pub struct InverseDynamicsQp {
+    layout: IdLayout,
+    solver: DefaultSolver<f64>,
+    /// Dense mirror of A.
+    a: DMatrix<f64>,
+    b: Vec<f64>,
+    /// Column-major order of the pattern, entries of `a` that make the CSC non-zeros.
+    order: Vec<(usize, usize)>,
+    nz: Vec<f64>,
+    /// Upper triangle of P, column-major, as (row, column).
+    p_order: Vec<(usize, usize)>,
+    p_nz: Vec<f64>,
+    q: Vec<f64>,
+}
+
+fn settings() -> DefaultSettings<f64> {
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .presolve_enable(false)
+        .input_sparse_dropzeros(false)
+        .max_iter(50)
+        .build()
+        .expect("constant clarabel settings are valid")
+}
+
+fn csc_from(order: &[(usize, usize)], values: &[f64], rows: usize, cols: usize) -> CscMatrix<f64> {
+    let mut colptr = vec![0usize; cols + 1];
+    for &(_, c) in order {
+        colptr[c + 1] += 1;
+    }
+    for c in 0..cols {
+        colptr[c + 1] += colptr[c];
+    }
+    let rowval = order.iter().map(|&(r, _)| r).collect();
+    CscMatrix::new(rows, cols, colptr, rowval, values.to_vec())
+}
+
+impl InverseDynamicsQp {
+    /// Builds the solver for `layout`.
+    pub fn new(layout: IdLayout) -> Result<Self, IdError> {
+        let (m, n) = (layout.rows(), layout.variables());
+        let mut order = layout.pattern();
+        order.sort_by_key(|&(r, c)| (c, r));
+        let mut p_order = Vec::new();
+        for c in 0..n {
+            p_order.extend((0..=c).map(|r| (r, c)));
+        }
+        let mut p_nz = vec![0.0; p_order.len()];
+        for (k, &(r, c)) in p_order.iter().enumerate() {
+            if r == c {
+                p_nz[k] = 1.0;
+            }
+        }
+        let nz = vec![0.0; order.len()];
+        let a = csc_from(&order, &nz, m, n);
+        let p = csc_from(&p_order, &p_nz, n, n);
+        let q = vec![0.0; n];
+        let b = vec![1.0; m];
+        let cones = [
+            SupportedConeT::ZeroConeT(IdLayout::EQUALITIES),
+            SupportedConeT::NonnegativeConeT(m - IdLayout::EQUALITIES),
+        ];
+        let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings())
+            .map_err(|e| IdError::Setup(e.to_string()))?;
+        Ok(Self {
+            layout,
+            solver,
+            a: DMatrix::zeros(m, n),
+            b,
+            order,
+            nz,
+            p_order,
+            p_nz,
+            q,
+        })
+    }
+
+    /// The layout it was built for.
+    pub fn layout(&self) -> IdLayout {
+        self.layout
+    }
+
+    /// Fills the constraints of this tick into the dense mirror.
+    fn fill(&mut self, dynamics: &IdDynamics, limits: &IdLimits) {
+        let l = self.layout;
+        let (nv, f) = (l.velocities(), l.force());
+        let (a, b) = (&mut self.a, &mut self.b);
+        a.fill(0.0);
+        let j = &dynamics.contact_jacobian;
+        let stance = dynamics.contact == ContactState::Stance;
+        // Floating base: M_b ν̇ − J_bᵀ f = −h_b.
+        for r in 0..BASE_DOFS {
+            for c in 0..nv {
+                a[(IdLayout::BASE + r, c)] = dynamics.mass[(r, c)];
+            }
+            for i in 0..3 {
+                a[(IdLayout::BASE + r, f + i)] = if stance { -j[(i, r)] } else { 0.0 };
+            }
+            b[IdLayout::BASE + r] = -dynamics.bias[r];
+        }
+        for i in 0..3 {
+            let row = IdLayout::CONTACT + i;
+            if stance {
+                for c in 0..nv {
+                    a[(row, c)] = j[(i, c)];
+                }
+                b[row] = -dynamics.contact_drift[i]
+                    - limits.contact_damping * dynamics.contact_velocity[i];
+            } else {
+                a[(row, f + i)] = 1.0;
+                b[row] = 0.0;
+            }
+        }
+        let mu = limits.friction;
+        for (k, (axis, sign)) in [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0)]
+            .into_iter()
+            .enumerate()
+        {
+            a[(IdLayout::FRICTION + k, f + axis)] = sign;
+            a[(IdLayout::FRICTION + k, f + 2)] = -mu;
+            b[IdLayout::FRICTION + k] = 0.0;
+        }
+        a[(IdLayout::NORMAL_MIN, f + 2)] = -1.0;
+        b[IdLayout::NORMAL_MIN] = if stance { -limits.normal_min } else { 0.0 };
+        a[(IdLayout::NORMAL_MAX, f + 2)] = 1.0;
+        b[IdLayout::NORMAL_MAX] = limits.normal_max;
+        let t = limits.horizon;
+        for k in 0..l.joints {
+            let row = BASE_DOFS + k;
+            let (hi, lo) = (l.torque_hi() + k, l.torque_lo() + k);
+            for c in 0..nv {
+                a[(hi, c)] = dynamics.mass[(row, c)];
+                a[(lo, c)] = -dynamics.mass[(row, c)];
+            }
+            for i in 0..3 {
+                let jt = if stance { j[(i, row)] } else { 0.0 };
+                a[(hi, f + i)] = -jt;
+                a[(lo, f + i)] = jt;
+            }
+            b[hi] = limits.torque[k] - dynamics.bias[row];
+            b[lo] = limits.torque[k] + dynamics.bias[row];
+            // q + q̇T + ½q̈T² ≤ q_hi  ⇒  q̈ ≤ 2(q_hi − q − q̇T)/T²; an already broken limit asks
+            // only to stop moving further out.
+            let [q_lo, q_hi] = limits.position[k];
+            let (q, qd) = (dynamics.q[k], dynamics.qd[k]);
+            let reach = |bound: f64| 2.0 * (bound - q - qd * t) / (t * t);
+            a[(l.limit_hi() + k, BASE_DOFS + k)] = 1.0;
+            b[l.limit_hi() + k] = if q_hi.is_finite() {
+                reach(q_hi).max(-qd.max(0.0) / t)
+            } else {
+                1e9
+            };
+            a[(l.limit_lo() + k, BASE_DOFS + k)] = -1.0;
+            b[l.limit_lo() + k] = if q_lo.is_finite() {
+                (-reach(q_lo)).max(qd.min(0.0) / t)
+            } else {
+                1e9
+            };
+        }
+    }
+
+    /// Solves one tick: the constraints from `dynamics` and `limits`, the cost from `tasks`.
+    pub fn solve(
+        &mut self,
+        dynamics: &IdDynamics,
+        limits: &IdLimits,
+        tasks: &IdTasks,
+    ) -> Result<IdSolution, IdError> {
+        self.fill(dynamics, limits);
+        for (v, &(r, c)) in self.nz.iter_mut().zip(&self.order) {
+            *v = self.a[(r, c)];
+        }
+        for (v, &(r, c)) in self.p_nz.iter_mut().zip(&self.p_order) {
+            *v = tasks.p[(r, c)];
+        }
+        self.q.copy_from_slice(tasks.q.as_slice());
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !(finite(&self.nz) && finite(&self.b) && finite(&self.p_nz) && finite(&self.q)) {
+            return Err(IdError::NonFiniteInput);
+        }
+        let setup = |e: clarabel::solver::DataUpdateError| IdError::Setup(e.to_string());
+        self.solver.update_P(&self.p_nz).map_err(setup)?;
+        self.solver.update_q(&self.q).map_err(setup)?;
+        self.solver.update_A(&self.nz).map_err(setup)?;
+        self.solver.update_b(&self.b).map_err(setup)?;
+        self.solver.solve();
+        let sol = &self.solver.solution;
+        match sol.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => {}
+            status => return Err(IdError::NotSolved(status)),
+        }
+        if !sol.x.iter().all(|v| v.is_finite()) {
+            return Err(IdError::NotSolved(sol.status));
+        }
+        let l = self.layout;
+        let x = &sol.x;
+        let nv = l.velocities();
+        let mut out = IdSolution {
+            base_linear: Vector3::new(x[0], x[1], x[2]),
+            base_angular: Vector3::new(x[3], x[4], x[5]),
+            joint: JointVector::from_slice(&x[BASE_DOFS..nv]),
+            force: Vector3::new(x[nv], x[nv + 1], x[nv + 2]),
+            torques: JointVector::zeros(l.joints),
+            torque_bound_active: 0,
+            iterations: sol.iterations,
+        };
+        for k in 0..l.joints {
+            let row = l.torque_hi() + k;
+            let tau: f64 = (0..l.variables())
+                .map(|c| self.a[(row, c)] * x[c])
+                .sum::<f64>()
+                + dynamics.bias[BASE_DOFS + k];
+            let bound = limits.torque[k];
+            if tau.abs() > bound - 1e-6 {
+                out.torque_bound_active += 1;
+            }
+            // The interior point may end a hair outside a bound.
+            out.torques[k] = tau.clamp(-bound, bound);
+        }
+        Ok(out)
+    }
+
+    /// The largest violation of the equality rows by `x` = [ν̇, f] against the last tick's
+    /// data: how exactly a solution meets the dynamics and the contact condition.
+    pub fn equality_residual(&self, solution: &IdSolution) -> f64 {
+        let nv = self.layout.velocities();
+        (0..IdLayout::EQUALITIES)
+            .map(|r| {
+                let ax: f64 = (0..nv)
+                    .map(|c| self.a[(r, c)] * solution.nu_dot(c))
+                    .sum::<f64>()
+                    + (0..3)
+                        .map(|i| self.a[(r, nv + i)] * solution.force[i])
+                        .sum::<f64>();
+                (ax - self.b[r]).abs()
+            })
+            .fold(0.0, f64::max)
+    }
+}

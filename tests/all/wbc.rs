@@ -1,0 +1,191 @@
+//! The inverse-dynamics QP: its answers meet the dynamics, the contact, the torque limits and
+//! the friction cone, and rapier realises the accelerations it plans.
+
+// Matrix rows and columns read best by index.
+#![allow(clippy::needless_range_loop)]
+
+use gaitlab::robot::{
+    BASE_DOFS, Dynamics, JointVector, Kinematics, RobotDescription, RobotModel, RobotState,
+};
+use gaitlab::wbc::inverse_dynamics::{
+    ContactState, IdDynamics, IdError, IdLayout, IdLimits, IdSolution, IdTasks, InverseDynamicsQp,
+};
+use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion, Vector3};
+
+const LIMIT: f64 = 2.7;
+const MU: f64 = 0.8;
+
+/// Bolt standing on its right foot, perturbed.
+fn stance_state(seed: u64) -> RobotState {
+    let mut rng = super::rng::Rng::new(seed);
+    let mut u = |k: f64| rng.uniform(-k, k);
+    let q = [-0.3, 0.785, -1.57, 0.3, 0.785, -1.57].map(|q| q + u(0.3));
+    let rot = UnitQuaternion::from_euler_angles(u(0.2), u(0.2), u(1.0));
+    let base = Isometry3::from_parts(Translation3::new(0.0, 0.0, 0.35), rot);
+    let mut s = RobotState::at_rest(base, JointVector::from_slice(&q));
+    s.base_linear_velocity = Vector3::new(u(0.5), u(0.5), u(0.3));
+    s.base_angular_velocity = Vector3::new(u(1.0), u(1.0), u(1.0));
+    s.qd = (0..6).map(|_| u(3.0)).collect();
+    s
+}
+
+struct Problem {
+    data: IdDynamics,
+    limits: IdLimits,
+    tasks: IdTasks,
+}
+
+fn problem(model: &RobotModel, s: &RobotState, contact: ContactState, push: f64) -> Problem {
+    let layout = IdLayout { joints: 6 };
+    let mut kin = Kinematics::new(model);
+    kin.update(model, s);
+    let mut dynamics = Dynamics::new(model, 3.6e-4, 9.81);
+    dynamics.update(model, &kin, s);
+    let mut data = IdDynamics::new(layout);
+    data.mass.copy_from(dynamics.mass_matrix());
+    data.bias.copy_from(dynamics.bias());
+    data.q.copy_from_slice(&s.q);
+    data.qd.copy_from_slice(&s.qd);
+    data.contact = contact;
+    let link = model.link_index("FR_FOOT").unwrap();
+    let foot = kin.pose(link) * nalgebra::Point3::new(0.0, 0.0, -0.016);
+    dynamics.point_jacobian(model, &kin, link, &foot.coords, &mut data.contact_jacobian);
+    data.contact_drift = dynamics.point_drift(&kin, link, &foot.coords);
+    data.contact_velocity = kin.point_velocity(link, &foot.coords);
+    let limits = IdLimits {
+        torque: vec![LIMIT; 6],
+        position: vec![[-10.0, 10.0]; 6],
+        horizon: 0.05,
+        friction: MU,
+        normal_min: 0.5,
+        normal_max: 80.0,
+        contact_damping: 0.0,
+    };
+    let mut tasks = IdTasks::new(layout);
+    tasks.clear(1e-8);
+    let com = kin.com(model);
+    // The virtual constraint toward the CoM, `push` times the weight: large pushes need more
+    // torque than the limit allows.
+    let f = push * model.total_mass() * 9.81 * (com - foot.coords) / (com.z - foot.z);
+    for i in 0..3 {
+        tasks.add_variable(layout.force() + i, f[i], 1.0);
+    }
+    for i in 0..3 {
+        tasks.add_variable(3 + i, 0.0, 0.01);
+    }
+    for k in 0..6 {
+        tasks.add_variable(BASE_DOFS + k, 0.0, 1e-4);
+    }
+    Problem {
+        data,
+        limits,
+        tasks,
+    }
+}
+
+fn nu_dot(s: &IdSolution) -> DVector<f64> {
+    DVector::from_fn(12, |k, _| s.nu_dot(k))
+}
+
+#[test]
+fn answers_meet_the_dynamics_the_contact_the_torque_limits_and_the_friction_cone() {
+    let model = RobotDescription::bolt().model;
+    let layout = IdLayout { joints: 6 };
+    let mut qp = InverseDynamicsQp::new(layout).unwrap();
+    let mut bound = 0;
+    for seed in 0..60 {
+        let s = stance_state(seed);
+        let push = [1.0, 2.0, 4.0][seed as usize % 3];
+        let p = problem(&model, &s, ContactState::Stance, push);
+        let sol = qp.solve(&p.data, &p.limits, &p.tasks).unwrap();
+        // M·ν̇ + h = Sᵀτ + Jᵀf, every row, from the returned torques and force.
+        let a = nu_dot(&sol);
+        let lhs = &p.data.mass * &a + &p.data.bias;
+        let jtf = p.data.contact_jacobian.transpose() * sol.force;
+        for k in 0..12 {
+            let tau = if k < BASE_DOFS {
+                0.0
+            } else {
+                sol.torques[k - BASE_DOFS]
+            };
+            assert!(
+                (lhs[k] - jtf[k] - tau).abs() < 1e-6,
+                "seed {seed}, row {k}: {} vs {}",
+                lhs[k] - jtf[k],
+                tau
+            );
+        }
+        // The contact point does not accelerate: J·ν̇ + J̇ν = 0.
+        let contact = &p.data.contact_jacobian * &a + p.data.contact_drift;
+        assert!(contact.norm() < 1e-6, "seed {seed}: contact {contact:?}");
+        assert!(qp.equality_residual(&sol) < 1e-6);
+        for k in 0..6 {
+            assert!(sol.torques[k].abs() <= LIMIT + 1e-9);
+        }
+        let f = sol.force;
+        assert!(f.z >= 0.5 - 1e-6 && f.z <= 80.0 + 1e-6, "{f:?}");
+        assert!(f.x.abs() <= MU * f.z + 1e-6 && f.y.abs() <= MU * f.z + 1e-6);
+        bound += sol.torque_bound_active;
+    }
+    // The large pushes drive some torques into their bounds: the limits were exercised.
+    assert!(bound > 10, "{bound} active torque bounds");
+}
+
+#[test]
+fn in_flight_there_is_no_force_and_the_com_falls_freely() {
+    // f = 0: the floating-base rows then fix the CoM acceleration to gravity, whatever the
+    // tasks ask.
+    let model = RobotDescription::bolt().model;
+    let mut qp = InverseDynamicsQp::new(IdLayout { joints: 6 }).unwrap();
+    for seed in 0..20 {
+        let s = stance_state(100 + seed);
+        let p = problem(&model, &s, ContactState::Flight, 1.0);
+        let sol = qp.solve(&p.data, &p.limits, &p.tasks).unwrap();
+        assert!(sol.force.norm() < 1e-7, "{:?}", sol.force);
+        let mut kin = Kinematics::new(&model);
+        kin.update(&model, &s);
+        let mut dynamics = Dynamics::new(&model, 3.6e-4, 9.81);
+        dynamics.update(&model, &kin, &s);
+        // m·c̈ = Σ mᵢ(Jᵢν̇ + J̇ᵢν) over the link CoMs must be m·g.
+        let mut jc = DMatrix::zeros(3, 12);
+        let mut com_acc = Vector3::zeros();
+        for (i, link) in model.links().iter().enumerate() {
+            if link.mass == 0.0 {
+                continue;
+            }
+            let c = kin.link_com(&model, i);
+            dynamics.point_jacobian(&model, &kin, i, &c, &mut jc);
+            let acc = &jc * nu_dot(&sol);
+            com_acc += link.mass
+                * (Vector3::new(acc[0], acc[1], acc[2]) + dynamics.point_drift(&kin, i, &c));
+        }
+        com_acc /= model.total_mass();
+        assert!(
+            (com_acc - Vector3::new(0.0, 0.0, -9.81)).norm() < 1e-6,
+            "seed {seed}: {com_acc:?}"
+        );
+    }
+}
+
+#[test]
+fn non_finite_input_is_an_error_not_an_answer() {
+    let model = RobotDescription::bolt().model;
+    let mut qp = InverseDynamicsQp::new(IdLayout { joints: 6 }).unwrap();
+    let mut p = problem(&model, &stance_state(7), ContactState::Stance, 1.0);
+    p.data.bias[2] = f64::NAN;
+    assert_eq!(
+        qp.solve(&p.data, &p.limits, &p.tasks),
+        Err(IdError::NonFiniteInput)
+    );
+    // A normal-force range that cannot hold: f_z ≥ 10 N and f_z ≤ 1 N.
+    let mut p = problem(&model, &stance_state(7), ContactState::Stance, 1.0);
+    p.limits.normal_min = 10.0;
+    p.limits.normal_max = 1.0;
+    assert!(matches!(
+        qp.solve(&p.data, &p.limits, &p.tasks),
+        Err(IdError::NotSolved(_))
+    ));
+    // And the solver still answers the next good problem.
+    let p = problem(&model, &stance_state(8), ContactState::Stance, 1.0);
+    assert!(qp.solve(&p.data, &p.limits, &p.tasks).is_ok());
+}
