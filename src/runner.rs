@@ -117,6 +117,9 @@ pub struct Frame {
     pub applied_torques: JointVector,
     /// Contacts after the step.
     pub contacts: ContactReport,
+    /// Centroidal angular momentum L of the measured state, about the CoM, world frame
+    /// [kg·m²/s].
+    pub angular_momentum: Vector3<f64>,
     /// Set once the robot has fallen.
     pub fall: Option<Fall>,
     /// The gait commanded (the stepper runs it with the velocity trim added).
@@ -360,6 +363,9 @@ impl Runner {
         let state = self.sim.measure(model);
         self.kin.update(model, &state);
         let com = CentroidalState::new(self.kin.com(model), self.kin.com_velocity(model));
+        let (angular_momentum, _) =
+            self.kin
+                .centroidal_momentum_about(model, &com.com, &com.com_vel);
         let swing = self.stepper.stance_foot().other();
         let swing_foot = self.wbc.foot_contact(&self.kin, swing);
         // The ground is where the stance foot stood; a swing foot within 3 mm of it has landed.
@@ -398,6 +404,7 @@ impl Runner {
             wbc,
             applied_torques: JointVector::from_slice(self.sim.applied_torques()),
             contacts,
+            angular_momentum,
             fall: self.fall.clone(),
             command: self.command,
             trim: self.trim,

@@ -18,6 +18,49 @@ struct StepStat {
     nominal: NominalStep,
 }
 
+/// How well the robot realised the virtual constraint in one mode, measured per stance tick
+/// from the simulator's contacts (more than 20 ms after a touchdown): the total ground force
+/// against the commanded m·λ·(x − r_cop) with the height task.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ConstraintStats {
+    /// The gait mode.
+    pub mode: String,
+    /// Stance ticks measured.
+    pub ticks: usize,
+    /// 95th percentile of the angle between the realised and the commanded force [°].
+    pub angle_p95_deg: f64,
+    /// RMS of the same [°].
+    pub angle_rms_deg: f64,
+    /// 95th percentile of |‖f‖ − ‖f_cmd‖| / ‖f_cmd‖.
+    pub magnitude_p95: f64,
+    /// RMS of the same.
+    pub magnitude_rms: f64,
+    /// 95th percentile of ‖L‖, the centroidal angular momentum [kg·m²/s].
+    pub momentum_p95: f64,
+    /// RMS of ‖L‖ [kg·m²/s].
+    pub momentum_rms: f64,
+}
+
+/// Per-tick errors of one mode.
+#[derive(Debug, Clone, Default)]
+struct ConstraintSamples {
+    angle: Vec<f64>,
+    magnitude: Vec<f64>,
+    momentum: Vec<f64>,
+}
+
+fn percentile(values: &mut [f64], q: f64) -> f64 {
+    values.sort_by(f64::total_cmp);
+    values
+        .get(((values.len().max(1) - 1) as f64 * q).round() as usize)
+        .copied()
+        .unwrap_or(0.0)
+}
+
+fn rms(values: &[f64]) -> f64 {
+    (values.iter().map(|v| v * v).sum::<f64>() / values.len().max(1) as f64).sqrt()
+}
+
 /// The summary of a run, printed by `gaitlab run` and written by `--summary`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
@@ -52,6 +95,18 @@ pub struct Summary {
     pub torque_limit: Vec<f64>,
     /// Ticks on which the stepper fell back from its QP.
     pub stepper_fallbacks: usize,
+    /// Ticks on which the whole-body QP gave no answer and the Jacobian-transpose mapping
+    /// stood in, and the first reason.
+    pub wbc_fallbacks: usize,
+    /// Why the first whole-body fallback happened, in words.
+    pub wbc_first_fallback: Option<String>,
+    /// Ticks on which at least one torque bound of the whole-body QP was active.
+    pub torque_bound_ticks: usize,
+    /// Ticks on which the simulator's clamp changed a commanded torque: the controller asked
+    /// for more than the limit.
+    pub clamped_ticks: usize,
+    /// The virtual constraint as realised, per mode that had stance ticks.
+    pub constraint: Vec<ConstraintStats>,
     /// Median time of the stepper per tick (bounds + QP) [µs].
     pub stepper_tick_median_us: f64,
     /// 99th percentile of the same [µs].
@@ -126,6 +181,29 @@ impl Summary {
             "stepper per tick    median {:.1} µs, p99 {:.1} µs, {} fallbacks",
             self.stepper_tick_median_us, self.stepper_tick_p99_us, self.stepper_fallbacks
         );
+        let first = self
+            .wbc_first_fallback
+            .as_deref()
+            .map(|r| format!(" (first: {r})"))
+            .unwrap_or_default();
+        let _ = writeln!(
+            s,
+            "whole-body control  {} ticks at a torque bound, {} clamped by the simulator, {} fallbacks{first}",
+            self.torque_bound_ticks, self.clamped_ticks, self.wbc_fallbacks
+        );
+        for c in &self.constraint {
+            let _ = writeln!(
+                s,
+                "virtual constraint  {}: angle p95 {:.1}° rms {:.1}°, magnitude p95 {:.1} % rms {:.1} %, |L| p95 {:.4} kg·m²/s ({} ticks)",
+                c.mode,
+                c.angle_p95_deg,
+                c.angle_rms_deg,
+                100.0 * c.magnitude_p95,
+                100.0 * c.magnitude_rms,
+                c.momentum_p95,
+                c.ticks
+            );
+        }
         if self.failures.is_empty() {
             let _ = write!(s, "expectations        all met");
         } else {
@@ -154,6 +232,11 @@ pub struct SummaryBuilder {
     track: Vec<(f64, [f64; 2], bool)>,
     solve_us: Vec<f64>,
     fallbacks: usize,
+    wbc_fallbacks: usize,
+    wbc_first_fallback: Option<String>,
+    torque_bound_ticks: usize,
+    clamped_ticks: usize,
+    constraint: Vec<(crate::gait::Mode, ConstraintSamples)>,
     fall: Option<String>,
     start: Option<Vector3<f64>>,
     last: Vector3<f64>,
@@ -172,11 +255,54 @@ impl SummaryBuilder {
             track: Vec::new(),
             solve_us: Vec::new(),
             fallbacks: 0,
+            wbc_fallbacks: 0,
+            wbc_first_fallback: None,
+            torque_bound_ticks: 0,
+            clamped_ticks: 0,
+            constraint: Vec::new(),
             fall: None,
             start: None,
             last: Vector3::zeros(),
             time: 0.0,
         }
+    }
+
+    /// The realised ground force against the commanded one, on stance ticks more than 20 ms
+    /// after the touchdown.
+    fn add_constraint(&mut self, f: &Frame) {
+        let Some(commanded) = f.wbc.constraint_force else {
+            return;
+        };
+        if f.stepper.phase != Phase::Stance || f.stepper.phase_time < 0.02 || f.fall.is_some() {
+            return;
+        }
+        let realised: Vector3<f64> = [&f.contacts.left, &f.contacts.right]
+            .into_iter()
+            .flatten()
+            .map(|c| c.force)
+            .sum();
+        let norm = commanded.norm();
+        if norm < 1e-9 {
+            return;
+        }
+        let angle = if realised.norm() > 1e-12 {
+            realised.angle(&commanded).to_degrees()
+        } else {
+            180.0
+        };
+        let mode = f.stepper.nominal.mode;
+        let samples = match self.constraint.iter().position(|(m, _)| *m == mode) {
+            Some(k) => &mut self.constraint[k].1,
+            None => {
+                self.constraint.push((mode, ConstraintSamples::default()));
+                &mut self.constraint.last_mut().expect("just pushed").1
+            }
+        };
+        samples.angle.push(angle);
+        samples
+            .magnitude
+            .push((realised.norm() - norm).abs() / norm);
+        samples.momentum.push(f.angular_momentum.norm());
     }
 
     /// Adds one tick.
@@ -192,6 +318,26 @@ impl SummaryBuilder {
         if f.stepper.fallback.is_some() {
             self.fallbacks += 1;
         }
+        if let Some(error) = &f.wbc.fallback {
+            self.wbc_fallbacks += 1;
+            self.wbc_first_fallback
+                .get_or_insert_with(|| format!("{error} at {:.3} s", f.time));
+        }
+        if f.wbc
+            .inverse_dynamics
+            .is_some_and(|s| s.torque_bound_active > 0)
+        {
+            self.torque_bound_ticks += 1;
+        }
+        if f.wbc
+            .torques
+            .iter()
+            .zip(&f.applied_torques)
+            .any(|(c, a)| (c - a).abs() > 1e-9)
+        {
+            self.clamped_ticks += 1;
+        }
+        self.add_constraint(f);
         if self.fall.is_none() {
             self.fall = f.fall.as_ref().map(|fall| format!("{fall:?}"));
         }
@@ -345,6 +491,28 @@ impl SummaryBuilder {
                 .collect(),
             torque_limit: self.torque_limit.clone(),
             stepper_fallbacks: self.fallbacks,
+            wbc_fallbacks: self.wbc_fallbacks,
+            wbc_first_fallback: self.wbc_first_fallback.clone(),
+            torque_bound_ticks: self.torque_bound_ticks,
+            clamped_ticks: self.clamped_ticks,
+            constraint: self
+                .constraint
+                .iter()
+                .map(|(mode, c)| {
+                    let (mut a, mut m, mut l) =
+                        (c.angle.clone(), c.magnitude.clone(), c.momentum.clone());
+                    ConstraintStats {
+                        mode: mode.name().into(),
+                        ticks: a.len(),
+                        angle_p95_deg: percentile(&mut a, 0.95),
+                        angle_rms_deg: rms(&a),
+                        magnitude_p95: percentile(&mut m, 0.95),
+                        magnitude_rms: rms(&m),
+                        momentum_p95: percentile(&mut l, 0.95),
+                        momentum_rms: rms(&l),
+                    }
+                })
+                .collect(),
             stepper_tick_median_us: pct(0.5),
             stepper_tick_p99_us: pct(0.99),
             real_time_factor: if wall > 0.0 {

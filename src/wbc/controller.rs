@@ -216,6 +216,9 @@ pub struct WbcOutput {
     pub stance_force: Option<Vector3<f64>>,
     /// The swing foot's reference position (foot frame), world frame [m].
     pub swing_reference: Vector3<f64>,
+    /// The ground force the virtual constraint asks for, m·λ·(x − r_cop) with the height task,
+    /// before any attitude or momentum task bends it; `None` in flight [N].
+    pub constraint_force: Option<Vector3<f64>>,
     /// The inverse-dynamics QP's answer, when it computed the torques.
     pub inverse_dynamics: Option<IdSolution>,
     /// Why the inverse-dynamics QP gave no answer this tick, when the Jacobian-transpose
@@ -264,6 +267,8 @@ struct Targets {
 struct IdWorkspace {
     dynamics: Dynamics,
     qp: InverseDynamicsQp,
+    /// The same problem with a slack on the contact rows, for ticks where `qp` is infeasible.
+    relaxed: InverseDynamicsQp,
     data: IdDynamics,
     limits: IdLimits,
     tasks: IdTasks,
@@ -348,6 +353,7 @@ impl WholeBodyController {
                 let idc = &config.inverse_dynamics;
                 let ql = IdLayout {
                     joints: model.dof_count(),
+                    contact_slack: false,
                 };
                 let position = (0..model.dof_count())
                     .map(|d| match model.dof_joint(d).kind {
@@ -358,6 +364,10 @@ impl WholeBodyController {
                 Some(Box::new(IdWorkspace {
                     dynamics: Dynamics::new(model, actuation.armature, config.gravity),
                     qp: InverseDynamicsQp::new(ql)?,
+                    relaxed: InverseDynamicsQp::new(IdLayout {
+                        contact_slack: true,
+                        ..ql
+                    })?,
                     data: IdDynamics::new(ql),
                     limits: IdLimits {
                         torque: actuation.torque_limits.to_vec(),
@@ -487,12 +497,24 @@ impl WholeBodyController {
         let mut output = match self.config.method {
             WbcMethod::JacobianTranspose => self.transpose_torques(model, kin, state, &targets),
             WbcMethod::InverseDynamics => {
-                match self.inverse_dynamics_torques(model, kin, state, &targets) {
+                match self.inverse_dynamics_torques(model, kin, state, &targets, false) {
                     Ok(out) => out,
                     Err(error) => {
-                        // The robot keeps a controller: the Jacobian-transpose mapping of the
-                        // same references, clamped by the simulator, and the output says why.
-                        let mut out = self.transpose_torques(model, kin, state, &targets);
+                        // The contact gives way first: the relaxed problem lets the contact
+                        // point accelerate at a price. Should that fail too, the
+                        // Jacobian-transpose mapping of the same references stands in, within
+                        // the limits. Either way the output says why.
+                        let mut out = self
+                            .inverse_dynamics_torques(model, kin, state, &targets, true)
+                            .unwrap_or_else(|_| {
+                                let mut out = self.transpose_torques(model, kin, state, &targets);
+                                if let Some(id) = &self.id {
+                                    for (t, l) in out.torques.iter_mut().zip(&id.limits.torque) {
+                                        *t = t.clamp(-l, *l);
+                                    }
+                                }
+                                out
+                            });
                         out.fallback = Some(error);
                         out
                     }
@@ -500,6 +522,7 @@ impl WholeBodyController {
             }
         };
         output.swing_reference = targets.swing.position;
+        output.constraint_force = targets.stance.map(|st| st.force);
         output
     }
 
@@ -677,6 +700,7 @@ impl WholeBodyController {
             torques,
             stance_force,
             swing_reference: targets.swing.position,
+            constraint_force: None,
             inverse_dynamics: None,
             fallback: None,
         }
@@ -689,6 +713,7 @@ impl WholeBodyController {
         kin: &Kinematics,
         state: &RobotState,
         targets: &Targets,
+        relaxed: bool,
     ) -> Result<WbcOutput, IdError> {
         let idc = self.config.inverse_dynamics;
         let Some(id) = self.id.as_mut() else {
@@ -697,6 +722,18 @@ impl WholeBodyController {
             ));
         };
         let layout = id.qp.layout();
+        if relaxed {
+            // The data and tasks of this tick are already in place.
+            let solution = id.relaxed.solve(&id.data, &id.limits, &id.tasks)?;
+            return Ok(WbcOutput {
+                torques: solution.torques,
+                stance_force: targets.stance.as_ref().map(|_| solution.force),
+                swing_reference: targets.swing.position,
+                constraint_force: None,
+                inverse_dynamics: Some(solution),
+                fallback: None,
+            });
+        }
         let nv = layout.velocities();
         let fcol = layout.force();
         id.dynamics.update(model, kin, state);
@@ -788,6 +825,7 @@ impl WholeBodyController {
             torques: solution.torques,
             stance_force,
             swing_reference: targets.swing.position,
+            constraint_force: None,
             inverse_dynamics: Some(solution),
             fallback: None,
         })

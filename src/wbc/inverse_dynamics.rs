@@ -28,7 +28,15 @@ use nalgebra::{DMatrix, DVector, Vector3};
 pub struct IdLayout {
     /// Joint degrees of freedom.
     pub joints: usize,
+    /// Whether the contact rows carry a slack s (J·ν̇ − s = −J̇ν − k_v·Jν) weighted by
+    /// [`CONTACT_SLACK_WEIGHT`]: the relaxed problem that stands in when the exact one is
+    /// infeasible (a contact that the torque limits and the friction cone cannot hold).
+    pub contact_slack: bool,
 }
+
+/// Weight of the contact slack in the relaxed problem [s⁴/m²]: 1 m/s² of contact-point
+/// acceleration costs as much as 100 N of force error.
+pub const CONTACT_SLACK_WEIGHT: f64 = 1e4;
 
 impl IdLayout {
     /// Generalized accelerations: 6 + joints.
@@ -39,9 +47,13 @@ impl IdLayout {
     pub fn force(&self) -> usize {
         self.velocities()
     }
+    /// Column of the first contact slack, in the relaxed layout.
+    pub fn slack(&self) -> usize {
+        self.velocities() + 3
+    }
     /// Number of variables.
     pub fn variables(&self) -> usize {
-        self.velocities() + 3
+        self.velocities() + if self.contact_slack { 6 } else { 3 }
     }
     /// First of the six floating-base rows.
     pub const BASE: usize = 0;
@@ -175,9 +187,9 @@ pub struct IdTasks {
 }
 
 impl IdTasks {
-    /// An empty set for `layout`.
+    /// An empty set for `layout`, with room for the relaxed layout's slacks.
     pub fn new(layout: IdLayout) -> Self {
-        let n = layout.variables();
+        let n = layout.velocities() + 6;
         Self {
             p: DMatrix::zeros(n, n),
             q: DVector::zeros(n),
@@ -191,12 +203,14 @@ impl IdTasks {
         self.q.fill(0.0);
     }
 
-    /// Adds w‖A·x − b‖² (`a`: k × variables).
+    /// Adds w‖A·x − b‖² (`a`: k × (variables of the exact layout), or wider).
     pub fn add(&mut self, a: &DMatrix<f64>, b: &[f64], weight: f64) {
         let b = nalgebra::DVectorView::from_slice(b, b.len());
         // ½xᵀ(2wAᵀA)x − (2wAᵀb)ᵀx
-        self.p.gemm_tr(2.0 * weight, a, a, 1.0);
-        self.q.gemv_tr(-2.0 * weight, a, &b, 1.0);
+        let n = a.ncols();
+        let (mut p, mut q) = (self.p.view_mut((0, 0), (n, n)), self.q.rows_mut(0, n));
+        p.gemm_tr(2.0 * weight, a, a, 1.0);
+        q.gemv_tr(-2.0 * weight, a, &b, 1.0);
     }
 
     /// Adds w·(x_k − target)² for one variable.
@@ -231,6 +245,9 @@ pub struct IdSolution {
     pub joint: JointVector,
     /// Stance-foot ground force, world frame [N] (zero in flight).
     pub force: Vector3<f64>,
+    /// The contact point's acceleration that the relaxed problem allowed [m/s²]; zero in the
+    /// exact one.
+    pub contact_slack: Vector3<f64>,
     /// Joint torques τ = M_j·ν̇ + h_j − J_jᵀ·f [N·m].
     pub torques: JointVector,
     /// Joints whose torque bound is active (within 1e-6 N·m).
@@ -358,6 +375,9 @@ impl InverseDynamicsQp {
                 for c in 0..nv {
                     a[(row, c)] = j[(i, c)];
                 }
+                if l.contact_slack {
+                    a[(row, l.slack() + i)] = -1.0;
+                }
                 b[row] = -dynamics.contact_drift[i]
                     - limits.contact_damping * dynamics.contact_velocity[i];
             } else {
@@ -424,10 +444,15 @@ impl InverseDynamicsQp {
         for (v, &(r, c)) in self.nz.iter_mut().zip(&self.order) {
             *v = self.a[(r, c)];
         }
+        let l = self.layout;
         for (v, &(r, c)) in self.p_nz.iter_mut().zip(&self.p_order) {
             *v = tasks.p[(r, c)];
+            if l.contact_slack && r == c && r >= l.slack() {
+                *v += 2.0 * CONTACT_SLACK_WEIGHT;
+            }
         }
-        self.q.copy_from_slice(tasks.q.as_slice());
+        let n = l.variables();
+        self.q.copy_from_slice(&tasks.q.as_slice()[..n]);
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         if !(finite(&self.nz) && finite(&self.b) && finite(&self.p_nz) && finite(&self.q)) {
             return Err(IdError::NonFiniteInput);
@@ -446,7 +471,6 @@ impl InverseDynamicsQp {
         if !sol.x.iter().all(|v| v.is_finite()) {
             return Err(IdError::NotSolved(sol.status));
         }
-        let l = self.layout;
         let x = &sol.x;
         let nv = l.velocities();
         let mut out = IdSolution {
@@ -454,6 +478,11 @@ impl InverseDynamicsQp {
             base_angular: Vector3::new(x[3], x[4], x[5]),
             joint: JointVector::from_slice(&x[BASE_DOFS..nv]),
             force: Vector3::new(x[nv], x[nv + 1], x[nv + 2]),
+            contact_slack: if l.contact_slack {
+                Vector3::new(x[nv + 3], x[nv + 4], x[nv + 5])
+            } else {
+                Vector3::zeros()
+            },
             torques: JointVector::zeros(l.joints),
             torque_bound_active: 0,
             iterations: sol.iterations,
@@ -485,7 +514,14 @@ impl InverseDynamicsQp {
                     .sum::<f64>()
                     + (0..3)
                         .map(|i| self.a[(r, nv + i)] * solution.force[i])
-                        .sum::<f64>();
+                        .sum::<f64>()
+                    + if self.layout.contact_slack {
+                        (0..3)
+                            .map(|i| self.a[(r, nv + 3 + i)] * solution.contact_slack[i])
+                            .sum::<f64>()
+                    } else {
+                        0.0
+                    };
                 (ax - self.b[r]).abs()
             })
             .fold(0.0, f64::max)

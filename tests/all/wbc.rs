@@ -4,9 +4,13 @@
 // Matrix rows and columns read best by index.
 #![allow(clippy::needless_range_loop)]
 
+use gaitlab::headless::{NoSink, run_scenario};
 use gaitlab::robot::{
     BASE_DOFS, Dynamics, JointVector, Kinematics, RobotDescription, RobotModel, RobotState,
 };
+use gaitlab::runner::{Frame, Runner};
+use gaitlab::scenario::Scenario;
+use gaitlab::wbc::WbcMethod;
 use gaitlab::wbc::inverse_dynamics::{
     ContactState, IdDynamics, IdError, IdLayout, IdLimits, IdSolution, IdTasks, InverseDynamicsQp,
 };
@@ -36,7 +40,10 @@ struct Problem {
 }
 
 fn problem(model: &RobotModel, s: &RobotState, contact: ContactState, push: f64) -> Problem {
-    let layout = IdLayout { joints: 6 };
+    let layout = IdLayout {
+        joints: 6,
+        contact_slack: false,
+    };
     let mut kin = Kinematics::new(model);
     kin.update(model, s);
     let mut dynamics = Dynamics::new(model, 3.6e-4, 9.81);
@@ -90,7 +97,10 @@ fn nu_dot(s: &IdSolution) -> DVector<f64> {
 #[test]
 fn answers_meet_the_dynamics_the_contact_the_torque_limits_and_the_friction_cone() {
     let model = RobotDescription::bolt().model;
-    let layout = IdLayout { joints: 6 };
+    let layout = IdLayout {
+        joints: 6,
+        contact_slack: false,
+    };
     let mut qp = InverseDynamicsQp::new(layout).unwrap();
     let mut bound = 0;
     for seed in 0..60 {
@@ -136,7 +146,11 @@ fn in_flight_there_is_no_force_and_the_com_falls_freely() {
     // f = 0: the floating-base rows then fix the CoM acceleration to gravity, whatever the
     // tasks ask.
     let model = RobotDescription::bolt().model;
-    let mut qp = InverseDynamicsQp::new(IdLayout { joints: 6 }).unwrap();
+    let mut qp = InverseDynamicsQp::new(IdLayout {
+        joints: 6,
+        contact_slack: false,
+    })
+    .unwrap();
     for seed in 0..20 {
         let s = stance_state(100 + seed);
         let p = problem(&model, &s, ContactState::Flight, 1.0);
@@ -170,7 +184,11 @@ fn in_flight_there_is_no_force_and_the_com_falls_freely() {
 #[test]
 fn non_finite_input_is_an_error_not_an_answer() {
     let model = RobotDescription::bolt().model;
-    let mut qp = InverseDynamicsQp::new(IdLayout { joints: 6 }).unwrap();
+    let mut qp = InverseDynamicsQp::new(IdLayout {
+        joints: 6,
+        contact_slack: false,
+    })
+    .unwrap();
     let mut p = problem(&model, &stance_state(7), ContactState::Stance, 1.0);
     p.data.bias[2] = f64::NAN;
     assert_eq!(
@@ -188,4 +206,90 @@ fn non_finite_input_is_an_error_not_an_answer() {
     // And the solver still answers the next good problem.
     let p = problem(&model, &stance_state(8), ContactState::Stance, 1.0);
     assert!(qp.solve(&p.data, &p.limits, &p.tasks).is_ok());
+}
+
+/// A built-in walking scenario on the inverse-dynamics controller, without the velocity trim.
+fn on_inverse_dynamics(name: &str) -> Scenario {
+    let mut scenario = Scenario::load(name).unwrap();
+    scenario.file.wbc.method = WbcMethod::InverseDynamics;
+    scenario.file.trim.gain = 0.0;
+    scenario
+}
+
+fn walks_on_inverse_dynamics(name: &str) {
+    let scenario = on_inverse_dynamics(name);
+    let s = run_scenario(&scenario, None, &mut NoSink, false).unwrap();
+    let report = s.report();
+    assert!(s.passed() && !s.fell && s.steps > 20, "{report}");
+    // The controller keeps its torques within Bolt's 2.7 N·m itself: the simulator's clamp
+    // never acts, and the QP always answered.
+    assert!(s.torque_limit.iter().all(|l| *l == 2.7), "{report}");
+    assert_eq!(s.clamped_ticks, 0, "{report}");
+    assert_eq!(s.wbc_fallbacks, 0, "{report}");
+    // The virtual constraint as the simulator's contacts realise it: the magnitude within 10 %
+    // on 95 % of the stance ticks (the Jacobian-transpose mapping is 37-82 % off), the
+    // direction within 10° (the attitude and momentum tasks tilt it).
+    for c in &s.constraint {
+        assert!(c.ticks > 1000, "{report}");
+        assert!(c.magnitude_p95 < 0.10, "{report}");
+        assert!(c.angle_p95_deg < 10.0, "{report}");
+    }
+}
+
+#[test]
+fn walk_in_place_on_inverse_dynamics_without_the_trim() {
+    walks_on_inverse_dynamics("walk-in-place");
+}
+
+#[test]
+fn walk_forward_on_inverse_dynamics_without_the_trim() {
+    walks_on_inverse_dynamics("walk-forward");
+}
+
+#[test]
+fn rough_terrain_on_inverse_dynamics_without_the_trim() {
+    walks_on_inverse_dynamics("rough-terrain");
+}
+
+#[test]
+fn rapier_realises_the_accelerations_the_qp_plans() {
+    // Walking in place on the inverse-dynamics controller: the generalized acceleration rapier
+    // produces over the next 1 ms step, by differencing its velocities, against the QP's ν̇.
+    // In stance the contact is rapier's (a rigid constraint solved to its tolerance, not the
+    // QP's exact J·ν̇ = −J̇ν) and the foot sphere rolls, so the stance leg's accelerations
+    // differ more than the free-floating model test's 5 %. Measured: the median tick agrees
+    // within 5 % of the acceleration's norm, but a tenth of the settled stance ticks differ by
+    // 35 % or more, a tail not yet explained (contact solver tolerance is a suspect); the bounds
+    // are 10 % and 50 %.
+    let scenario = on_inverse_dynamics("walk-in-place");
+    let mut runner = Runner::new(RobotDescription::bolt(), scenario.runner_config()).unwrap();
+    let nu = |f: &Frame| {
+        let s = &f.state;
+        DVector::from_fn(12, |k, _| match k {
+            0..3 => s.base_linear_velocity[k],
+            3..6 => s.base_angular_velocity[k - 3],
+            _ => s.qd[k - 6],
+        })
+    };
+    let mut last = runner.step();
+    let mut errors = Vec::new();
+    for _ in 0..3000 {
+        let frame = runner.step();
+        if let Some(plan) = last.wbc.inverse_dynamics {
+            let measured = (nu(&frame) - nu(&last)) / 1e-3;
+            let planned = DVector::from_fn(12, |k, _| plan.nu_dot(k));
+            // Impacts are not in the plan: skip ticks whose contacts change, and the 20 ms
+            // after a touchdown.
+            let feet = |f: &Frame| (f.contacts.left.is_some(), f.contacts.right.is_some());
+            let settled = last.stepper.phase_time > 0.02 && feet(&last) == feet(&frame);
+            if last.time > 0.5 && settled {
+                errors.push((&measured - &planned).norm() / planned.norm().max(1.0));
+            }
+        }
+        last = frame;
+    }
+    errors.sort_by(f64::total_cmp);
+    let median = errors[errors.len() / 2];
+    let p90 = errors[errors.len() * 9 / 10];
+    assert!(median < 0.10 && p90 < 0.50, "median {median}, p90 {p90}");
 }
