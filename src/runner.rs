@@ -29,14 +29,16 @@ pub struct RunnerConfig {
 }
 
 /// The velocity trim: an integrator on the velocity error over the last two steps adjusts the
-/// velocity the nominal gait is computed for. It absorbs what the whole-body controller loses
-/// against the template model (the stance leg's own inertia, the attitude moment), so that the
-/// robot goes at the commanded speed.
+/// velocity the nominal gait is computed for. It absorbed what the Jacobian-transpose controller
+/// lost against the template model (the legs' inertia, the attitude moment). Off by default: on
+/// the inverse-dynamics controller every scenario but sneaking meets its speed without it, and
+/// with it paper-fig2 falls after its second ball. The closing note of the session that turned
+/// it off holds the ablation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrimConfig {
     /// Fraction of the two-step velocity error added to the trim at each touchdown; 0 turns it
-    /// off (default: 0.3).
+    /// off (default: 0.0; 0.3 is what the Jacobian-transpose controller needed).
     pub gain: f64,
     /// Largest trim, per axis [m/s] (default: 0.2).
     pub limit: f64,
@@ -50,7 +52,7 @@ pub struct TrimConfig {
 impl Default for TrimConfig {
     fn default() -> Self {
         Self {
-            gain: 0.3,
+            gain: 0.0,
             limit: 0.2,
             error_limit: 0.1,
         }
@@ -238,6 +240,7 @@ impl Runner {
         let actuation = Actuation {
             torque_limits: JointVector::from_slice(sim.torque_limits()),
             armature: config.sim.armature,
+            period: config.sim.dt,
         };
         let wbc = WholeBodyController::new(config.wbc, layout, model, &actuation, &initial.q)?;
         let right = wbc.foot_contact(&kin, Foot::Right);

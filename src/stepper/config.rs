@@ -51,7 +51,10 @@ impl Default for Weights {
 pub struct StepperConfig {
     /// Control period dt [s] (default: 0.001).
     pub dt: f64,
-    /// Shortest stance T_min the swing leg needs (24) [s] (default: 0.05).
+    /// Shortest stance T_min the swing leg needs (24) [s] (default: 0.08). In the walking modes
+    /// the swing lasts one stance: at 0.05 s the paper's second ball (0.55 m/s sideways) cut
+    /// Bolt's steps to 50 ms, the swing foot could not reach the 0.25 m step, and the robot fell
+    /// on the inverse-dynamics controller; at 0.08 s it recovers.
     pub min_stance_time: f64,
     /// Longest stance [s] (default: 0.65).
     pub max_stance_time: f64,
@@ -73,7 +76,7 @@ impl Default for StepperConfig {
     fn default() -> Self {
         Self {
             dt: 0.001,
-            min_stance_time: 0.05,
+            min_stance_time: 0.08,
             max_stance_time: 0.65,
             step_length: [-0.2, 0.2],
             step_width: [0.05, 0.3],

@@ -48,7 +48,7 @@ pub struct WbcConfig {
     pub landing_rate: f64,
     /// Gravity g [m/s²] (default: 9.81).
     pub gravity: f64,
-    /// How the references become joint torques (default: `jacobian-transpose`).
+    /// How the references become joint torques (default: `inverse-dynamics`).
     pub method: WbcMethod,
     /// The inverse-dynamics QP's weights, gains and limits (used by `inverse-dynamics`).
     pub inverse_dynamics: IdConfig,
@@ -80,8 +80,10 @@ pub struct IdConfig {
     pub momentum_weight: f64,
     /// Rate k_L at which L is driven to zero [1/s] (default: 5.0).
     pub momentum_gain: f64,
-    /// Weight of the base roll, pitch and heading task on ω̇_B [s⁴/rad²] (default: 0.01):
-    /// 1 rad/s² of the base is about 0.05 N of tilted stance force.
+    /// Weight of the base roll, pitch and heading task on ω̇_B [s⁴/rad²] (default: 0.02):
+    /// 1 rad/s² of the base is about 0.05 N of tilted stance force. The tilt it asks for moves
+    /// the CoM: running in place drifted +0.057 m/s at 0.001, +0.029 at 0.01, +0.014 at 0.02,
+    /// +0.003 at 0.03 and −0.104 at 0.1; paper-fig2 falls after its second ball at 0.03.
     pub attitude_weight: f64,
     /// Base roll and pitch stiffness [1/s²] (default: 100.0).
     pub attitude_kp: f64,
@@ -116,6 +118,15 @@ pub struct IdConfig {
     /// Damping of the contact point's velocity, so that a slip does not persist [1/s]
     /// (default: 0.0).
     pub contact_damping: f64,
+    /// Estimated normal force above which the stance foot carries the robot [N] (default: 2.0,
+    /// a sixth of Bolt's weight). Below it the stance foot is treated as off the ground.
+    pub contact_force: f64,
+    /// Speed at which a stance foot that is off the ground reaches down for it [m/s]
+    /// (default: 0.3).
+    pub ground_search_speed: f64,
+    /// Time after a touchdown during which the stance foot is trusted to carry the robot
+    /// whatever the estimate says [s] (default: 0.02).
+    pub contact_grace: f64,
 }
 
 impl Default for IdConfig {
@@ -124,7 +135,7 @@ impl Default for IdConfig {
             force_weight: 1.0,
             momentum_weight: 1.0,
             momentum_gain: 5.0,
-            attitude_weight: 0.01,
+            attitude_weight: 0.02,
             attitude_kp: 100.0,
             attitude_kd: 20.0,
             yaw_kp: 50.0,
@@ -140,6 +151,9 @@ impl Default for IdConfig {
             normal_max: 80.0,
             joint_limit_horizon: 0.05,
             contact_damping: 0.0,
+            contact_force: 2.0,
+            ground_search_speed: 0.3,
+            contact_grace: 0.02,
         }
     }
 }
@@ -192,7 +206,7 @@ impl Default for WbcConfig {
             flight_lift: 0.03,
             landing_rate: 20.0,
             gravity: 9.81,
-            method: WbcMethod::JacobianTranspose,
+            method: WbcMethod::InverseDynamics,
             inverse_dynamics: IdConfig::default(),
         }
     }
@@ -205,6 +219,8 @@ pub struct Actuation {
     pub torque_limits: JointVector,
     /// Reflected rotor inertia of every joint [kg·m²].
     pub armature: f64,
+    /// The control period each torque is held for [s].
+    pub period: f64,
 }
 
 /// What the controller commanded this tick.
@@ -221,6 +237,10 @@ pub struct WbcOutput {
     pub constraint_force: Option<Vector3<f64>>,
     /// The inverse-dynamics QP's answer, when it computed the torques.
     pub inverse_dynamics: Option<IdSolution>,
+    /// The ground force on the left and the right foot as the controller estimates it from
+    /// its dynamics and its last torques, world frame [N]; `None` before it can (the first
+    /// tick, or the Jacobian-transpose method).
+    pub foot_forces: Option<[Vector3<f64>; 2]>,
     /// Why the inverse-dynamics QP gave no answer this tick, when the Jacobian-transpose
     /// mapping stood in for it.
     pub fallback: Option<IdError>,
@@ -238,6 +258,8 @@ struct FootTarget {
 /// What the stance phase asks for.
 #[derive(Debug, Clone, Copy)]
 struct StanceTargets {
+    /// Time since the touchdown [s].
+    since_touchdown: f64,
     /// The stance foot's contact point [m].
     cop: Vector3<f64>,
     /// The measured CoM and its velocity.
@@ -279,6 +301,78 @@ struct IdWorkspace {
     nu: DVector<f64>,
     /// The joint angles the posture task returns to [rad].
     posture: JointVector,
+    /// The control period the torques are held for [s].
+    period: f64,
+    /// ν of the last tick, for the acceleration the last torques produced.
+    last_nu: DVector<f64>,
+    /// Whether `last_nu` holds a tick.
+    has_last: bool,
+    /// Scratch: M·ν̇ + h − Sᵀτ.
+    external: DVector<f64>,
+    /// Scratch: ν̇.
+    acceleration: DVector<f64>,
+    /// The torques commanded at the last tick [N·m].
+    last_torques: JointVector,
+    /// This tick's foot-force estimate (left, right) [N].
+    foot_forces: Option<[Vector3<f64>; 2]>,
+}
+
+fn foot_index(foot: Foot) -> usize {
+    match foot {
+        Foot::Left => 0,
+        Foot::Right => 1,
+    }
+}
+
+impl IdWorkspace {
+    /// The ground force on each foot from the last tick's acceleration and torques, with
+    /// `dynamics` and `nu` already updated for this tick: the external generalized force
+    /// M·ν̇ + h − Sᵀτ on each leg's joints is J_legᵀf for that leg's foot point, a 3 × 3 solve.
+    /// `None` on the first tick, which has no last one.
+    fn estimate_foot_forces(
+        &mut self,
+        model: &RobotModel,
+        kin: &Kinematics,
+        layout: &BipedLayout,
+    ) -> Option<[Vector3<f64>; 2]> {
+        let had_last = self.has_last;
+        // ν̇ over the last period, into `external`, then M·ν̇ + h − Sᵀτ.
+        self.external.copy_from(&self.nu);
+        self.external -= &self.last_nu;
+        self.external /= self.period;
+        self.last_nu.copy_from(&self.nu);
+        self.has_last = true;
+        if !had_last {
+            self.foot_forces = None;
+            return None;
+        }
+        self.acceleration.copy_from(&self.external);
+        self.external
+            .gemv(1.0, self.dynamics.mass_matrix(), &self.acceleration, 0.0);
+        self.external += self.dynamics.bias();
+        for (k, t) in self.last_torques.iter().enumerate() {
+            self.external[BASE_DOFS + k] -= t;
+        }
+        let mut forces = [Vector3::zeros(); 2];
+        for foot in [Foot::Left, Foot::Right] {
+            let leg = layout.leg(foot);
+            let p = kin.pose(leg.foot_link).translation.vector
+                - Vector3::new(0.0, 0.0, layout.foot_radius);
+            self.dynamics
+                .point_jacobian(model, kin, leg.foot_link, &p, &mut self.jacobian);
+            let mut jt = Matrix3::zeros();
+            let mut rhs = Vector3::zeros();
+            for (r, &dof) in leg.dofs.iter().enumerate() {
+                for i in 0..3 {
+                    jt[(r, i)] = self.jacobian[(i, BASE_DOFS + dof)];
+                }
+                rhs[r] = self.external[BASE_DOFS + dof];
+            }
+            forces[foot_index(foot)] = jt.lu().solve(&rhs).unwrap_or_else(Vector3::zeros);
+        }
+        self.foot_forces = Some(forces);
+        Some(forces)
+    }
 }
 
 /// A force on a point fixed to a link, world frame.
@@ -353,7 +447,7 @@ impl WholeBodyController {
                 let idc = &config.inverse_dynamics;
                 let ql = IdLayout {
                     joints: model.dof_count(),
-                    contact_slack: false,
+                    relaxed: false,
                 };
                 let position = (0..model.dof_count())
                     .map(|d| match model.dof_joint(d).kind {
@@ -365,7 +459,7 @@ impl WholeBodyController {
                     dynamics: Dynamics::new(model, actuation.armature, config.gravity),
                     qp: InverseDynamicsQp::new(ql)?,
                     relaxed: InverseDynamicsQp::new(IdLayout {
-                        contact_slack: true,
+                        relaxed: true,
                         ..ql
                     })?,
                     data: IdDynamics::new(ql),
@@ -383,6 +477,13 @@ impl WholeBodyController {
                     jacobian: DMatrix::zeros(3, ql.velocities()),
                     nu: DVector::zeros(ql.velocities()),
                     posture: JointVector::from_slice(posture),
+                    period: actuation.period,
+                    last_nu: DVector::zeros(ql.velocities()),
+                    has_last: false,
+                    external: DVector::zeros(ql.velocities()),
+                    acceleration: DVector::zeros(ql.velocities()),
+                    last_torques: JointVector::zeros(model.dof_count()),
+                    foot_forces: None,
                 }))
             }
         };
@@ -523,6 +624,10 @@ impl WholeBodyController {
         };
         output.swing_reference = targets.swing.position;
         output.constraint_force = targets.stance.map(|st| st.force);
+        if let Some(id) = self.id.as_mut() {
+            id.last_torques = output.torques;
+            output.foot_forces = id.foot_forces;
+        }
         output
     }
 
@@ -585,6 +690,7 @@ impl WholeBodyController {
                 let force = model.total_mass()
                     * constraint_acceleration(n.omega, &relative, &reference, gains);
                 let targets = StanceTargets {
+                    since_touchdown: step.phase_time,
                     cop,
                     com,
                     com_vel,
@@ -701,6 +807,7 @@ impl WholeBodyController {
             stance_force,
             swing_reference: targets.swing.position,
             constraint_force: None,
+            foot_forces: None,
             inverse_dynamics: None,
             fallback: None,
         }
@@ -730,6 +837,7 @@ impl WholeBodyController {
                 stance_force: targets.stance.as_ref().map(|_| solution.force),
                 swing_reference: targets.swing.position,
                 constraint_force: None,
+                foot_forces: None,
                 inverse_dynamics: Some(solution),
                 fallback: None,
             });
@@ -751,10 +859,36 @@ impl WholeBodyController {
             nu[BASE_DOFS + k] = *v;
         }
         let stance = targets.stance_foot;
+        // The ground force on each foot, estimated from the dynamics and the torques of the
+        // last tick (no foot sensor, no ground height): J_legᵀf = (M·ν̇ + h − Sᵀτ)_leg.
+        let estimate = id.estimate_foot_forces(model, kin, &self.layout);
+        // A touchdown's force shows in the estimate a tick later, and builds up over a few:
+        // the stance foot is trusted for `contact_grace` after it.
+        let settled = targets
+            .stance
+            .is_some_and(|st| st.since_touchdown >= idc.contact_grace);
+        let supported =
+            !settled || estimate.is_none_or(|e| e[foot_index(stance)].z >= idc.contact_force);
         let tasks = &mut id.tasks;
         tasks.clear(idc.regularisation);
         let rows = &mut id.rows;
-        if let Some(st) = &targets.stance {
+        let d = &mut id.data;
+        let mut stance_hold = None;
+        if let Some(st) = targets.stance.as_ref().filter(|_| !supported) {
+            // The stepper's stance foot is off the ground (a step cut short, a landing late):
+            // no force can be planned on it; it reaches down for the ground instead.
+            d.contact = ContactState::Flight;
+            d.contact_jacobian.fill(0.0);
+            d.contact_drift = Vector3::zeros();
+            d.contact_velocity = Vector3::zeros();
+            let down = Vector3::new(0.0, 0.0, -idc.ground_search_speed);
+            stance_hold = Some(FootTarget {
+                position: st.cop + Vector3::new(0.0, 0.0, self.layout.foot_radius),
+                velocity: down,
+                acceleration: Vector3::zeros(),
+                supported: true,
+            });
+        } else if let Some(st) = &targets.stance {
             let link = self.layout.leg(stance).foot_link;
             d.contact = ContactState::Stance;
             id.dynamics
@@ -795,7 +929,7 @@ impl WholeBodyController {
         // The feet off the ground: J·ν̇ = a_ref + k_p·e + k_d·ė − J̇ν.
         let feet = [
             (stance.other(), Some(targets.swing)),
-            (stance, targets.hold),
+            (stance, targets.hold.or(stance_hold)),
         ];
         for (foot, target) in feet {
             let Some(target) = target else { continue };
@@ -820,12 +954,17 @@ impl WholeBodyController {
             tasks.add_variable(BASE_DOFS + k, target, idc.posture_weight);
         }
         let solution = id.qp.solve(&id.data, &id.limits, &id.tasks)?;
-        let stance_force = targets.stance.as_ref().map(|_| solution.force);
+        let stance_force = targets
+            .stance
+            .as_ref()
+            .filter(|_| supported)
+            .map(|_| solution.force);
         Ok(WbcOutput {
             torques: solution.torques,
             stance_force,
             swing_reference: targets.swing.position,
             constraint_force: None,
+            foot_forces: None,
             inverse_dynamics: Some(solution),
             fallback: None,
         })

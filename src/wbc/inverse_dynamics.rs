@@ -28,10 +28,13 @@ use nalgebra::{DMatrix, DVector, Vector3};
 pub struct IdLayout {
     /// Joint degrees of freedom.
     pub joints: usize,
-    /// Whether the contact rows carry a slack s (J·ν̇ − s = −J̇ν − k_v·Jν) weighted by
-    /// [`CONTACT_SLACK_WEIGHT`]: the relaxed problem that stands in when the exact one is
-    /// infeasible (a contact that the torque limits and the friction cone cannot hold).
-    pub contact_slack: bool,
+    /// The relaxed problem that stands in when the exact one is infeasible: the contact rows
+    /// carry a slack s (J·ν̇ − s = −J̇ν − k_v·Jν) weighted by [`CONTACT_SLACK_WEIGHT`], and the
+    /// joint limits are dropped. The exact problem is infeasible when the torque limits and
+    /// the friction cone cannot hold the contact, or cannot stop a joint before its limit;
+    /// with both given way, any torques within the limits and any force in the cone have
+    /// accelerations, so the relaxed problem always has an answer.
+    pub relaxed: bool,
 }
 
 /// Weight of the contact slack in the relaxed problem [s⁴/m²]: 1 m/s² of contact-point
@@ -53,7 +56,7 @@ impl IdLayout {
     }
     /// Number of variables.
     pub fn variables(&self) -> usize {
-        self.velocities() + if self.contact_slack { 6 } else { 3 }
+        self.velocities() + if self.relaxed { 6 } else { 3 }
     }
     /// First of the six floating-base rows.
     pub const BASE: usize = 0;
@@ -375,7 +378,7 @@ impl InverseDynamicsQp {
                 for c in 0..nv {
                     a[(row, c)] = j[(i, c)];
                 }
-                if l.contact_slack {
+                if l.relaxed {
                     a[(row, l.slack() + i)] = -1.0;
                 }
                 b[row] = -dynamics.contact_drift[i]
@@ -419,13 +422,13 @@ impl InverseDynamicsQp {
             let (q, qd) = (dynamics.q[k], dynamics.qd[k]);
             let reach = |bound: f64| 2.0 * (bound - q - qd * t) / (t * t);
             a[(l.limit_hi() + k, BASE_DOFS + k)] = 1.0;
-            b[l.limit_hi() + k] = if q_hi.is_finite() {
+            b[l.limit_hi() + k] = if q_hi.is_finite() && !l.relaxed {
                 reach(q_hi).max(-qd.max(0.0) / t)
             } else {
                 1e9
             };
             a[(l.limit_lo() + k, BASE_DOFS + k)] = -1.0;
-            b[l.limit_lo() + k] = if q_lo.is_finite() {
+            b[l.limit_lo() + k] = if q_lo.is_finite() && !l.relaxed {
                 (-reach(q_lo)).max(qd.min(0.0) / t)
             } else {
                 1e9
@@ -447,7 +450,7 @@ impl InverseDynamicsQp {
         let l = self.layout;
         for (v, &(r, c)) in self.p_nz.iter_mut().zip(&self.p_order) {
             *v = tasks.p[(r, c)];
-            if l.contact_slack && r == c && r >= l.slack() {
+            if l.relaxed && r == c && r >= l.slack() {
                 *v += 2.0 * CONTACT_SLACK_WEIGHT;
             }
         }
@@ -478,7 +481,7 @@ impl InverseDynamicsQp {
             base_angular: Vector3::new(x[3], x[4], x[5]),
             joint: JointVector::from_slice(&x[BASE_DOFS..nv]),
             force: Vector3::new(x[nv], x[nv + 1], x[nv + 2]),
-            contact_slack: if l.contact_slack {
+            contact_slack: if l.relaxed {
                 Vector3::new(x[nv + 3], x[nv + 4], x[nv + 5])
             } else {
                 Vector3::zeros()
@@ -515,7 +518,7 @@ impl InverseDynamicsQp {
                     + (0..3)
                         .map(|i| self.a[(r, nv + i)] * solution.force[i])
                         .sum::<f64>()
-                    + if self.layout.contact_slack {
+                    + if self.layout.relaxed {
                         (0..3)
                             .map(|i| self.a[(r, nv + 3 + i)] * solution.contact_slack[i])
                             .sum::<f64>()

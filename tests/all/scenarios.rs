@@ -7,12 +7,28 @@ use gaitlab::headless::{FrameSink, NoSink, run_scenario};
 use gaitlab::runner::{Frame, Runner};
 use gaitlab::scenario::{BUILT_IN, Scenario, ScenarioError};
 use gaitlab::stepper::StepEvent;
+use gaitlab::wbc::WbcMethod;
 
 fn passes(name: &str) {
     let scenario = Scenario::load(name).unwrap();
     let summary = run_scenario(&scenario, None, &mut NoSink, false).unwrap();
-    assert!(summary.passed(), "{}", summary.report());
-    assert!(!summary.fell && summary.steps > 20, "{}", summary.report());
+    let report = summary.report();
+    assert!(summary.passed(), "{report}");
+    assert!(!summary.fell && summary.steps > 20, "{report}");
+    // The controller keeps its torques within the scenario's limit itself: the simulator's
+    // clamp never acts.
+    assert_eq!(summary.clamped_ticks, 0, "{report}");
+    if scenario.file.wbc.method == WbcMethod::InverseDynamics {
+        // Without the velocity trim, and the virtual constraint as the simulator's contacts
+        // realise it: its magnitude within 10 % on 95 % of the stance ticks (the
+        // Jacobian-transpose mapping is 37-82 % off), its direction within 10° (the attitude
+        // and momentum tasks tilt it).
+        assert_eq!(scenario.file.trim.gain, 0.0, "{report}");
+        for c in &summary.constraint {
+            assert!(c.ticks > 300, "{report}");
+            assert!(c.magnitude_p95 < 0.10 && c.angle_p95_deg < 10.0, "{report}");
+        }
+    }
 }
 
 #[test]

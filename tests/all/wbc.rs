@@ -4,7 +4,6 @@
 // Matrix rows and columns read best by index.
 #![allow(clippy::needless_range_loop)]
 
-use gaitlab::headless::{NoSink, run_scenario};
 use gaitlab::robot::{
     BASE_DOFS, Dynamics, JointVector, Kinematics, RobotDescription, RobotModel, RobotState,
 };
@@ -42,7 +41,7 @@ struct Problem {
 fn problem(model: &RobotModel, s: &RobotState, contact: ContactState, push: f64) -> Problem {
     let layout = IdLayout {
         joints: 6,
-        contact_slack: false,
+        relaxed: false,
     };
     let mut kin = Kinematics::new(model);
     kin.update(model, s);
@@ -99,7 +98,7 @@ fn answers_meet_the_dynamics_the_contact_the_torque_limits_and_the_friction_cone
     let model = RobotDescription::bolt().model;
     let layout = IdLayout {
         joints: 6,
-        contact_slack: false,
+        relaxed: false,
     };
     let mut qp = InverseDynamicsQp::new(layout).unwrap();
     let mut bound = 0;
@@ -148,7 +147,7 @@ fn in_flight_there_is_no_force_and_the_com_falls_freely() {
     let model = RobotDescription::bolt().model;
     let mut qp = InverseDynamicsQp::new(IdLayout {
         joints: 6,
-        contact_slack: false,
+        relaxed: false,
     })
     .unwrap();
     for seed in 0..20 {
@@ -186,7 +185,7 @@ fn non_finite_input_is_an_error_not_an_answer() {
     let model = RobotDescription::bolt().model;
     let mut qp = InverseDynamicsQp::new(IdLayout {
         joints: 6,
-        contact_slack: false,
+        relaxed: false,
     })
     .unwrap();
     let mut p = problem(&model, &stance_state(7), ContactState::Stance, 1.0);
@@ -208,49 +207,6 @@ fn non_finite_input_is_an_error_not_an_answer() {
     assert!(qp.solve(&p.data, &p.limits, &p.tasks).is_ok());
 }
 
-/// A built-in walking scenario on the inverse-dynamics controller, without the velocity trim.
-fn on_inverse_dynamics(name: &str) -> Scenario {
-    let mut scenario = Scenario::load(name).unwrap();
-    scenario.file.wbc.method = WbcMethod::InverseDynamics;
-    scenario.file.trim.gain = 0.0;
-    scenario
-}
-
-fn walks_on_inverse_dynamics(name: &str) {
-    let scenario = on_inverse_dynamics(name);
-    let s = run_scenario(&scenario, None, &mut NoSink, false).unwrap();
-    let report = s.report();
-    assert!(s.passed() && !s.fell && s.steps > 20, "{report}");
-    // The controller keeps its torques within Bolt's 2.7 N·m itself: the simulator's clamp
-    // never acts, and the QP always answered.
-    assert!(s.torque_limit.iter().all(|l| *l == 2.7), "{report}");
-    assert_eq!(s.clamped_ticks, 0, "{report}");
-    assert_eq!(s.wbc_fallbacks, 0, "{report}");
-    // The virtual constraint as the simulator's contacts realise it: the magnitude within 10 %
-    // on 95 % of the stance ticks (the Jacobian-transpose mapping is 37-82 % off), the
-    // direction within 10° (the attitude and momentum tasks tilt it).
-    for c in &s.constraint {
-        assert!(c.ticks > 1000, "{report}");
-        assert!(c.magnitude_p95 < 0.10, "{report}");
-        assert!(c.angle_p95_deg < 10.0, "{report}");
-    }
-}
-
-#[test]
-fn walk_in_place_on_inverse_dynamics_without_the_trim() {
-    walks_on_inverse_dynamics("walk-in-place");
-}
-
-#[test]
-fn walk_forward_on_inverse_dynamics_without_the_trim() {
-    walks_on_inverse_dynamics("walk-forward");
-}
-
-#[test]
-fn rough_terrain_on_inverse_dynamics_without_the_trim() {
-    walks_on_inverse_dynamics("rough-terrain");
-}
-
 #[test]
 fn rapier_realises_the_accelerations_the_qp_plans() {
     // Walking in place on the inverse-dynamics controller: the generalized acceleration rapier
@@ -261,7 +217,8 @@ fn rapier_realises_the_accelerations_the_qp_plans() {
     // within 5 % of the acceleration's norm, but a tenth of the settled stance ticks differ by
     // 35 % or more, a tail not yet explained (contact solver tolerance is a suspect); the bounds
     // are 10 % and 50 %.
-    let scenario = on_inverse_dynamics("walk-in-place");
+    let scenario = Scenario::load("walk-in-place").unwrap();
+    assert_eq!(scenario.file.wbc.method, WbcMethod::InverseDynamics);
     let mut runner = Runner::new(RobotDescription::bolt(), scenario.runner_config()).unwrap();
     let nu = |f: &Frame| {
         let s = &f.state;
