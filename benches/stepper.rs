@@ -87,7 +87,7 @@ fn workloads() -> Vec<Workload> {
     [
         (
             "running 1.0 m/s",
-            GaitParams::bolt_running().with_velocity(1.0, 0.0),
+            GaitParams::paper_running().with_velocity(1.0, 0.0),
         ),
         (
             "lipm walking 0.3 m/s",
@@ -144,7 +144,7 @@ fn bench_stepper(c: &mut Criterion) {
         });
     }
     c.bench_function("nominal gait (validate + both feet)", |b| {
-        let p = GaitParams::bolt_running().with_velocity(0.7, 0.1);
+        let p = GaitParams::paper_running().with_velocity(0.7, 0.1);
         b.iter(|| {
             let g = Gait::try_from(black_box(p)).expect("valid");
             black_box((g.nominal(Foot::Right), g.nominal(Foot::Left)))

@@ -9,8 +9,10 @@ mod foot;
 mod mode;
 mod nominal;
 mod params;
+mod preset;
 
 pub use foot::Foot;
 pub use mode::Mode;
 pub use nominal::NominalStep;
 pub use params::{Gait, GaitError, GaitParams, LIPM_TOLERANCE};
+pub use preset::Preset;

@@ -33,13 +33,15 @@ pub struct GaitParams {
 
 impl Default for GaitParams {
     fn default() -> Self {
-        Self::bolt_running()
+        Self::paper_running()
     }
 }
 
 impl GaitParams {
     /// Bolt running in place, as in the authors' demos: ω 10.18, Ts 0.1, z0 0.3 (Tf ≈ 0.2 s).
-    pub fn bolt_running() -> Self {
+    /// Its stance needs about 5 N·m at the knee on the inverse-dynamics controller, twice
+    /// Bolt's 2.7 N·m.
+    pub fn paper_running() -> Self {
         Self {
             vx: 0.0,
             vy: 0.0,
@@ -52,9 +54,26 @@ impl GaitParams {
         }
     }
 
+    /// Bolt running in place within its 2.7 N·m: ω 7.75, Ts 0.14, z0 0.36 (Tf ≈ 0.15 s).
+    ///
+    /// Chosen from the torques the inverse-dynamics controller asks for (`gaitlab run`): at
+    /// z0 0.3 every ω and Ts with a flight of at least 0.1 s held a torque bound on 1000-2500
+    /// ticks in 5 s and realised the stance force 20-60 % short; a higher CoM straightens the
+    /// knee. ω 8 at z0 0.35-0.36 still binds (600-1100 ticks); ω 7.5 binds nowhere but drifts
+    /// 0.03 m/s in place and makes 0.45 of 0.5 m/s. ω 7.75, Ts 0.14 at z0 0.36 flies 0.16 s,
+    /// peaks at 2.65 N·m in place and binds on 130 ticks at 0.5 m/s.
+    pub fn hardware_running() -> Self {
+        Self {
+            omega: 7.75,
+            stance_time: 0.14,
+            com_height: 0.36,
+            ..Self::paper_running()
+        }
+    }
+
     /// Bolt's LIPM walking in place: ω = ω0 = √(g/z0), Ts 0.2, z0 0.3.
     pub fn bolt_lipm_walking() -> Self {
-        let base = Self::bolt_running();
+        let base = Self::paper_running();
         Self {
             omega: (base.gravity / base.com_height).sqrt(),
             stance_time: 0.2,

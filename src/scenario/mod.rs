@@ -28,7 +28,7 @@ mod summary;
 
 pub use summary::{Summary, SummaryBuilder};
 
-use crate::gait::{Gait, GaitParams, Mode};
+use crate::gait::{Gait, GaitParams, Mode, Preset};
 use crate::runner::RunnerConfig;
 use crate::sim::SimConfig;
 use crate::stepper::StepperConfig;
@@ -36,7 +36,7 @@ use crate::wbc::WbcConfig;
 use serde::{Deserialize, Serialize};
 
 /// The scenarios shipped in `assets/scenarios/`, built into the binary.
-pub const BUILT_IN: [(&str, &str); 10] = [
+pub const BUILT_IN: [(&str, &str); 11] = [
     (
         "walk-in-place",
         include_str!("../../assets/scenarios/walk-in-place.toml"),
@@ -62,6 +62,10 @@ pub const BUILT_IN: [(&str, &str); 10] = [
         include_str!("../../assets/scenarios/paper-fig2.toml"),
     ),
     (
+        "paper-fig2-hardware",
+        include_str!("../../assets/scenarios/paper-fig2-hardware.toml"),
+    ),
+    (
         "speed-changes",
         include_str!("../../assets/scenarios/speed-changes.toml"),
     ),
@@ -78,17 +82,6 @@ pub const BUILT_IN: [(&str, &str); 10] = [
         include_str!("../../assets/scenarios/sneaking.toml"),
     ),
 ];
-
-/// A gait preset to start from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Preset {
-    /// [`GaitParams::bolt_running`].
-    #[default]
-    Running,
-    /// [`GaitParams::bolt_lipm_walking`].
-    LipmWalking,
-}
 
 /// A gait as written in a scenario: a preset and the fields that differ from it.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -115,10 +108,7 @@ pub struct GaitSpec {
 impl GaitSpec {
     /// The gait parameters this spec describes.
     pub fn params(&self) -> GaitParams {
-        let base = match self.preset {
-            Preset::Running => GaitParams::bolt_running(),
-            Preset::LipmWalking => GaitParams::bolt_lipm_walking(),
-        };
+        let base = self.preset.gait();
         GaitParams {
             vx: self.vx.unwrap_or(base.vx),
             vy: self.vy.unwrap_or(base.vy),

@@ -4,64 +4,12 @@
 
 use super::scene::colors;
 use super::session::Command;
-use crate::gait::{Gait, GaitParams, Mode};
+use crate::gait::{Gait, GaitParams, Mode, Preset};
 use crate::scenario::BUILT_IN;
 use crate::stepper::StepperConfig;
 use egui::{Color32, Ui};
 use egui_plot::{Legend, Line, Plot, VLine};
 use std::collections::VecDeque;
-
-/// Gait presets the panel offers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Preset {
-    /// ω = ω0 = √(g/z0), Ts 0.2 s.
-    LipmWalking,
-    /// ω 5 rad/s (below ω0), Ts 0.2 s.
-    Walking,
-    /// ω 6.5 rad/s (above ω0, no flight), Ts 0.2 s.
-    Sneaking,
-    /// Bolt's running gait: ω 10.18 rad/s, Ts 0.1 s.
-    Running,
-}
-
-impl Preset {
-    /// Every preset, in panel order.
-    pub const ALL: [Preset; 4] = [
-        Preset::LipmWalking,
-        Preset::Walking,
-        Preset::Sneaking,
-        Preset::Running,
-    ];
-
-    /// Its button label.
-    pub fn label(self) -> &'static str {
-        match self {
-            Preset::LipmWalking => "LIPM walking",
-            Preset::Walking => "Walking",
-            Preset::Sneaking => "Sneaking",
-            Preset::Running => "Running",
-        }
-    }
-
-    /// Its gait, keeping the commanded velocity of `current`.
-    pub fn params(self, current: &GaitParams) -> GaitParams {
-        let base = match self {
-            Preset::LipmWalking => GaitParams::bolt_lipm_walking(),
-            Preset::Walking => GaitParams {
-                omega: 5.0,
-                mode: None,
-                ..GaitParams::bolt_lipm_walking()
-            },
-            Preset::Sneaking => GaitParams {
-                omega: 6.5,
-                mode: Some(Mode::Sneaking),
-                ..GaitParams::bolt_lipm_walking()
-            },
-            Preset::Running => GaitParams::bolt_running(),
-        };
-        base.with_velocity(current.vx, current.vy)
-    }
-}
 
 /// What the panels edit.
 #[derive(Debug, Clone, PartialEq)]

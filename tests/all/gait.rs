@@ -140,10 +140,10 @@ fn nominal_gait_repeats_after_two_steps_of_the_exact_dynamics_in_every_mode() {
 #[test]
 fn presets_are_periodic_and_in_their_modes() {
     for (p, mode) in [
-        (GaitParams::bolt_running(), Mode::Running),
+        (GaitParams::paper_running(), Mode::Running),
         (GaitParams::bolt_lipm_walking(), Mode::LipmWalking),
         (
-            GaitParams::bolt_running().with_velocity(1.0, 0.0),
+            GaitParams::paper_running().with_velocity(1.0, 0.0),
             Mode::Running,
         ),
         (
@@ -155,7 +155,7 @@ fn presets_are_periodic_and_in_their_modes() {
         check_two_step_periodicity(p, Foot::Right);
         check_two_step_periodicity(p, Foot::Left);
     }
-    let run = Gait::try_from(GaitParams::bolt_running())
+    let run = Gait::try_from(GaitParams::paper_running())
         .unwrap()
         .nominal(Foot::Right);
     assert!(
@@ -206,7 +206,7 @@ fn walking_vaults_and_sneaking_dips() {
     let base = GaitParams {
         vx: 0.2,
         stance_time: 0.2,
-        ..GaitParams::bolt_running()
+        ..GaitParams::paper_running()
     };
     let walk = Gait::try_from(GaitParams { omega: 4.5, ..base }).unwrap();
     assert_eq!(walk.mode(), Mode::Walking);
@@ -225,7 +225,7 @@ fn walking_vaults_and_sneaking_dips() {
 
 #[test]
 fn invalid_parameters_are_named_with_their_range() {
-    let base = GaitParams::bolt_running();
+    let base = GaitParams::paper_running();
     let cases = [
         (GaitParams { omega: 0.0, ..base }, "omega"),
         (

@@ -10,7 +10,7 @@ use gaitlab::stepper::{
 use nalgebra::Vector3;
 
 pub fn gaits() -> Vec<(&'static str, GaitParams)> {
-    let run = GaitParams::bolt_running();
+    let run = GaitParams::paper_running();
     let lipm = GaitParams::bolt_lipm_walking();
     vec![
         ("running in place", run),
@@ -371,7 +371,7 @@ fn a_push_changes_both_the_step_location_and_the_step_time() {
 #[test]
 fn an_infeasible_qp_is_a_typed_error() {
     let config = StepperConfig::default();
-    let n = Gait::try_from(GaitParams::bolt_running())
+    let n = Gait::try_from(GaitParams::paper_running())
         .unwrap()
         .nominal(Foot::Left);
     let (pr, mut b) = predict_and_bound(
@@ -425,7 +425,7 @@ fn a_non_finite_measurement_falls_back_and_says_so() {
 fn bad_gaits_and_configs_are_refused_and_the_running_gait_kept() {
     let mut stepper = Stepper::new(
         StepperConfig::default(),
-        GaitParams::bolt_running(),
+        GaitParams::paper_running(),
         Foot::Right,
         Vector3::zeros(),
     )
@@ -433,12 +433,12 @@ fn bad_gaits_and_configs_are_refused_and_the_running_gait_kept() {
     let err = stepper
         .set_gait(GaitParams {
             omega: -1.0,
-            ..GaitParams::bolt_running()
+            ..GaitParams::paper_running()
         })
         .unwrap_err();
     assert!(err.to_string().contains("omega"), "{err}");
     let err = stepper
-        .set_gait(GaitParams::bolt_running().with_velocity(4.0, 0.0))
+        .set_gait(GaitParams::paper_running().with_velocity(4.0, 0.0))
         .unwrap_err();
     assert!(
         matches!(err, StepperError::NominalOutsideBounds { .. }),
@@ -461,7 +461,7 @@ fn bad_gaits_and_configs_are_refused_and_the_running_gait_kept() {
     assert!(
         Stepper::new(
             bad,
-            GaitParams::bolt_running(),
+            GaitParams::paper_running(),
             Foot::Left,
             Vector3::zeros()
         )
@@ -471,7 +471,7 @@ fn bad_gaits_and_configs_are_refused_and_the_running_gait_kept() {
 
 #[test]
 fn a_new_gait_takes_effect_at_the_next_touchdown() {
-    let run = GaitParams::bolt_running();
+    let run = GaitParams::paper_running();
     let n = Gait::try_from(run).unwrap().nominal(Foot::Right);
     let mut stepper = stepper_at_origin(run);
     let dt = stepper.config().dt;
@@ -506,7 +506,7 @@ fn a_new_gait_takes_effect_at_the_next_touchdown() {
 
 #[test]
 fn the_measured_stance_foot_moves_the_cop_and_an_early_landing_ends_the_flight() {
-    let run = GaitParams::bolt_running();
+    let run = GaitParams::paper_running();
     let n = Gait::try_from(run).unwrap().nominal(Foot::Right);
     let mut stepper = stepper_at_origin(run);
     // A stance foot measured 2 mm lower than where it touched down becomes the CoP.

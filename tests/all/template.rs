@@ -185,7 +185,7 @@ fn lipm_walking_sideways_recovers_from_pushes_in_four_directions() {
 fn running_forward_recovers_from_pushes_in_four_directions() {
     runs(
         "running 1.0 m/s",
-        GaitParams::bolt_running().with_velocity(1.0, 0.0),
+        GaitParams::paper_running().with_velocity(1.0, 0.0),
         None,
         4,
     );
@@ -196,14 +196,14 @@ fn running_switches_to_walking_at_a_touchdown_and_walking_recovers_from_pushes()
     let switch = Some((6, GaitParams::bolt_lipm_walking()));
     runs(
         "running, then lipm walking",
-        GaitParams::bolt_running(),
+        GaitParams::paper_running(),
         switch,
         10,
     );
     // The switch itself: running until step 6, LIPM walking from there on, settled before the push.
     let run = Run {
         name: "switch",
-        gait: GaitParams::bolt_running(),
+        gait: GaitParams::paper_running(),
         switch,
         push_step: 10,
         // A negligible push: this run only watches the switch.

@@ -2,10 +2,11 @@
 //! adapter (pixel checks), picking, the session's commands and the panels (egui_kittest).
 
 use gaitlab::gait::GaitParams;
+use gaitlab::gait::Preset;
 use gaitlab::robot::Kinematics;
 use gaitlab::scenario::Scenario;
 use gaitlab::viewer::mesh::{MeshKind, Vertex};
-use gaitlab::viewer::panels::{self, Controls, Preset};
+use gaitlab::viewer::panels::{self, Controls};
 use gaitlab::viewer::renderer::{CameraUniform, InstanceRaw, PRELUDE, SHADERS};
 use gaitlab::viewer::{Command, Offscreen, OrbitCamera, Scene, Session};
 use nalgebra::Vector3;
@@ -386,7 +387,8 @@ fn a_preset_sets_its_values_and_keeps_the_velocity() {
     h.get_by_label("Running").click();
     h.run();
     let expected = Preset::Running.params(&GaitParams::bolt_lipm_walking().with_velocity(0.3, 0.0));
-    assert_eq!(expected.omega, GaitParams::bolt_running().omega);
+    assert_eq!(expected.omega, GaitParams::hardware_running().omega);
+    assert_eq!(expected.vx, 0.3);
     assert_eq!(h.state().controls.gait, expected);
     assert_eq!(h.state().sent.last(), Some(&Command::SetGait(expected)));
 }
