@@ -255,8 +255,10 @@ pub struct IdSolution {
     pub torques: JointVector,
     /// Joints whose torque bound is active (within 1e-6 N·m).
     pub torque_bound_active: usize,
-    /// Interior-point iterations.
+    /// Interior-point iterations (0 when the last tick's active set solved it).
     pub iterations: u32,
+    /// How it was found.
+    pub method: IdMethod,
 }
 
 impl IdSolution {
@@ -285,6 +287,69 @@ pub struct InverseDynamicsQp {
     p_order: Vec<(usize, usize)>,
     p_nz: Vec<f64>,
     q: Vec<f64>,
+    /// Full symmetric P of this tick, for the active-set solves.
+    p: DMatrix<f64>,
+    /// Primal and dual solution of the last answer.
+    x: Vec<f64>,
+    z: Vec<f64>,
+    /// Rows active at the last exact answer; empty when there is none to start from.
+    active: Vec<bool>,
+    has_active: bool,
+    /// Workspace of the KKT solve: matrix, right-hand side, the rows it holds.
+    kkt: DMatrix<f64>,
+    rhs: Vec<f64>,
+    kkt_rows: Vec<usize>,
+    warm_start: bool,
+}
+
+/// How a tick's QP was solved. Both give the optimum: a warm answer meets every KKT condition
+/// of this strictly convex QP (P ≻ 0 by the regulariser), which identifies the unique minimiser.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IdMethod {
+    /// The last tick's active set, solved as equalities, was primal and dual feasible.
+    WarmActiveSet,
+    /// clarabel's interior point.
+    InteriorPoint,
+}
+
+/// Solves the leading `k` × `k` system of `a`·x = `b` in place by Gaussian elimination with
+/// partial pivoting; x is left in `b`. False when the system is singular.
+fn solve_in_place(a: &mut DMatrix<f64>, b: &mut [f64], k: usize) -> bool {
+    for c in 0..k {
+        let (mut pivot, mut best) = (c, a[(c, c)].abs());
+        for r in c + 1..k {
+            if a[(r, c)].abs() > best {
+                pivot = r;
+                best = a[(r, c)].abs();
+            }
+        }
+        // NaN pivots count as singular.
+        if best.is_nan() || best <= 1e-13 {
+            return false;
+        }
+        if pivot != c {
+            a.swap_rows(pivot, c);
+            b.swap(pivot, c);
+        }
+        let d = a[(c, c)];
+        for r in c + 1..k {
+            let f = a[(r, c)] / d;
+            if f != 0.0 {
+                for j in c..k {
+                    a[(r, j)] -= f * a[(c, j)];
+                }
+                b[r] -= f * b[c];
+            }
+        }
+    }
+    for c in (0..k).rev() {
+        let mut v = b[c];
+        for j in c + 1..k {
+            v -= a[(c, j)] * b[j];
+        }
+        b[c] = v / a[(c, c)];
+    }
+    true
 }
 
 fn settings() -> DefaultSettings<f64> {
@@ -346,6 +411,15 @@ impl InverseDynamicsQp {
             p_order,
             p_nz,
             q,
+            p: DMatrix::zeros(n, n),
+            x: vec![0.0; n],
+            z: vec![0.0; m],
+            active: vec![false; m],
+            has_active: false,
+            kkt: DMatrix::zeros(n + m, n + m),
+            rhs: vec![0.0; n + m],
+            kkt_rows: Vec::with_capacity(m),
+            warm_start: true,
         })
     }
 
@@ -460,21 +534,44 @@ impl InverseDynamicsQp {
         if !(finite(&self.nz) && finite(&self.b) && finite(&self.p_nz) && finite(&self.q)) {
             return Err(IdError::NonFiniteInput);
         }
-        let setup = |e: clarabel::solver::DataUpdateError| IdError::Setup(e.to_string());
-        self.solver.update_P(&self.p_nz).map_err(setup)?;
-        self.solver.update_q(&self.q).map_err(setup)?;
-        self.solver.update_A(&self.nz).map_err(setup)?;
-        self.solver.update_b(&self.b).map_err(setup)?;
-        self.solver.solve();
-        let sol = &self.solver.solution;
-        match sol.status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-            status => return Err(IdError::NotSolved(status)),
+        for (v, &(r, c)) in self.p_nz.iter().zip(&self.p_order) {
+            self.p[(r, c)] = *v;
+            self.p[(c, r)] = *v;
         }
-        if !sol.x.iter().all(|v| v.is_finite()) {
-            return Err(IdError::NotSolved(sol.status));
-        }
-        let x = &sol.x;
+        let method = if self.warm_start && self.has_active && self.solve_active_set() {
+            IdMethod::WarmActiveSet
+        } else {
+            self.has_active = false;
+            let setup = |e: clarabel::solver::DataUpdateError| IdError::Setup(e.to_string());
+            self.solver.update_P(&self.p_nz).map_err(setup)?;
+            self.solver.update_q(&self.q).map_err(setup)?;
+            self.solver.update_A(&self.nz).map_err(setup)?;
+            self.solver.update_b(&self.b).map_err(setup)?;
+            self.solver.solve();
+            let sol = &self.solver.solution;
+            match sol.status {
+                SolverStatus::Solved | SolverStatus::AlmostSolved => {}
+                status => return Err(IdError::NotSolved(status)),
+            }
+            if !sol.x.iter().chain(&sol.z).all(|v| v.is_finite()) {
+                return Err(IdError::NotSolved(sol.status));
+            }
+            self.x.copy_from_slice(&sol.x);
+            self.z.copy_from_slice(&sol.z);
+            // Interior points stop a little inside the bounds: the rows whose multiplier
+            // exceeds their slack are the active ones. Solving that set exactly polishes the
+            // answer and, when it holds, starts the next tick.
+            for i in 0..self.active.len() {
+                self.active[i] = i < IdLayout::EQUALITIES || sol.z[i] > sol.s[i];
+            }
+            self.has_active = self.solve_active_set();
+            IdMethod::InteriorPoint
+        };
+        let iterations = match method {
+            IdMethod::WarmActiveSet => 0,
+            IdMethod::InteriorPoint => self.solver.solution.iterations,
+        };
+        let x = &self.x;
         let nv = l.velocities();
         let mut out = IdSolution {
             base_linear: Vector3::new(x[0], x[1], x[2]),
@@ -488,7 +585,8 @@ impl InverseDynamicsQp {
             },
             torques: JointVector::zeros(l.joints),
             torque_bound_active: 0,
-            iterations: sol.iterations,
+            iterations,
+            method,
         };
         for k in 0..l.joints {
             let row = l.torque_hi() + k;
@@ -504,6 +602,73 @@ impl InverseDynamicsQp {
             out.torques[k] = tau.clamp(-bound, bound);
         }
         Ok(out)
+    }
+
+    /// Turns the warm active-set start on (the default) or off, so every tick calls clarabel.
+    pub fn set_warm_start(&mut self, on: bool) {
+        self.warm_start = on;
+        self.has_active = false;
+    }
+
+    /// Solves the QP with the rows in `active` as equalities and the others dropped,
+    ///
+    /// ```text
+    /// [P  A_Eᵀ] [x  ]   [−q ]
+    /// [A_E  0 ] [z_E] = [b_E]
+    /// ```
+    ///
+    /// and keeps the result in `x`, `z` only if it is primal and dual feasible: then it meets
+    /// every KKT condition and is the optimum. Returns whether it was kept.
+    fn solve_active_set(&mut self) -> bool {
+        let n = self.layout.variables();
+        let m = self.layout.rows();
+        self.kkt_rows.clear();
+        self.kkt_rows.extend((0..m).filter(|&i| self.active[i]));
+        let k = n + self.kkt_rows.len();
+        let kkt = &mut self.kkt;
+        for r in 0..k {
+            for c in 0..k {
+                kkt[(r, c)] = 0.0;
+            }
+        }
+        for r in 0..n {
+            for c in 0..n {
+                kkt[(r, c)] = self.p[(r, c)];
+            }
+            self.rhs[r] = -self.q[r];
+        }
+        for (e, &row) in self.kkt_rows.iter().enumerate() {
+            for c in 0..n {
+                let v = self.a[(row, c)];
+                kkt[(n + e, c)] = v;
+                kkt[(c, n + e)] = v;
+            }
+            self.rhs[n + e] = self.b[row];
+        }
+        if !solve_in_place(kkt, &mut self.rhs, k) || !self.rhs[..k].iter().all(|v| v.is_finite()) {
+            return false;
+        }
+        let tol = 1e-7;
+        let x = &self.rhs[..n];
+        for i in IdLayout::EQUALITIES..m {
+            if !self.active[i] {
+                let ax: f64 = (0..n).map(|c| self.a[(i, c)] * x[c]).sum();
+                if ax > self.b[i] + tol * (1.0 + self.b[i].abs()) {
+                    return false;
+                }
+            }
+        }
+        for (e, &row) in self.kkt_rows.iter().enumerate() {
+            if row >= IdLayout::EQUALITIES && self.rhs[n + e] < -tol {
+                return false;
+            }
+        }
+        self.x.copy_from_slice(&self.rhs[..n]);
+        self.z.fill(0.0);
+        for (e, &row) in self.kkt_rows.iter().enumerate() {
+            self.z[row] = self.rhs[n + e];
+        }
+        true
     }
 
     /// The largest violation of the equality rows by `x` = [ν̇, f] against the last tick's

@@ -11,7 +11,8 @@ use gaitlab::runner::{Frame, Runner};
 use gaitlab::scenario::Scenario;
 use gaitlab::wbc::WbcMethod;
 use gaitlab::wbc::inverse_dynamics::{
-    ContactState, IdDynamics, IdError, IdLayout, IdLimits, IdSolution, IdTasks, InverseDynamicsQp,
+    ContactState, IdDynamics, IdError, IdLayout, IdLimits, IdMethod, IdSolution, IdTasks,
+    InverseDynamicsQp,
 };
 use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion, Vector3};
 
@@ -249,4 +250,48 @@ fn rapier_realises_the_accelerations_the_qp_plans() {
     let median = errors[errors.len() / 2];
     let p90 = errors[errors.len() * 9 / 10];
     assert!(median < 0.10 && p90 < 0.50, "median {median}, p90 {p90}");
+}
+
+#[test]
+fn the_warm_active_set_gives_the_interior_points_answer() {
+    // A slowly changing stance, as consecutive control ticks are: each tick solved from the
+    // last tick's active set and, independently, by clarabel from scratch.
+    let model = RobotDescription::bolt().model;
+    let layout = IdLayout {
+        joints: 6,
+        relaxed: false,
+    };
+    let mut warm = InverseDynamicsQp::new(layout).unwrap();
+    let mut cold = InverseDynamicsQp::new(layout).unwrap();
+    cold.set_warm_start(false);
+    let (a, b) = (stance_state(300), stance_state(301));
+    let mut warm_ticks = 0;
+    let ticks = 400;
+    for k in 0..ticks {
+        let t = k as f64 / ticks as f64;
+        let mut s = a.clone();
+        for d in 0..6 {
+            s.q[d] = a.q[d] + t * (b.q[d] - a.q[d]);
+            s.qd[d] = a.qd[d] + t * (b.qd[d] - a.qd[d]);
+        }
+        // Pushes that move some torques onto their bounds and off again.
+        let push = 2.0 + 1.5 * (12.0 * t).sin();
+        let p = problem(&model, &s, ContactState::Stance, push);
+        let w = warm.solve(&p.data, &p.limits, &p.tasks).unwrap();
+        let c = cold.solve(&p.data, &p.limits, &p.tasks).unwrap();
+        assert_eq!(c.method, IdMethod::InteriorPoint);
+        if w.method == IdMethod::WarmActiveSet {
+            warm_ticks += 1;
+        }
+        for i in 0..12 {
+            assert!(
+                (w.nu_dot(i) - c.nu_dot(i)).abs() < 1e-5 * (1.0 + c.nu_dot(i).abs()),
+                "tick {k}, ν̇[{i}]: warm {} vs cold {}",
+                w.nu_dot(i),
+                c.nu_dot(i)
+            );
+        }
+        assert!((w.force - c.force).norm() < 1e-5 * (1.0 + c.force.norm()));
+    }
+    assert!(warm_ticks > ticks * 9 / 10, "{warm_ticks} of {ticks} warm");
 }
