@@ -1,5 +1,6 @@
 //! Benchmarks of the closed loop: one runner tick (measure, stepper, whole-body control, rapier
-//! step) while Bolt walks, and the real-time factor of the paper's scenario.
+//! step) while Bolt walks, on the inverse-dynamics controller and on the Jacobian-transpose
+//! mapping it replaced, and the real-time factor and controller time of whole scenarios.
 //!
 //! `cargo bench --bench runner`.
 
@@ -8,18 +9,26 @@ use gaitlab::headless::{NoSink, run_scenario};
 use gaitlab::robot::RobotDescription;
 use gaitlab::runner::Runner;
 use gaitlab::scenario::Scenario;
+use gaitlab::wbc::WbcMethod;
 use std::hint::black_box;
 
 fn bench_runner(c: &mut Criterion) {
-    let scenario = Scenario::load("walk-in-place").expect("built-in scenario");
-    let mut runner =
-        Runner::new(RobotDescription::bolt(), scenario.runner_config()).expect("runner starts");
-    for _ in 0..1000 {
-        runner.step();
+    for (label, method) in [
+        ("inverse-dynamics", WbcMethod::InverseDynamics),
+        ("jacobian-transpose", WbcMethod::JacobianTranspose),
+    ] {
+        let scenario = Scenario::load("walk-in-place").expect("built-in scenario");
+        let mut config = scenario.runner_config();
+        config.wbc.method = method;
+        let mut runner = Runner::new(RobotDescription::bolt(), config).expect("runner starts");
+        for _ in 0..1000 {
+            runner.step();
+        }
+        c.bench_function(
+            &format!("runner tick, LIPM walking in place, {label}"),
+            |b| b.iter(|| black_box(runner.step().time)),
+        );
     }
-    c.bench_function("runner tick, LIPM walking in place", |b| {
-        b.iter(|| black_box(runner.step().time))
-    });
 }
 
 criterion_group!(benches, bench_runner);
@@ -29,12 +38,21 @@ fn main() {
     criterion::Criterion::default()
         .configure_from_args()
         .final_summary();
-    for name in ["paper-fig2", "walk-forward"] {
+    for name in [
+        "paper-fig2",
+        "paper-fig2-hardware",
+        "walk-forward",
+        "run-forward",
+    ] {
         let scenario = Scenario::load(name).expect("built-in scenario");
         let s = run_scenario(&scenario, None, &mut NoSink, false).expect("scenario runs");
         println!(
-            "{name}: {:.2} s simulated at {:.1}× real time (stepper median {:.1} µs, p99 {:.1} µs per tick)",
-            s.duration, s.real_time_factor, s.stepper_tick_median_us, s.stepper_tick_p99_us
+            "{name}: {:.2} s simulated at {:.1}× real time; controller median {:.1} µs, p99 {:.1} µs per tick (stepper median {:.1} µs)",
+            s.duration,
+            s.real_time_factor,
+            s.controller_tick_median_us,
+            s.controller_tick_p99_us,
+            s.stepper_tick_median_us
         );
     }
 }

@@ -29,6 +29,7 @@ pub mod runner;
 pub mod scenario;
 pub mod sim;
 pub mod stepper;
+pub mod style;
 pub mod template;
 pub mod viewer;
 pub mod wbc;

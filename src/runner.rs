@@ -6,7 +6,7 @@ use crate::centroidal::CentroidalState;
 use crate::gait::{Foot, GaitParams};
 use crate::robot::{JointVector, Kinematics, RobotDescription, RobotError, RobotModel, RobotState};
 use crate::sim::{ContactReport, Sim, SimConfig, SimError};
-use crate::stepper::{Stepper, StepperConfig, StepperError, StepperInput, StepperOutput};
+use crate::stepper::{Phase, Stepper, StepperConfig, StepperError, StepperInput, StepperOutput};
 use crate::wbc::inverse_dynamics::IdError;
 use crate::wbc::{Actuation, BipedLayout, WbcConfig, WbcOutput, WholeBodyController};
 use nalgebra::{Isometry3, Vector3};
@@ -119,6 +119,9 @@ pub struct Frame {
     pub applied_torques: JointVector,
     /// Contacts after the step.
     pub contacts: ContactReport,
+    /// Wall time of the controller this tick, from the measured state to the torques
+    /// (kinematics, stepper, whole-body control; not the simulation) [s].
+    pub controller_time: f64,
     /// Centroidal angular momentum L of the measured state, about the CoM, world frame
     /// [kg·m²/s].
     pub angular_momentum: Vector3<f64>,
@@ -128,6 +131,44 @@ pub struct Frame {
     pub command: GaitParams,
     /// The velocity trim in force [m/s].
     pub trim: [f64; 2],
+}
+
+/// How far the ground force the simulator applied is from the one the virtual constraint
+/// asked for, on one stance tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConstraintError {
+    /// Angle between the realised and the commanded force [°].
+    pub angle_deg: f64,
+    /// |‖f‖ − ‖f_cmd‖| / ‖f_cmd‖.
+    pub magnitude: f64,
+}
+
+impl Frame {
+    /// The realised ground force (both feet, from the simulator's contacts) against the
+    /// commanded m·λ·(x − r_cop), on stance ticks more than 20 ms after the touchdown (the
+    /// landing impact is not the constraint's) and before a fall; `None` on other ticks.
+    pub fn constraint_error(&self) -> Option<ConstraintError> {
+        let commanded = self.wbc.constraint_force?;
+        let settled = self.stepper.phase == Phase::Stance && self.stepper.phase_time >= 0.02;
+        let norm = commanded.norm();
+        if !settled || self.fall.is_some() || norm < 1e-9 {
+            return None;
+        }
+        let realised: Vector3<f64> = [&self.contacts.left, &self.contacts.right]
+            .into_iter()
+            .flatten()
+            .map(|c| c.force)
+            .sum();
+        let angle_deg = if realised.norm() > 1e-12 {
+            realised.angle(&commanded).to_degrees()
+        } else {
+            180.0
+        };
+        Some(ConstraintError {
+            angle_deg,
+            magnitude: (realised.norm() - norm).abs() / norm,
+        })
+    }
 }
 
 /// The simulation and the controller, advanced together.
@@ -364,6 +405,7 @@ impl Runner {
         let model = &self.robot.model;
         let time = self.sim.time();
         let state = self.sim.measure(model);
+        let started = std::time::Instant::now();
         self.kin.update(model, &state);
         let com = CentroidalState::new(self.kin.com(model), self.kin.com_velocity(model));
         let (angular_momentum, _) =
@@ -382,6 +424,7 @@ impl Runner {
         };
         let stepper = self.stepper.tick(&input);
         let wbc = self.wbc.compute(model, &self.kin, &state, &stepper);
+        let controller_time = started.elapsed().as_secs_f64();
         self.sim.step(model, &wbc.torques);
         let contacts = self.sim.contacts();
         if stepper.event == Some(crate::stepper::StepEvent::Touchdown) {
@@ -408,6 +451,7 @@ impl Runner {
             applied_torques: JointVector::from_slice(self.sim.applied_torques()),
             contacts,
             angular_momentum,
+            controller_time,
             fall: self.fall.clone(),
             command: self.command,
             trim: self.trim,

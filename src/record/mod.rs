@@ -6,16 +6,20 @@
 //!   frame (100 Hz by default);
 //! - `world/com`, `world/dcm`, `world/vrp`: Points3D;
 //! - `world/footsteps/past` (stance feet so far) and `world/footsteps/planned` (the adapted next
-//!   footstep); `world/contacts/left|right`: Arrows3D of the ground force, friction included (0.02 m/N);
+//!   footstep); `world/contacts/left|right`: Arrows3D of the ground force, friction included (`style::FORCE_SCALE`, 0.01 m/N);
 //! - `plots/com/x|y|z`, `plots/dcm/x|y|z`, `plots/vrp/x|y|z`, `plots/step_time` (planned T),
 //!   `plots/contact/left|right` (1 in contact, 0 not), `plots/stepper/gamma`,
 //!   `plots/stepper/flight_time`, `plots/stepper/dcm_offset/x|y`, `plots/stepper/qp_time_us`;
+//! - `plots/constraint/angle|magnitude` (the realised stance force against the commanded one,
+//!   stance ticks 20 ms after touchdown), `plots/momentum/angular` (‖L‖),
+//!   `plots/torque/<joint>/commanded|applied|limit`;
 //! - `events`: TextLog of pushes, balls and gait changes (also `plots/events` as a marker);
 //! - a blueprint: a 3D view that follows the base, and the time series of the paper's Figs. 2–3.
 
 use crate::headless::FrameSink;
 use crate::robot::{RobotModel, Shape};
 use crate::runner::{Frame, Runner};
+use crate::style::{FORCE_SCALE, colors, srgb8};
 use anyhow::Context;
 use nalgebra::{Isometry3, Vector3};
 use rerun::blueprint::{
@@ -45,6 +49,19 @@ pub mod paths {
     pub const STEP_TIME: &str = "plots/step_time";
     /// Event markers in the plots.
     pub const EVENT_MARKERS: &str = "plots/events";
+    /// Angle between the realised and the commanded stance force [°].
+    pub const CONSTRAINT_ANGLE: &str = "plots/constraint/angle";
+    /// Relative magnitude error of the realised stance force.
+    pub const CONSTRAINT_MAGNITUDE: &str = "plots/constraint/magnitude";
+    /// ‖L‖, the centroidal angular momentum [kg·m²/s].
+    pub const ANGULAR_MOMENTUM: &str = "plots/momentum/angular";
+    /// Per joint: `<joint>/commanded`, `<joint>/applied` and `<joint>/limit` [N·m].
+    pub const TORQUE: &str = "plots/torque";
+}
+
+fn color(c: [f32; 4]) -> rerun::Color {
+    let [r, g, b, a] = srgb8(c);
+    rerun::Color::from_unmultiplied_rgba(r, g, b, a)
 }
 
 fn f32x3(v: &Vector3<f64>) -> [f32; 3] {
@@ -80,6 +97,10 @@ pub fn blueprint() -> Blueprint {
         .with_contents(["/plots/step_time", "/plots/events"]);
     let stepper =
         TimeSeriesView::new("Stepper").with_contents(["/plots/stepper/**", "/plots/contact/**"]);
+    let constraint = TimeSeriesView::new("Virtual constraint as realised")
+        .with_contents(["/plots/constraint/**", "/plots/momentum/**"]);
+    let torques = TimeSeriesView::new("Joint torques: commanded, applied, limit")
+        .with_contents(["/plots/torque/**"]);
     let robot = Spatial3DView::new("Bolt")
         .with_origin("/world/bolt/base_link")
         .with_contents(["/world/**"]);
@@ -91,6 +112,8 @@ pub fn blueprint() -> Blueprint {
             axis("z"),
             step.into(),
             stepper.into(),
+            constraint.into(),
+            torques.into(),
         ])),
     ]))
 }
@@ -214,20 +237,20 @@ impl FrameSink for Recorder {
             paths::COM,
             &rerun::Points3D::new([f32x3(&com)])
                 .with_radii([0.012])
-                .with_colors([rerun::Color::from_rgb(240, 200, 40)]),
+                .with_colors([color(colors::COM)]),
         )?;
         rec.log(
             paths::DCM,
             &rerun::Points3D::new([f32x3(&dcm)])
                 .with_radii([0.01])
-                .with_colors([rerun::Color::from_rgb(220, 60, 60)]),
+                .with_colors([color(colors::DCM)]),
         )?;
         if let Some(vrp) = s.vrp {
             rec.log(
                 paths::VRP,
                 &rerun::Points3D::new([f32x3(&vrp)])
                     .with_radii([0.01])
-                    .with_colors([rerun::Color::from_rgb(60, 160, 220)]),
+                    .with_colors([color(colors::VRP)]),
             )?;
         } else {
             rec.log(paths::VRP, &rerun::Clear::flat())?;
@@ -236,22 +259,22 @@ impl FrameSink for Recorder {
             paths::FOOTSTEPS_PAST,
             &rerun::Points3D::new(self.footsteps.iter().copied())
                 .with_radii([0.012])
-                .with_colors([rerun::Color::from_rgb(90, 90, 90)]),
+                .with_colors([color(colors::PAST_STEP)]),
         )?;
         rec.log(
             paths::FOOTSTEPS_PLANNED,
             &rerun::Points3D::new([f32x3(&s.plan.next_foot)])
                 .with_radii([0.015])
-                .with_colors([rerun::Color::from_rgb(60, 200, 90)]),
+                .with_colors([color(colors::PLANNED_STEP)]),
         )?;
         for (name, contact) in [("left", f.contacts.left), ("right", f.contacts.right)] {
             let path = format!("{}/{name}", paths::CONTACTS);
             match contact {
                 Some(c) => rec.log(
                     path,
-                    &rerun::Arrows3D::from_vectors([f32x3(&(0.02 * c.force))])
+                    &rerun::Arrows3D::from_vectors([f32x3(&(FORCE_SCALE * c.force))])
                         .with_origins([f32x3(&c.point)])
-                        .with_colors([rerun::Color::from_rgb(230, 120, 30)]),
+                        .with_colors([color(colors::FORCE)]),
                 )?,
                 None => rec.log(path, &rerun::Clear::flat())?,
             }
@@ -272,6 +295,23 @@ impl FrameSink for Recorder {
         self.scalar("plots/stepper/dcm_offset/x", s.plan.dcm_offset.x)?;
         self.scalar("plots/stepper/dcm_offset/y", s.plan.dcm_offset.y)?;
         self.scalar("plots/stepper/qp_time_us", s.solve_time * 1e6)?;
+        if let Some(error) = f.constraint_error() {
+            self.scalar(paths::CONSTRAINT_ANGLE, error.angle_deg)?;
+            self.scalar(paths::CONSTRAINT_MAGNITUDE, error.magnitude)?;
+        }
+        self.scalar(paths::ANGULAR_MOMENTUM, f.angular_momentum.norm())?;
+        for (d, limit) in runner.sim().torque_limits().iter().enumerate() {
+            let joint = &model.dof_joint(d).name;
+            self.scalar(
+                &format!("{}/{joint}/commanded", paths::TORQUE),
+                f.wbc.torques[d],
+            )?;
+            self.scalar(
+                &format!("{}/{joint}/applied", paths::TORQUE),
+                f.applied_torques[d],
+            )?;
+            self.scalar(&format!("{}/{joint}/limit", paths::TORQUE), *limit)?;
+        }
         Ok(())
     }
 

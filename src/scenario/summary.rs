@@ -107,6 +107,11 @@ pub struct Summary {
     pub clamped_ticks: usize,
     /// The virtual constraint as realised, per mode that had stance ticks.
     pub constraint: Vec<ConstraintStats>,
+    /// Median time of the whole controller per tick (kinematics, stepper, whole-body control)
+    /// [µs].
+    pub controller_tick_median_us: f64,
+    /// 99th percentile of the same [µs].
+    pub controller_tick_p99_us: f64,
     /// Median time of the stepper per tick (bounds + QP) [µs].
     pub stepper_tick_median_us: f64,
     /// 99th percentile of the same [µs].
@@ -178,6 +183,11 @@ impl Summary {
         let _ = writeln!(s, "peak torque [N·m]   {}", torques.join(", "));
         let _ = writeln!(
             s,
+            "controller per tick median {:.1} µs, p99 {:.1} µs (kinematics, stepper, whole-body control)",
+            self.controller_tick_median_us, self.controller_tick_p99_us
+        );
+        let _ = writeln!(
+            s,
             "stepper per tick    median {:.1} µs, p99 {:.1} µs, {} fallbacks",
             self.stepper_tick_median_us, self.stepper_tick_p99_us, self.stepper_fallbacks
         );
@@ -231,6 +241,7 @@ pub struct SummaryBuilder {
     steps: Vec<StepStat>,
     track: Vec<(f64, [f64; 2], bool)>,
     solve_us: Vec<f64>,
+    controller_us: Vec<f64>,
     fallbacks: usize,
     wbc_fallbacks: usize,
     wbc_first_fallback: Option<String>,
@@ -254,6 +265,7 @@ impl SummaryBuilder {
             steps: Vec::new(),
             track: Vec::new(),
             solve_us: Vec::new(),
+            controller_us: Vec::new(),
             fallbacks: 0,
             wbc_fallbacks: 0,
             wbc_first_fallback: None,
@@ -270,25 +282,8 @@ impl SummaryBuilder {
     /// The realised ground force against the commanded one, on stance ticks more than 20 ms
     /// after the touchdown.
     fn add_constraint(&mut self, f: &Frame) {
-        let Some(commanded) = f.wbc.constraint_force else {
+        let Some(error) = f.constraint_error() else {
             return;
-        };
-        if f.stepper.phase != Phase::Stance || f.stepper.phase_time < 0.02 || f.fall.is_some() {
-            return;
-        }
-        let realised: Vector3<f64> = [&f.contacts.left, &f.contacts.right]
-            .into_iter()
-            .flatten()
-            .map(|c| c.force)
-            .sum();
-        let norm = commanded.norm();
-        if norm < 1e-9 {
-            return;
-        }
-        let angle = if realised.norm() > 1e-12 {
-            realised.angle(&commanded).to_degrees()
-        } else {
-            180.0
         };
         let mode = f.stepper.nominal.mode;
         let samples = match self.constraint.iter().position(|(m, _)| *m == mode) {
@@ -298,10 +293,8 @@ impl SummaryBuilder {
                 &mut self.constraint.last_mut().expect("just pushed").1
             }
         };
-        samples.angle.push(angle);
-        samples
-            .magnitude
-            .push((realised.norm() - norm).abs() / norm);
+        samples.angle.push(error.angle_deg);
+        samples.magnitude.push(error.magnitude);
         samples.momentum.push(f.angular_momentum.norm());
     }
 
@@ -315,6 +308,7 @@ impl SummaryBuilder {
             *p = p.max(t.abs());
         }
         self.solve_us.push(f.stepper.solve_time * 1e6);
+        self.controller_us.push(f.controller_time * 1e6);
         if f.stepper.fallback.is_some() {
             self.fallbacks += 1;
         }
@@ -462,13 +456,14 @@ impl SummaryBuilder {
                 failures.push(format!("mean step length {l:+.3} m is not within {:.0} % (+1 cm) of the nominal {nom_l:+.3} m", 100.0 * tol));
             }
         }
-        self.solve_us.sort_by(f64::total_cmp);
-        let pct = |q: f64| {
-            self.solve_us
-                .get(((self.solve_us.len().max(1) - 1) as f64 * q) as usize)
-                .copied()
-                .unwrap_or(0.0)
-        };
+        let stepper = [
+            percentile(&mut self.solve_us, 0.5),
+            percentile(&mut self.solve_us, 0.99),
+        ];
+        let controller = [
+            percentile(&mut self.controller_us, 0.5),
+            percentile(&mut self.controller_us, 0.99),
+        ];
         let start = self.start.unwrap_or_default();
         Summary {
             scenario: scenario.into(),
@@ -513,8 +508,10 @@ impl SummaryBuilder {
                     }
                 })
                 .collect(),
-            stepper_tick_median_us: pct(0.5),
-            stepper_tick_p99_us: pct(0.99),
+            controller_tick_median_us: controller[0],
+            controller_tick_p99_us: controller[1],
+            stepper_tick_median_us: stepper[0],
+            stepper_tick_p99_us: stepper[1],
             real_time_factor: if wall > 0.0 {
                 self.time / wall
             } else {

@@ -6,25 +6,8 @@ use crate::robot::{Kinematics, RobotModel, Shape};
 use crate::runner::{Frame, Runner};
 use nalgebra::{Isometry3, Matrix4, Translation3, UnitQuaternion, Vector3};
 
-/// Marker colours, linear RGB, shared with the plots.
-pub mod colors {
-    /// Centre of mass.
-    pub const COM: [f32; 4] = [1.0, 0.78, 0.05, 1.0];
-    /// Divergent component of motion.
-    pub const DCM: [f32; 4] = [0.05, 0.45, 1.0, 1.0];
-    /// Virtual repellent point.
-    pub const VRP: [f32; 4] = [1.0, 0.1, 0.1, 1.0];
-    /// Footsteps taken.
-    pub const PAST_STEP: [f32; 4] = [0.35, 0.35, 0.38, 1.0];
-    /// The adapted next footstep.
-    pub const PLANNED_STEP: [f32; 4] = [0.1, 0.85, 0.25, 1.0];
-    /// The stance force.
-    pub const FORCE: [f32; 4] = [1.0, 0.45, 0.05, 1.0];
-    /// Pushes.
-    pub const PUSH: [f32; 4] = [0.9, 0.1, 0.9, 1.0];
-    /// Thrown balls.
-    pub const BALL: [f32; 4] = [0.85, 0.85, 0.9, 1.0];
-}
+/// Marker colours, shared with the plots and the recorder.
+pub use crate::style::colors;
 
 /// One drawn mesh.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -215,7 +198,12 @@ impl Scene {
         }
         s.disc(&st.plan.next_foot, 0.025, colors::PLANNED_STEP);
         if let Some(f) = frame.wbc.stance_force {
-            s.arrow(&st.stance_position, &f, 0.006 * f.norm(), colors::FORCE);
+            s.arrow(
+                &st.stance_position,
+                &f,
+                crate::style::FORCE_SCALE * f.norm(),
+                colors::FORCE,
+            );
         }
         for ball in runner.sim().balls() {
             if let Some(p) = runner.sim().ball_position(ball) {

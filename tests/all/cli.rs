@@ -129,6 +129,12 @@ fn run_records_a_readable_rrd_and_writes_a_json_summary() {
         "plots/stepper/flight_time",
         "plots/stepper/dcm_offset/x",
         "plots/stepper/qp_time_us",
+        "plots/constraint/angle",
+        "plots/constraint/magnitude",
+        "plots/momentum/angular",
+        "plots/torque/FL_KFE/commanded",
+        "plots/torque/FL_KFE/applied",
+        "plots/torque/FR_HAA/limit",
     ]
     .iter()
     .map(|s| s.to_string())
@@ -239,35 +245,37 @@ fn render_without_an_adapter_says_what_to_do_instead() {
 fn the_viewer_opens_runs_and_closes_on_a_virtual_display() {
     // The README's first command, as far as CI can run it: a window under Xvfb on the software
     // adapter, running into flights (the VRP plots' gaps), then closing cleanly.
-    let n = 200 + std::process::id() % 500;
-    let display = format!(":{n}");
+    // Xvfb picks a free display and writes its number once it accepts connections
+    // (-displayfd): a fixed number could meet a stale lock of an earlier run.
     let mut xvfb = Command::new("Xvfb")
         .args([
-            display.as_str(),
+            "-displayfd",
+            "1",
             "-screen",
             "0",
             "1280x720x24",
             "-nolisten",
             "tcp",
         ])
-        .stdout(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::null())
         .spawn()
         .expect("Xvfb runs (apt install xvfb; .ci/run installs it)");
-    let socket = format!("/tmp/.X11-unix/X{n}");
-    for _ in 0..100 {
-        if std::path::Path::new(&socket).exists() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(50));
-    }
+    let mut line = String::new();
+    std::io::BufRead::read_line(
+        &mut std::io::BufReader::new(xvfb.stdout.take().expect("piped")),
+        &mut line,
+    )
+    .expect("Xvfb writes its display number");
+    let display = format!(":{}", line.trim());
     let out = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
         .args(["view", "--scenario", "run-forward", "--quit-after", "6"])
         .env("DISPLAY", &display)
         .env_remove("WAYLAND_DISPLAY")
         .output()
         .expect("gaitlab runs");
-    let _ = xvfb.kill();
+    // SIGTERM, so that Xvfb removes its socket and lock.
+    let _ = Command::new("kill").arg(xvfb.id().to_string()).status();
     let _ = xvfb.wait();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
