@@ -344,6 +344,15 @@ impl Runner {
         Ok(())
     }
 
+    /// Enforces `limit` [N·m] on every joint, in the simulator and in the controller, from the
+    /// next tick; an invalid one is refused and the old kept.
+    pub fn set_torque_limit(&mut self, limit: f64) -> Result<(), RunnerError> {
+        self.sim.set_torque_limit(limit)?;
+        self.wbc.set_torque_limits(self.sim.torque_limits());
+        self.config.sim.torque_limit = Some(limit);
+        Ok(())
+    }
+
     /// Sets the gait for the next touchdown.
     pub fn set_gait(&mut self, gait: GaitParams) -> Result<(), StepperError> {
         self.stepper.set_gait(self.trimmed(gait))?;

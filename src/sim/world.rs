@@ -386,6 +386,21 @@ impl Sim {
         &self.torque_limits
     }
 
+    /// Enforces `limit` [N·m] on every joint from the next step; a limit that is not positive
+    /// and finite is refused and the old ones kept.
+    pub fn set_torque_limit(&mut self, limit: f64) -> Result<(), SimError> {
+        if !(limit.is_finite() && limit > 0.0) {
+            return Err(SimError::Config {
+                name: "torque_limit",
+                value: limit,
+                range: "positive",
+            });
+        }
+        self.torque_limits.fill(limit);
+        self.config.torque_limit = Some(limit);
+        Ok(())
+    }
+
     /// The torques applied in the last step, after clamping [N·m].
     pub fn applied_torques(&self) -> &[f64] {
         &self.applied

@@ -3,7 +3,7 @@
 
 use super::camera::OrbitCamera;
 use super::gpu::{Gpu, ViewerError};
-use super::panels::{self, Controls, History, Sample, Status};
+use super::panels::{self, BOLT_TORQUE_LIMIT, Controls, History, Sample, Status};
 use super::renderer::Renderer;
 use super::scene::Scene;
 use super::session::{Command, Session};
@@ -95,11 +95,9 @@ struct App {
 
 impl App {
     fn new(scenario: Scenario) -> anyhow::Result<Self> {
-        let terrain = scenario.file.sim.terrain.map_or(0.0, |t| t.amplitude);
         let name = scenario.name.clone();
         let session = Session::new(scenario)?;
-        let config = session.runner().config();
-        let controls = Controls::new(&name, config.gait, config.stepper, terrain);
+        let controls = Controls::new(&name, session.runner().config());
         let kin = Kinematics::new(&session.runner().robot().model);
         Ok(Self {
             session,
@@ -195,6 +193,8 @@ impl App {
                     let config = self.session.runner().config();
                     self.controls.gait = config.gait;
                     self.controls.stepper = config.stepper;
+                    self.controls.torque_limit =
+                        config.sim.torque_limit.unwrap_or(BOLT_TORQUE_LIMIT);
                     self.controls.scenario = self.session.scenario.name.clone();
                     if let Some(t) = config.sim.terrain {
                         self.controls.terrain = t.amplitude > 0.0;
@@ -217,6 +217,7 @@ impl App {
                 // The panels show what runs, not what was refused.
                 let config = self.session.runner().config();
                 self.controls.stepper = config.stepper;
+                self.controls.torque_limit = config.sim.torque_limit.unwrap_or(BOLT_TORQUE_LIMIT);
                 self.controls.scenario = self.session.scenario.name.clone();
                 self.controls.refused = Some(format!("{e:#}"));
             }
@@ -309,6 +310,25 @@ impl App {
                 })
                 .unwrap_or_default(),
             stepper_us: frame.map_or(0.0, |f| f.stepper.solve_time * 1e6),
+            controller_us: frame.map_or(0.0, |f| f.controller_time * 1e6),
+            torque_limit: self
+                .session
+                .runner()
+                .sim()
+                .torque_limits()
+                .iter()
+                .copied()
+                .fold(0.0, f64::max),
+            peak_torque: self
+                .session
+                .stats
+                .peak_torque
+                .iter()
+                .copied()
+                .fold(0.0, f64::max),
+            bound_ticks: (self.session.stats.bound_ticks, self.session.stats.ticks),
+            constraint: self.session.stats.constraint_p95(),
+            angular_momentum: frame.map_or(0.0, |f| f.angular_momentum.norm()),
             real_time_factor: self.rtf,
             fps: self.fps,
             cpu_ms: self.cpu_ms,

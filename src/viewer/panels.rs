@@ -5,11 +5,15 @@
 use super::scene::colors;
 use super::session::Command;
 use crate::gait::{Gait, GaitParams, Mode, Preset};
+use crate::runner::RunnerConfig;
 use crate::scenario::BUILT_IN;
 use crate::stepper::StepperConfig;
 use egui::{Color32, Ui};
 use egui_plot::{Legend, Line, Plot, VLine};
 use std::collections::VecDeque;
+
+/// The torque limit the panel shows for a scenario that sets none: Bolt's motors [N·m].
+pub const BOLT_TORQUE_LIMIT: f64 = 2.7;
 
 /// What the panels edit.
 #[derive(Debug, Clone, PartialEq)]
@@ -30,6 +34,8 @@ pub struct Controls {
     pub terrain: bool,
     /// Terrain amplitude [m].
     pub terrain_amplitude: f64,
+    /// Torque limit of every joint [N·m], 0.5–10.
+    pub torque_limit: f64,
     /// Impulse of a click push [N·s].
     pub push_impulse: f64,
     /// Speed of a thrown ball [m/s].
@@ -45,11 +51,13 @@ pub struct Controls {
 }
 
 impl Controls {
-    /// Controls for a session that runs `scenario` with `gait` and `stepper`.
-    pub fn new(scenario: &str, gait: GaitParams, stepper: StepperConfig, terrain: f64) -> Self {
+    /// Controls for a session that runs `scenario` with `config`.
+    pub fn new(scenario: &str, config: &RunnerConfig) -> Self {
+        let terrain = config.sim.terrain.map_or(0.0, |t| t.amplitude);
         Self {
-            gait,
-            stepper,
+            gait: config.gait,
+            stepper: config.stepper,
+            torque_limit: config.sim.torque_limit.unwrap_or(BOLT_TORQUE_LIMIT),
             paused: false,
             single_step: false,
             speed: 1.0,
@@ -79,6 +87,18 @@ pub struct Status {
     pub phase: String,
     /// Stepper time of the last tick [µs].
     pub stepper_us: f64,
+    /// Controller time of the last tick (kinematics, stepper, whole-body control) [µs].
+    pub controller_us: f64,
+    /// The torque limit in force [N·m].
+    pub torque_limit: f64,
+    /// The largest |τ| any joint was asked for since the reset [N·m].
+    pub peak_torque: f64,
+    /// Ticks with a torque bound active, and all ticks, since the reset.
+    pub bound_ticks: (usize, usize),
+    /// p95 of the realised stance force's angle [°] and magnitude error over the last second.
+    pub constraint: Option<(f64, f64)>,
+    /// ‖L‖ now [kg·m²/s].
+    pub angular_momentum: f64,
     /// Simulated seconds per wall second over the last frames.
     pub real_time_factor: f64,
     /// Frames per second.
@@ -216,6 +236,14 @@ pub fn simulation_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
         c.scenario = picked.clone();
         out.push(Command::Load(picked));
     }
+    let limit = ui.add(
+        egui::Slider::new(&mut c.torque_limit, 0.5..=10.0)
+            .text("torque limit [N·m]")
+            .logarithmic(true),
+    );
+    if limit.changed() {
+        out.push(Command::SetTorqueLimit(c.torque_limit));
+    }
     let mut terrain_changed = ui.checkbox(&mut c.terrain, "terrain").changed();
     let amplitude = ui.add_enabled(
         c.terrain,
@@ -276,9 +304,24 @@ pub fn status_panel(ui: &mut Ui, s: &Status) -> Vec<Command> {
         s.phase
     ));
     ui.label(format!(
-        "stepper {:.1} µs/tick · {:.2}× real time",
-        s.stepper_us, s.real_time_factor
+        "controller {:.1} µs/tick (stepper {:.1}) · {:.2}× real time",
+        s.controller_us, s.stepper_us, s.real_time_factor
     ));
+    let (bound, ticks) = s.bound_ticks;
+    ui.label(format!(
+        "torque peak {:.2} / {:.2} N·m · at a bound on {:.1} % of ticks",
+        s.peak_torque,
+        s.torque_limit,
+        100.0 * bound as f64 / ticks.max(1) as f64
+    ));
+    match s.constraint {
+        Some((angle, magnitude)) => ui.label(format!(
+            "virtual constraint (1 s): angle p95 {angle:.1}°, magnitude p95 {:.1} % · |L| {:.4}",
+            100.0 * magnitude,
+            s.angular_momentum
+        )),
+        None => ui.label(format!("|L| {:.4} kg·m²/s", s.angular_momentum)),
+    };
     ui.label(format!(
         "{:.0} fps · CPU {:.1} ms/frame without the GPU wait",
         s.fps, s.cpu_ms

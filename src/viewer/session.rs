@@ -6,11 +6,12 @@ use super::scene::PushMark;
 use crate::gait::GaitParams;
 use crate::headless::{EventSchedule, apply_event};
 use crate::robot::RobotDescription;
-use crate::runner::{Frame, Runner};
+use crate::runner::{ConstraintError, Frame, Runner};
 use crate::scenario::{EventSpec, Scenario};
 use crate::stepper::{StepEvent, StepperConfig};
 use anyhow::Context;
 use nalgebra::Vector3;
+use std::collections::VecDeque;
 
 /// What the viewer asks of the simulation.
 #[derive(Debug, Clone, PartialEq)]
@@ -25,6 +26,9 @@ pub enum Command {
     SetStepper(StepperConfig),
     /// Terrain amplitude [m]; 0 is flat. Restarts the scenario on the new ground.
     SetTerrain(f64),
+    /// The torque limit of every joint [N·m], in the simulator and the controller, from the
+    /// next tick; kept across resets.
+    SetTorqueLimit(f64),
     /// An impulse [N·s] on `link` at `point` (world frame).
     Push {
         /// Link index.
@@ -75,6 +79,65 @@ pub struct Session {
     pub push_times: Vec<f64>,
     /// Terrain amplitude override [m], kept across resets.
     terrain: Option<f64>,
+    /// Torque-limit override [N·m], kept across resets.
+    torque_limit: Option<f64>,
+    /// What the controller's limits cost and how well the constraint holds.
+    pub stats: LiveStats,
+}
+
+/// Since the last reset: ticks, ticks with a torque bound of the whole-body QP active, and the
+/// peak |τ| of each joint; over the last second of stance: the virtual constraint as the
+/// simulator's contacts realised it.
+#[derive(Debug, Clone, Default)]
+pub struct LiveStats {
+    /// Control ticks.
+    pub ticks: usize,
+    /// Ticks on which a torque bound was active.
+    pub bound_ticks: usize,
+    /// Peak |τ| per joint [N·m].
+    pub peak_torque: Vec<f64>,
+    recent: VecDeque<ConstraintError>,
+}
+
+/// Stance ticks kept for the constraint's percentiles: one second.
+const RECENT_TICKS: usize = 1000;
+
+impl LiveStats {
+    fn add(&mut self, f: &Frame) {
+        self.ticks += 1;
+        if f.wbc
+            .inverse_dynamics
+            .is_some_and(|s| s.torque_bound_active > 0)
+        {
+            self.bound_ticks += 1;
+        }
+        self.peak_torque.resize(f.wbc.torques.len(), 0.0);
+        for (p, t) in self.peak_torque.iter_mut().zip(f.wbc.torques.iter()) {
+            *p = p.max(t.abs());
+        }
+        if let Some(e) = f.constraint_error() {
+            if self.recent.len() == RECENT_TICKS {
+                self.recent.pop_front();
+            }
+            self.recent.push_back(e);
+        }
+    }
+
+    /// 95th percentiles of the angle [°] and the relative magnitude error of the realised
+    /// stance force over the last second of stance; `None` without stance ticks.
+    pub fn constraint_p95(&self) -> Option<(f64, f64)> {
+        if self.recent.is_empty() {
+            return None;
+        }
+        let p95 = |mut v: Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[((v.len() - 1) as f64 * 0.95).round() as usize]
+        };
+        Some((
+            p95(self.recent.iter().map(|e| e.angle_deg).collect()),
+            p95(self.recent.iter().map(|e| e.magnitude).collect()),
+        ))
+    }
 }
 
 impl Session {
@@ -93,6 +156,8 @@ impl Session {
             log: Vec::new(),
             push_times: Vec::new(),
             terrain: None,
+            torque_limit: None,
+            stats: LiveStats::default(),
         })
     }
 
@@ -149,6 +214,7 @@ impl Session {
             self.log.push((now, what));
         }
         let frame = self.runner.step();
+        self.stats.add(&frame);
         if frame.stepper.event == Some(StepEvent::Touchdown) || self.footsteps.is_empty() {
             self.footsteps.push(frame.stepper.stance_position);
         }
@@ -177,6 +243,7 @@ impl Session {
                     .with_context(|| format!("scenario `{}` cannot start", scenario.name))?;
                 self.scenario = scenario;
                 self.terrain = None;
+                self.torque_limit = None;
                 self.restart_with(runner);
             }
             Command::SetGait(gait) => {
@@ -194,6 +261,11 @@ impl Session {
             Command::SetTerrain(amplitude) => {
                 self.terrain = Some(amplitude);
                 self.restart()?;
+            }
+            Command::SetTorqueLimit(limit) => {
+                self.runner.set_torque_limit(limit)?;
+                self.torque_limit = Some(limit);
+                self.log.push((now, format!("torque limit {limit:.2} N·m")));
             }
             Command::Push {
                 link,
@@ -270,6 +342,7 @@ impl Session {
         self.frame = None;
         self.log.clear();
         self.push_times.clear();
+        self.stats = LiveStats::default();
     }
 
     fn restart(&mut self) -> anyhow::Result<()> {
@@ -279,6 +352,9 @@ impl Session {
                 amplitude,
                 ..config.sim.terrain.unwrap_or_default()
             });
+        }
+        if let Some(limit) = self.torque_limit {
+            config.sim.torque_limit = Some(limit);
         }
         let runner = Runner::new(RobotDescription::bolt(), config)
             .with_context(|| format!("scenario `{}` cannot start", self.scenario.name))?;

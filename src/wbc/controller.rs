@@ -499,6 +499,13 @@ impl WholeBodyController {
         })
     }
 
+    /// Keeps every torque within `limits` [N·m] from the next tick (per joint).
+    pub fn set_torque_limits(&mut self, limits: &[f64]) {
+        if let Some(id) = self.id.as_mut() {
+            id.limits.torque.copy_from_slice(limits);
+        }
+    }
+
     /// Gains in force.
     pub fn config(&self) -> &WbcConfig {
         &self.config

@@ -344,6 +344,30 @@ fn session_commands_reset_load_and_change_the_terrain() {
     assert_eq!(*s.runner().command(), before);
 }
 
+#[test]
+fn the_torque_limit_changes_live_in_the_simulator_and_the_controller() {
+    let mut s = Session::new(Scenario::load("walk-in-place").unwrap()).unwrap();
+    s.run_until(1.0).unwrap();
+    s.apply(Command::SetTorqueLimit(1.5)).unwrap();
+    assert!(s.runner().sim().torque_limits().iter().all(|l| *l == 1.5));
+    for _ in 0..500 {
+        let f = s.step().unwrap();
+        // The controller keeps within the new limit itself: nothing left for the clamp.
+        for (c, a) in f.wbc.torques.iter().zip(f.applied_torques.iter()) {
+            assert!(c.abs() <= 1.5 + 1e-9 && (c - a).abs() < 1e-12, "{c} {a}");
+        }
+    }
+    assert!(s.stats.ticks > 1000 && s.stats.bound_ticks > 0);
+    assert!(s.stats.constraint_p95().is_some());
+    // Bad limits are refused and the old one kept; a reset keeps the viewer's limit.
+    assert!(s.apply(Command::SetTorqueLimit(f64::NAN)).is_err());
+    assert!(s.apply(Command::SetTorqueLimit(-1.0)).is_err());
+    assert!(s.runner().sim().torque_limits().iter().all(|l| *l == 1.5));
+    s.apply(Command::Reset).unwrap();
+    assert!(s.runner().sim().torque_limits().iter().all(|l| *l == 1.5));
+    assert_eq!(s.stats.ticks, 0);
+}
+
 struct PanelState {
     controls: Controls,
     sent: Vec<Command>,
@@ -351,7 +375,13 @@ struct PanelState {
 
 fn gait_harness(gait: GaitParams) -> egui_kittest::Harness<'static, PanelState> {
     let state = PanelState {
-        controls: Controls::new("walk-in-place", gait, Default::default(), 0.0),
+        controls: Controls::new(
+            "walk-in-place",
+            &gaitlab::runner::RunnerConfig {
+                gait,
+                ..Default::default()
+            },
+        ),
         sent: Vec::new(),
     };
     egui_kittest::Harness::new_ui_state(
