@@ -36,7 +36,7 @@ use crate::wbc::WbcConfig;
 use serde::{Deserialize, Serialize};
 
 /// The scenarios shipped in `assets/scenarios/`, built into the binary.
-pub const BUILT_IN: [(&str, &str); 11] = [
+pub const BUILT_IN: [(&str, &str); 12] = [
     (
         "walk-in-place",
         include_str!("../../assets/scenarios/walk-in-place.toml"),
@@ -72,6 +72,10 @@ pub const BUILT_IN: [(&str, &str); 11] = [
     (
         "rough-terrain",
         include_str!("../../assets/scenarios/rough-terrain.toml"),
+    ),
+    (
+        "run-rough",
+        include_str!("../../assets/scenarios/run-rough.toml"),
     ),
     (
         "walking",

@@ -315,6 +315,8 @@ struct IdWorkspace {
     last_torques: JointVector,
     /// This tick's foot-force estimate (left, right) [N].
     foot_forces: Option<[Vector3<f64>; 2]>,
+    /// Whether `measure` ran for this tick.
+    measured: bool,
 }
 
 fn foot_index(foot: Foot) -> usize {
@@ -325,6 +327,27 @@ fn foot_index(foot: Foot) -> usize {
 }
 
 impl IdWorkspace {
+    /// This tick's dynamics, ν and foot-force estimate, once per tick.
+    fn measure(
+        &mut self,
+        model: &RobotModel,
+        kin: &Kinematics,
+        state: &RobotState,
+        layout: &BipedLayout,
+    ) {
+        self.dynamics.update(model, kin, state);
+        let nu = &mut self.nu;
+        nu.fixed_rows_mut::<3>(0)
+            .copy_from(&state.base_linear_velocity);
+        nu.fixed_rows_mut::<3>(3)
+            .copy_from(&state.base_angular_velocity);
+        for (k, v) in state.qd.iter().enumerate() {
+            nu[BASE_DOFS + k] = *v;
+        }
+        self.estimate_foot_forces(model, kin, layout);
+        self.measured = true;
+    }
+
     /// The ground force on each foot from the last tick's acceleration and torques, with
     /// `dynamics` and `nu` already updated for this tick: the external generalized force
     /// M·ν̇ + h − Sᵀτ on each leg's joints is J_legᵀf for that leg's foot point, a 3 × 3 solve.
@@ -484,6 +507,7 @@ impl WholeBodyController {
                     acceleration: DVector::zeros(ql.velocities()),
                     last_torques: JointVector::zeros(model.dof_count()),
                     foot_forces: None,
+                    measured: false,
                 }))
             }
         };
@@ -497,6 +521,24 @@ impl WholeBodyController {
             heading: None,
             id,
         })
+    }
+
+    /// The ground force on the left and the right foot [N], estimated from the rigid-body
+    /// dynamics and the last tick's torques (no foot sensor, no ground height): the external
+    /// generalized force M·ν̇ + h − Sᵀτ on each leg's joints is J_legᵀf, with ν̇ from the
+    /// last period. Call it at most once per tick, before [`compute`](Self::compute), which
+    /// then reuses it; `None` on the first tick and with the Jacobian-transpose method.
+    pub fn estimate_foot_forces(
+        &mut self,
+        model: &RobotModel,
+        kin: &Kinematics,
+        state: &RobotState,
+    ) -> Option<[Vector3<f64>; 2]> {
+        let id = self.id.as_mut()?;
+        if !id.measured {
+            id.measure(model, kin, state, &self.layout);
+        }
+        id.foot_forces
     }
 
     /// Keeps every torque within `limits` [N·m] from the next tick (per joint).
@@ -634,6 +676,7 @@ impl WholeBodyController {
         if let Some(id) = self.id.as_mut() {
             id.last_torques = output.torques;
             output.foot_forces = id.foot_forces;
+            id.measured = false;
         }
         output
     }
@@ -851,24 +894,16 @@ impl WholeBodyController {
         }
         let nv = layout.velocities();
         let fcol = layout.force();
-        id.dynamics.update(model, kin, state);
+        if !id.measured {
+            id.measure(model, kin, state, &self.layout);
+        }
         let d = &mut id.data;
         d.mass.copy_from(id.dynamics.mass_matrix());
         d.bias.copy_from(id.dynamics.bias());
         d.q.copy_from_slice(&state.q);
         d.qd.copy_from_slice(&state.qd);
-        let nu = &mut id.nu;
-        nu.fixed_rows_mut::<3>(0)
-            .copy_from(&state.base_linear_velocity);
-        nu.fixed_rows_mut::<3>(3)
-            .copy_from(&state.base_angular_velocity);
-        for (k, v) in state.qd.iter().enumerate() {
-            nu[BASE_DOFS + k] = *v;
-        }
         let stance = targets.stance_foot;
-        // The ground force on each foot, estimated from the dynamics and the torques of the
-        // last tick (no foot sensor, no ground height): J_legᵀf = (M·ν̇ + h − Sᵀτ)_leg.
-        let estimate = id.estimate_foot_forces(model, kin, &self.layout);
+        let estimate = id.foot_forces;
         // A touchdown's force shows in the estimate a tick later, and builds up over a few:
         // the stance foot is trusted for `contact_grace` after it.
         let settled = targets

@@ -64,6 +64,11 @@ fn rough_terrain() {
 }
 
 #[test]
+fn run_rough() {
+    passes("run-rough");
+}
+
+#[test]
 fn every_built_in_scenario_parses_and_validates() {
     for (name, _) in BUILT_IN {
         let s = Scenario::load(name).unwrap_or_else(|e| panic!("{name}: {e}"));
