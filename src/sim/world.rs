@@ -100,6 +100,8 @@ pub struct ContactReport {
     pub right: Option<FootContact>,
     /// Links other than the feet that touch the ground (a fall).
     pub other_links: Vec<usize>,
+    /// Links a thrown ball touches.
+    pub ball_hits: Vec<usize>,
 }
 
 /// A thrown ball.
@@ -517,6 +519,19 @@ impl Sim {
             .map(|b| from_v3(b.translation()))
     }
 
+    /// The robot link of a ball–link collider pair, in either order.
+    fn ball_hit(&self, a: ColliderHandle, b: ColliderHandle) -> Option<usize> {
+        let is_ball = |c: ColliderHandle| {
+            let parent = self.world.colliders.get(c).and_then(|c| c.parent());
+            self.balls.iter().any(|ball| Some(ball.handle) == parent)
+        };
+        match (self.link_of_collider.get(&a), self.link_of_collider.get(&b)) {
+            (Some(&link), None) if is_ball(b) => Some(link),
+            (None, Some(&link)) if is_ball(a) => Some(link),
+            _ => None,
+        }
+    }
+
     /// Balls in flight.
     pub fn balls(&self) -> &[Ball] {
         &self.balls
@@ -532,6 +547,11 @@ impl Sim {
             } else if pair.collider2 == self.ground {
                 pair.collider1
             } else {
+                if let Some(link) = self.ball_hit(pair.collider1, pair.collider2)
+                    && pair.has_any_active_contact()
+                {
+                    report.ball_hits.push(link);
+                }
                 continue;
             };
             if !pair.has_any_active_contact() {

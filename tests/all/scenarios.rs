@@ -273,3 +273,85 @@ fn the_runner_refuses_a_bad_trim_and_a_stepper_with_another_period() {
     ));
     assert_eq!(runner.config().stepper.dt, 0.001);
 }
+
+/// Per step of a run: touchdown time, the nominal step time, and the DCM offset error at the
+/// touchdown (measured ξ relative to the new stance VRP against the nominal one, horizontal);
+/// and when a thrown ball first touched the robot.
+#[derive(Default)]
+struct Figure3 {
+    steps: Vec<(f64, f64, f64)>,
+    hits: Vec<f64>,
+}
+
+impl FrameSink for Figure3 {
+    fn frame(&mut self, _: &Runner, f: &Frame) -> anyhow::Result<()> {
+        let s = &f.stepper;
+        if s.event == Some(StepEvent::Touchdown) {
+            let n = &s.nominal;
+            let vrp = s.stance_position + nalgebra::Vector3::new(0.0, 0.0, n.vrp_height);
+            let offset = f.com.dcm(n.omega) - vrp;
+            let error = (offset - n.initial_dcm_offset).xy().norm();
+            self.steps.push((f.time, n.step_time, error));
+        }
+        if !f.contacts.ball_hits.is_empty() && self.hits.last().is_none_or(|t| f.time - t > 0.3) {
+            self.hits.push(f.time);
+        }
+        Ok(())
+    }
+}
+
+/// The paper's Figs. 2-3 claims on the robot: both balls hit it; the step each ball lands in
+/// changes its duration by at least 5 ms; the DCM offset at the touchdowns is back within 1 cm
+/// of nominal within 5 steps.
+fn figure3(name: &str) {
+    let scenario = Scenario::load(name).unwrap();
+    let mut fig = Figure3::default();
+    run_scenario(&scenario, None, &mut fig, false).unwrap();
+    let balls: Vec<f64> = scenario
+        .file
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            gaitlab::scenario::EventSpec::Ball { time, .. } => Some(*time),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(balls.len(), 2);
+    assert_eq!(fig.hits.len(), 2, "ball contacts at {:?}", fig.hits);
+    for (&thrown, &hit) in balls.iter().zip(&fig.hits) {
+        assert!(
+            hit > thrown && hit < thrown + 0.1,
+            "thrown {thrown} s, hit {hit} s"
+        );
+        let k = fig
+            .steps
+            .iter()
+            .position(|&(t, _, _)| t > hit)
+            .expect("a touchdown after the hit");
+        let (start, end) = (fig.steps[k - 1].0, fig.steps[k].0);
+        let nominal = fig.steps[k - 1].1;
+        assert!(
+            ((end - start) - nominal).abs() >= 0.005,
+            "the step hit at {hit} s lasted {} s, nominal {nominal} s",
+            end - start
+        );
+        let recovered = fig.steps[k..(k + 5).min(fig.steps.len())]
+            .iter()
+            .any(|&(_, _, e)| e < 0.01);
+        assert!(
+            recovered,
+            "DCM offset errors after the hit at {hit} s: {:?}",
+            &fig.steps[k..(k + 5).min(fig.steps.len())]
+        );
+    }
+}
+
+#[test]
+fn paper_fig2_balls_hit_change_the_step_time_and_the_dcm_offset_recovers() {
+    figure3("paper-fig2");
+}
+
+#[test]
+fn paper_fig2_hardware_balls_hit_change_the_step_time_and_the_dcm_offset_recovers() {
+    figure3("paper-fig2-hardware");
+}
