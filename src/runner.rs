@@ -422,14 +422,18 @@ impl Runner {
                 .centroidal_momentum_about(model, &com.com, &com.com_vel);
         let swing = self.stepper.stance_foot().other();
         let swing_foot = self.wbc.foot_contact(&self.kin, swing);
-        // The ground is where the stance foot stood; a swing foot within 3 mm of it has landed.
-        let ground = self.stepper.stance_position().z;
         let input = StepperInput {
             state: com,
             yaw: self.heading,
             swing_foot: Some(swing_foot),
             stance_foot: Some(self.wbc.foot_contact(&self.kin, swing.other())),
-            swing_contact: swing_foot.z - ground < 0.0003,
+            // Flights end at the stepper's planned time: no early landing is sensed. Sensing
+            // one kinematically (the swing foot within 0.3 mm of the last stance foot's
+            // height) changed nothing on flat ground on the inverse-dynamics controller, and
+            // on rough ground it cut flights short (run-rough 0.433 m/s with it, 0.452
+            // without); the controller's force estimate fires in mid-flight, where the legs
+            // accelerate hard and the model's 5 % mismatch with rapier reads as newtons.
+            swing_contact: false,
         };
         let stepper = self.stepper.tick(&input);
         let wbc = self.wbc.compute(model, &self.kin, &state, &stepper);
