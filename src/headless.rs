@@ -70,7 +70,7 @@ pub fn apply_event(runner: &mut Runner, event: &EventSpec) -> anyhow::Result<Str
             let Some(index) = model.link_index(link) else {
                 bail!("push event: no link \"{link}\"")
             };
-            let origin = runner.sim().link_poses()[index].translation.vector;
+            let origin = runner.link_poses()[index].translation.vector;
             let impulse = Vector3::from(*impulse);
             runner.push_link(index, origin + Vector3::from(*offset), impulse);
             Ok(format!(
@@ -85,7 +85,7 @@ pub fn apply_event(runner: &mut Runner, event: &EventSpec) -> anyhow::Result<Str
             ..
         } => {
             let model = &runner.robot().model;
-            let base = runner.sim().link_poses()[model.root()].translation.vector;
+            let base = runner.link_poses()[model.root()].translation.vector;
             let dir = Vector3::from(*direction).normalize();
             runner.throw_ball(base - 0.3 * dir, *speed * dir, *mass);
             Ok(format!(

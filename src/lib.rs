@@ -8,8 +8,10 @@
 //! Dependencies point one way: [`centroidal`] (§II dynamics) → [`gait`] (§III nominal gaits and
 //! modes) → [`stepper`] (§IV bounds, the QP on clarabel, the stance/flight state machine) →
 //! [`template`] (the point-mass closed loop). [`robot`] turns a URDF into the controller's model
-//! (kinematics, Jacobians, CoM); [`wbc`] enforces the virtual constraint on it; [`sim`] is the only
-//! module that knows rapier; [`runner`] owns the fixed-rate loop that both front-ends share;
+//! (kinematics, Jacobians, CoM, rigid-body dynamics); [`wbc`] enforces the virtual constraint on
+//! it; [`controller`] is what a robot would run (stepper, whole-body control, estimation, from
+//! a measured state); [`sim`] is the only module that knows rapier; [`runner`] owns the
+//! fixed-rate loop that both front-ends share;
 //! [`scenario`] reads TOML scenarios, [`headless`] runs them, [`record`] writes rerun recordings,
 //! [`viewer`] shows them (winit, wgpu, egui) and renders them offscreen.
 //! Nothing before [`sim`] needs a simulator, a window, a GPU or a recorder; only [`viewer`]
@@ -21,6 +23,7 @@
 #![allow(rustdoc::broken_intra_doc_links)]
 
 pub mod centroidal;
+pub mod controller;
 pub mod gait;
 pub mod headless;
 pub mod record;

@@ -1,16 +1,19 @@
 //! The one loop owner: simulation and control at a fixed rate, shared by the headless command
-//! and the viewer. Each [`Runner::step`] measures the robot, runs the stepper and the whole-body
-//! controller, steps the simulation and returns a plain [`Frame`].
+//! and the viewer. Each [`Runner::step`] measures the robot, hands the measurement to the
+//! [`Controller`], applies its torques in the simulation, watches for a fall and returns a
+//! plain [`Frame`].
 
 use crate::centroidal::CentroidalState;
+use crate::controller::{Controller, ControllerConfig, ControllerError};
 use crate::gait::{Foot, GaitParams};
 use crate::robot::{JointVector, Kinematics, RobotDescription, RobotError, RobotModel, RobotState};
 use crate::sim::{ContactReport, Sim, SimConfig, SimError};
-use crate::stepper::{Phase, Stepper, StepperConfig, StepperError, StepperInput, StepperOutput};
-use crate::wbc::inverse_dynamics::IdError;
-use crate::wbc::{Actuation, BipedLayout, WbcConfig, WbcOutput, WholeBodyController};
+use crate::stepper::{Phase, Stepper, StepperConfig, StepperError, StepperOutput};
+use crate::wbc::{Actuation, BipedLayout, WbcConfig, WbcOutput};
 use nalgebra::{Isometry3, Vector3};
 use serde::{Deserialize, Serialize};
+
+pub use crate::controller::TrimConfig;
 
 /// Everything a run is configured with.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -28,33 +31,14 @@ pub struct RunnerConfig {
     pub gait: GaitParams,
 }
 
-/// The velocity trim: an integrator on the velocity error over the last two steps adjusts the
-/// velocity the nominal gait is computed for. It absorbed what the Jacobian-transpose controller
-/// lost against the template model (the legs' inertia, the attitude moment). Off by default: on
-/// the inverse-dynamics controller every scenario but sneaking meets its speed without it, and
-/// with it paper-fig2 falls after its second ball. The closing note of the session that turned
-/// it off holds the ablation.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct TrimConfig {
-    /// Fraction of the two-step velocity error added to the trim at each touchdown; 0 turns it
-    /// off (default: 0.0; 0.3 is what the Jacobian-transpose controller needed).
-    pub gain: f64,
-    /// Largest trim, per axis [m/s] (default: 0.2).
-    pub limit: f64,
-    /// Largest two-step velocity error that is integrated, per axis [m/s] (default: 0.1). A
-    /// larger one is a push or a new command, a transient the stepper absorbs: integrated (or
-    /// clamped and integrated), it acted as position feedback and walked the robot back to where
-    /// a 0.1 kg ball had pushed it from, for seconds. A steady bias above it is not corrected.
-    pub error_limit: f64,
-}
-
-impl Default for TrimConfig {
-    fn default() -> Self {
-        Self {
-            gain: 0.0,
-            limit: 0.2,
-            error_limit: 0.1,
+impl RunnerConfig {
+    /// The controller's part.
+    pub fn controller(&self) -> ControllerConfig {
+        ControllerConfig {
+            stepper: self.stepper,
+            wbc: self.wbc,
+            gait: self.gait,
+            trim: self.trim,
         }
     }
 }
@@ -68,15 +52,9 @@ pub enum RunnerError {
     /// The simulation settings are invalid.
     #[error(transparent)]
     Sim(#[from] SimError),
-    /// The gait or stepper settings are invalid.
+    /// The controller's settings are invalid.
     #[error(transparent)]
-    Stepper(#[from] StepperError),
-    /// The whole-body controller could not be built.
-    #[error(transparent)]
-    Wbc(#[from] IdError),
-    /// The velocity trim's settings are out of range.
-    #[error("the velocity trim needs gain ≥ 0, limit ≥ 0 and error_limit > 0, all finite: {0:?}")]
-    Trim(TrimConfig),
+    Controller(#[from] ControllerError),
     /// The stepper's and the simulation's periods differ.
     #[error("the control period ({control} s) must equal the simulation step ({sim} s)")]
     Periods {
@@ -85,6 +63,22 @@ pub enum RunnerError {
         /// Simulation dt [s].
         sim: f64,
     },
+    /// The simulation and the controller assume different gravity.
+    #[error(
+        "the simulation's gravity ({sim} m/s²) must equal the controller's ({controller} m/s²)"
+    )]
+    Gravity {
+        /// Simulation gravity [m/s²].
+        sim: f64,
+        /// Controller gravity [m/s²].
+        controller: f64,
+    },
+}
+
+impl From<StepperError> for RunnerError {
+    fn from(e: StepperError) -> Self {
+        Self::Controller(ControllerError::Stepper(e))
+    }
 }
 
 /// Why the robot is considered fallen.
@@ -109,6 +103,8 @@ pub struct Frame {
     pub time: f64,
     /// The measured robot state.
     pub state: RobotState,
+    /// World pose of every link at the tick's start, by model link index.
+    pub link_poses: Vec<Isometry3<f64>>,
     /// Measured CoM and its velocity.
     pub com: CentroidalState,
     /// The stepper's decisions.
@@ -176,19 +172,9 @@ pub struct Runner {
     robot: RobotDescription,
     config: RunnerConfig,
     sim: Sim,
-    stepper: Stepper,
-    wbc: WholeBodyController,
-    kin: Kinematics,
+    controller: Controller,
     start_height: f64,
     fall: Option<Fall>,
-    command: GaitParams,
-    trim: [f64; 2],
-    /// (time, CoM) at the last three touchdowns.
-    touchdowns: Vec<(f64, Vector3<f64>)>,
-    /// The heading the gait's velocities and the stepper's frame refer to: the base's starting
-    /// yaw. Bolt cannot turn on purpose (no hip yaw joint), and the base's own yaw wobbles; a
-    /// fixed heading keeps the footsteps on course [rad].
-    heading: f64,
 }
 
 /// Joint angles putting each foot frame at the given base-relative position, by Newton steps on
@@ -233,12 +219,11 @@ impl Runner {
                 sim: config.sim.dt,
             });
         }
-        let t = &config.trim;
-        let legal = [t.gain, t.limit].iter().all(|v| v.is_finite() && *v >= 0.0)
-            && t.error_limit.is_finite()
-            && t.error_limit > 0.0;
-        if !legal {
-            return Err(RunnerError::Trim(*t));
+        if (config.sim.gravity - config.wbc.gravity).abs() > 1e-12 {
+            return Err(RunnerError::Gravity {
+                sim: config.sim.gravity,
+                controller: config.wbc.gravity,
+            });
         }
         let model = &robot.model;
         let layout = BipedLayout::bolt(model, &robot.source)?;
@@ -277,30 +262,21 @@ impl Runner {
             &model.links()[layout.left.foot_link].name,
             &model.links()[layout.right.foot_link].name,
         )?;
-        kin.update(model, &initial);
         let actuation = Actuation {
             torque_limits: JointVector::from_slice(sim.torque_limits()),
             armature: config.sim.armature,
             period: config.sim.dt,
         };
-        let wbc = WholeBodyController::new(config.wbc, layout, model, &actuation, &initial.q)?;
-        let right = wbc.foot_contact(&kin, Foot::Right);
-        let stepper = Stepper::new(config.stepper, config.gait, Foot::Right, right)?;
+        let controller = Controller::new(model, layout, config.controller(), &actuation, &initial)?;
         let start_height = base.translation.vector.z
             - sim.ground_height(base.translation.vector.x, base.translation.vector.y);
         Ok(Self {
             robot,
             config,
             sim,
-            stepper,
-            wbc,
-            kin,
+            controller,
             start_height,
             fall: None,
-            command: config.gait,
-            trim: [0.0; 2],
-            touchdowns: Vec::new(),
-            heading: 0.0,
         })
     }
 
@@ -322,7 +298,17 @@ impl Runner {
 
     /// The stepper (read-only).
     pub fn stepper(&self) -> &Stepper {
-        &self.stepper
+        self.controller.stepper()
+    }
+
+    /// The controller (read-only).
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// World pose of every link now, by model link index: where a push or a ball lands.
+    pub fn link_poses(&self) -> Vec<Isometry3<f64>> {
+        self.sim.link_poses()
     }
 
     /// Simulated time [s].
@@ -339,7 +325,7 @@ impl Runner {
                 sim: self.config.sim.dt,
             });
         }
-        self.stepper.set_config(config)?;
+        self.controller.set_stepper_config(config)?;
         self.config.stepper = config;
         Ok(())
     }
@@ -348,55 +334,19 @@ impl Runner {
     /// next tick; an invalid one is refused and the old kept.
     pub fn set_torque_limit(&mut self, limit: f64) -> Result<(), RunnerError> {
         self.sim.set_torque_limit(limit)?;
-        self.wbc.set_torque_limits(self.sim.torque_limits());
+        self.controller.set_torque_limits(self.sim.torque_limits());
         self.config.sim.torque_limit = Some(limit);
         Ok(())
     }
 
     /// Sets the gait for the next touchdown.
     pub fn set_gait(&mut self, gait: GaitParams) -> Result<(), StepperError> {
-        self.stepper.set_gait(self.trimmed(gait))?;
-        self.command = gait;
-        Ok(())
+        self.controller.set_gait(gait)
     }
 
     /// The gait commanded.
     pub fn command(&self) -> &GaitParams {
-        &self.command
-    }
-
-    fn trimmed(&self, gait: GaitParams) -> GaitParams {
-        GaitParams {
-            vx: gait.vx + self.trim[0],
-            vy: gait.vy + self.trim[1],
-            ..gait
-        }
-    }
-
-    /// Updates the velocity trim at a touchdown from the CoM's mean velocity over two steps, in
-    /// the heading frame that the gait's velocity is given in.
-    fn update_trim(&mut self, time: f64, com: Vector3<f64>, yaw: f64) {
-        self.touchdowns.push((time, com));
-        if self.touchdowns.len() > 3 {
-            self.touchdowns.remove(0);
-        }
-        let t = &self.config.trim;
-        if t.gain <= 0.0 || self.touchdowns.len() < 3 {
-            return;
-        }
-        let (t0, c0) = self.touchdowns[0];
-        let world = (com - c0) / (time - t0);
-        let (s, c) = yaw.sin_cos();
-        let v = [c * world.x + s * world.y, -s * world.x + c * world.y];
-        let error = [self.command.vx - v[0], self.command.vy - v[1]];
-        for (trim, e) in self.trim.iter_mut().zip(error) {
-            if e.abs() > t.error_limit {
-                continue;
-            }
-            *trim = (*trim + t.gain * e).clamp(-t.limit, t.limit);
-        }
-        // A trimmed gait the stepper refuses (out of its reach) keeps the previous one.
-        let _ = self.stepper.set_gait(self.trimmed(self.command));
+        self.controller.command()
     }
 
     /// Pushes `link` at `point` (world) with `impulse` [N·s] during the next step.
@@ -409,41 +359,15 @@ impl Runner {
         self.sim.throw_ball(from, velocity, mass, 0.03, 1.5);
     }
 
-    /// One control period: measure, stepper, whole-body control, simulate.
+    /// One control period: measure, control, simulate.
     pub fn step(&mut self) -> Frame {
         let model = &self.robot.model;
         let time = self.sim.time();
         let state = self.sim.measure(model);
-        let started = std::time::Instant::now();
-        self.kin.update(model, &state);
-        let com = CentroidalState::new(self.kin.com(model), self.kin.com_velocity(model));
-        let (angular_momentum, _) =
-            self.kin
-                .centroidal_momentum_about(model, &com.com, &com.com_vel);
-        let swing = self.stepper.stance_foot().other();
-        let swing_foot = self.wbc.foot_contact(&self.kin, swing);
-        let input = StepperInput {
-            state: com,
-            yaw: self.heading,
-            swing_foot: Some(swing_foot),
-            stance_foot: Some(self.wbc.foot_contact(&self.kin, swing.other())),
-            // Flights end at the stepper's planned time: no early landing is sensed. Sensing
-            // one kinematically (the swing foot within 0.3 mm of the last stance foot's
-            // height) changed nothing on flat ground on the inverse-dynamics controller, and
-            // on rough ground it cut flights short (run-rough 0.433 m/s with it, 0.452
-            // without); the controller's force estimate fires in mid-flight, where the legs
-            // accelerate hard and the model's 5 % mismatch with rapier reads as newtons.
-            swing_contact: false,
-        };
-        let stepper = self.stepper.tick(&input);
-        let wbc = self.wbc.compute(model, &self.kin, &state, &stepper);
-        let controller_time = started.elapsed().as_secs_f64();
-        self.sim.step(model, &wbc.torques);
+        let link_poses = self.sim.link_poses();
+        let out = self.controller.step(&state, time);
+        self.sim.step(model, &out.wbc.torques);
         let contacts = self.sim.contacts();
-        if stepper.event == Some(crate::stepper::StepEvent::Touchdown) {
-            self.update_trim(time, com.com, input.yaw);
-        }
-        let model = &self.robot.model;
         if self.fall.is_none() {
             let p = state.world_T_base.translation.vector;
             let height = p.z - self.sim.ground_height(p.x, p.y);
@@ -458,16 +382,17 @@ impl Runner {
         Frame {
             time,
             state,
-            com,
-            stepper,
-            wbc,
+            link_poses,
+            com: out.com,
+            stepper: out.stepper,
+            wbc: out.wbc,
             applied_torques: JointVector::from_slice(self.sim.applied_torques()),
             contacts,
-            angular_momentum,
-            controller_time,
+            angular_momentum: out.angular_momentum,
+            controller_time: out.time,
             fall: self.fall.clone(),
-            command: self.command,
-            trim: self.trim,
+            command: *self.controller.command(),
+            trim: self.controller.trim(),
         }
     }
 }

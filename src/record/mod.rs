@@ -228,8 +228,8 @@ impl FrameSink for Recorder {
         let rec = &self.rec;
         rec.set_duration_secs("sim_time", f.time);
         let model = &runner.robot().model;
-        for (link, pose) in model.links().iter().zip(runner.sim().link_poses()) {
-            rec.log(format!("{}/{}", paths::BOLT, link.name), &transform(&pose))?;
+        for (link, pose) in model.links().iter().zip(&f.link_poses) {
+            rec.log(format!("{}/{}", paths::BOLT, link.name), &transform(pose))?;
         }
         let com = f.com.com;
         let dcm = s.dcm;

@@ -249,7 +249,7 @@ impl App {
         };
         for _ in 0..ticks {
             if let Some(Drag::Spring { link, local, depth }) = self.drag {
-                let pose = self.session.runner().sim().link_poses()[link];
+                let pose = self.session.runner().link_poses()[link];
                 let anchor = (pose * nalgebra::Point3::from(local)).coords;
                 let (eye, dir) = self.ray(self.cursor);
                 let goal = eye.cast::<f64>() + dir.cast::<f64>() * depth;
@@ -550,7 +550,7 @@ impl App {
                 self.drag = match button {
                     MouseButton::Left => match self.pick() {
                         Some((link, point)) if self.modifiers.control_key() => {
-                            let pose = self.session.runner().sim().link_poses()[link];
+                            let pose = self.session.runner().link_poses()[link];
                             let local = pose.inverse() * nalgebra::Point3::from(point);
                             let eye = self.camera.eye().cast::<f64>();
                             Some(Drag::Spring {
@@ -560,7 +560,7 @@ impl App {
                             })
                         }
                         Some((link, point)) => {
-                            let pose = self.session.runner().sim().link_poses()[link];
+                            let pose = self.session.runner().link_poses()[link];
                             let local = pose.inverse() * nalgebra::Point3::from(point);
                             Some(Drag::Press {
                                 link,
@@ -585,7 +585,7 @@ impl App {
                 }
                 if let Some(Drag::Press { link, local, at }) = self.drag {
                     // Where that point of the link is now: the robot moved since the press.
-                    let pose = self.session.runner().sim().link_poses()[link];
+                    let pose = self.session.runner().link_poses()[link];
                     let point = (pose * nalgebra::Point3::from(local)).coords;
                     // Along the view, or along the drag when the mouse moved.
                     let (eye, _) = self.ray(at);

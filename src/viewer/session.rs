@@ -198,7 +198,7 @@ impl Session {
             } = event
                 && let Some(l) = self.runner.robot().model.link_index(link)
             {
-                let pose = self.runner.sim().link_poses()[l];
+                let pose = self.runner.link_poses()[l];
                 let point = pose * nalgebra::Point3::from(Vector3::from(*offset));
                 self.pushes.push((
                     now,

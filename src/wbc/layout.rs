@@ -1,7 +1,7 @@
 //! Which joints and links make each leg of a biped.
 
 use crate::gait::Foot;
-use crate::robot::{RobotError, RobotModel};
+use crate::robot::{RobotError, RobotModel, Shape};
 
 /// One leg: its degrees of freedom and its foot.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,8 +26,8 @@ pub struct BipedLayout {
 }
 
 impl BipedLayout {
-    /// Bolt's layout: `FL_*` is the left leg, `FR_*` the right, feet `FL_FOOT` and `FR_FOOT`
-    /// with a 0.016 m sphere.
+    /// Bolt's layout: `FL_*` is the left leg, `FR_*` the right, feet `FL_FOOT` and `FR_FOOT`,
+    /// each a sphere whose radius is read from the URDF (both the same).
     pub fn bolt(model: &RobotModel, source: &str) -> Result<Self, RobotError> {
         let leg = |prefix: &str| -> Result<LegLayout, RobotError> {
             let missing = |element: String| RobotError::Element {
@@ -58,10 +58,33 @@ impl BipedLayout {
                 links,
             })
         };
+        let (left, right) = (leg("FL")?, leg("FR")?);
+        let radius = |l: &LegLayout| {
+            let link = &model.links()[l.foot_link];
+            link.visuals
+                .iter()
+                .find_map(|v| match v.shape {
+                    Shape::Sphere { radius } => Some(radius),
+                    _ => None,
+                })
+                .ok_or_else(|| RobotError::Element {
+                    file: source.into(),
+                    element: format!("link \"{}\"", link.name),
+                    message: "has no sphere: a point foot is a sphere".into(),
+                })
+        };
+        let (r_left, r_right) = (radius(&left)?, radius(&right)?);
+        if (r_left - r_right).abs() > 1e-12 {
+            return Err(RobotError::Element {
+                file: source.into(),
+                element: "the feet".into(),
+                message: format!("differ: radius {r_left} m left, {r_right} m right"),
+            });
+        }
         Ok(Self {
-            left: leg("FL")?,
-            right: leg("FR")?,
-            foot_radius: 0.016,
+            left,
+            right,
+            foot_radius: r_left,
         })
     }
 

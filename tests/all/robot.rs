@@ -247,6 +247,29 @@ fn broken_urdfs_are_errors_that_name_the_file_and_the_element() {
 }
 
 #[test]
+fn the_foot_radius_is_read_from_the_urdf() {
+    use gaitlab::robot::RobotDescription;
+    use gaitlab::wbc::BipedLayout;
+    let bolt = RobotDescription::bolt();
+    let layout = BipedLayout::bolt(&bolt.model, &bolt.source).unwrap();
+    assert_eq!(layout.foot_radius, 0.016);
+    let text = std::fs::read_to_string(BOLT_URDF).unwrap();
+    let bigger = text.replace("<sphere radius=\"0.016\"/>", "<sphere radius=\"0.02\"/>");
+    let robot = RobotDescription::from_urdf_str(&bigger, "bigger.urdf").unwrap();
+    assert_eq!(
+        BipedLayout::bolt(&robot.model, &robot.source)
+            .unwrap()
+            .foot_radius,
+        0.02
+    );
+    // One foot bigger than the other is refused, naming the file.
+    let left_only = text.replacen("<sphere radius=\"0.016\"/>", "<sphere radius=\"0.02\"/>", 2);
+    let robot = RobotDescription::from_urdf_str(&left_only, "uneven.urdf").unwrap();
+    let err = BipedLayout::bolt(&robot.model, &robot.source).unwrap_err();
+    assert!(err.to_string().contains("uneven.urdf"), "{err}");
+}
+
+#[test]
 fn any_tree_of_revolute_and_fixed_joints_loads() {
     let urdf = r#"<robot name="arm">
       <link name="a"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>

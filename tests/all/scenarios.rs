@@ -254,7 +254,8 @@ fn paper_fig2_runs_with_a_flight_in_every_step() {
 }
 
 #[test]
-fn the_runner_refuses_a_bad_trim_and_a_stepper_with_another_period() {
+fn the_runner_refuses_a_bad_trim_another_period_and_disagreeing_gravity() {
+    use gaitlab::controller::ControllerError;
     use gaitlab::robot::RobotDescription;
     use gaitlab::runner::{Runner, RunnerError};
     let scenario = Scenario::load("walk-in-place").unwrap();
@@ -262,7 +263,21 @@ fn the_runner_refuses_a_bad_trim_and_a_stepper_with_another_period() {
     config.trim.error_limit = f64::NAN;
     assert!(matches!(
         Runner::new(RobotDescription::bolt(), config),
-        Err(RunnerError::Trim(_))
+        Err(RunnerError::Controller(ControllerError::Trim(_)))
+    ));
+    // The simulation and the controller must assume the same gravity.
+    let mut config = scenario.runner_config();
+    config.sim.gravity = 9.7;
+    assert!(matches!(
+        Runner::new(RobotDescription::bolt(), config),
+        Err(RunnerError::Gravity { .. })
+    ));
+    let mut config = scenario.runner_config();
+    config.gait.gravity = 9.7;
+    config.sim.gravity = 9.81;
+    assert!(matches!(
+        Runner::new(RobotDescription::bolt(), config),
+        Err(RunnerError::Controller(ControllerError::Disagree { .. }))
     ));
     let mut runner = Runner::new(RobotDescription::bolt(), scenario.runner_config()).unwrap();
     let mut stepper = runner.config().stepper;

@@ -229,7 +229,7 @@ fn a_ray_at_a_link_picks_it_and_the_push_moves_that_body() {
     };
     let model = session.runner().robot().model.clone();
     let base = model.root();
-    let poses = session.runner().sim().link_poses();
+    let poses = session.runner().link_poses();
     let base_at = poses[base].translation.vector.cast::<f32>();
     // Through the base's projection, as a click there would cast it.
     let px = camera.project(&base_at, 640, 480).unwrap();

@@ -1,0 +1,278 @@
+//! What a robot would run: the stepper, the whole-body controller, contact and state
+//! estimation, the heading the stepper's frame keeps, and the velocity trim, built from one
+//! validated [`ControllerConfig`].
+//!
+//! Its interface is what hardware gives a controller: [`Controller::step`] takes a measured
+//! state (base pose and twist, joint angles and speeds) and the time, and returns the torques
+//! and what it decided. It never sees the simulator.
+
+use crate::centroidal::CentroidalState;
+use crate::gait::{Foot, GaitParams};
+use crate::robot::{Kinematics, RobotModel, RobotState};
+use crate::stepper::{
+    StepEvent, Stepper, StepperConfig, StepperError, StepperInput, StepperOutput,
+};
+use crate::wbc::inverse_dynamics::IdError;
+use crate::wbc::{Actuation, BipedLayout, WbcConfig, WbcOutput, WholeBodyController};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// The velocity trim: an integrator on the velocity error over the last two steps adjusts the
+/// velocity the nominal gait is computed for. It absorbed what the Jacobian-transpose controller
+/// lost against the template model (the legs' inertia, the attitude moment). Off by default: on
+/// the inverse-dynamics controller every scenario but sneaking meets its speed without it, and
+/// with it paper-fig2 falls after its second ball.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrimConfig {
+    /// Fraction of the two-step velocity error added to the trim at each touchdown; 0 turns it
+    /// off (default: 0.0; 0.3 is what the Jacobian-transpose controller needed).
+    pub gain: f64,
+    /// Largest trim, per axis [m/s] (default: 0.2).
+    pub limit: f64,
+    /// Largest two-step velocity error that is integrated, per axis [m/s] (default: 0.1). A
+    /// larger one is a push or a new command, a transient the stepper absorbs: integrated (or
+    /// clamped and integrated), it acted as position feedback and walked the robot back to where
+    /// a 0.1 kg ball had pushed it from, for seconds. A steady bias above it is not corrected.
+    pub error_limit: f64,
+}
+
+impl Default for TrimConfig {
+    fn default() -> Self {
+        Self {
+            gain: 0.0,
+            limit: 0.2,
+            error_limit: 0.1,
+        }
+    }
+}
+
+/// Everything the controller is configured with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerConfig {
+    /// The step-adaptation controller.
+    pub stepper: StepperConfig,
+    /// The whole-body controller.
+    pub wbc: WbcConfig,
+    /// The gait at the start.
+    pub gait: GaitParams,
+    /// The velocity trim.
+    pub trim: TrimConfig,
+}
+
+/// Why a controller cannot be built or reconfigured.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ControllerError {
+    /// The gait or stepper settings are invalid.
+    #[error(transparent)]
+    Stepper(#[from] StepperError),
+    /// The whole-body controller could not be built.
+    #[error(transparent)]
+    Wbc(#[from] IdError),
+    /// The velocity trim's settings are out of range.
+    #[error("the velocity trim needs gain ≥ 0, limit ≥ 0 and error_limit > 0, all finite: {0:?}")]
+    Trim(TrimConfig),
+    /// Two parts of the configuration disagree on a value they must share.
+    #[error("{what} must agree: {values}")]
+    Disagree {
+        /// The quantity, e.g. "gravity [m/s²]".
+        what: &'static str,
+        /// Who says what.
+        values: String,
+    },
+}
+
+impl ControllerConfig {
+    /// Checks what no single part can: the trim's ranges, and that the gait and the
+    /// whole-body controller assume the same gravity.
+    pub fn validate(&self) -> Result<(), ControllerError> {
+        let t = &self.trim;
+        let legal = [t.gain, t.limit].iter().all(|v| v.is_finite() && *v >= 0.0)
+            && t.error_limit.is_finite()
+            && t.error_limit > 0.0;
+        if !legal {
+            return Err(ControllerError::Trim(*t));
+        }
+        if (self.gait.gravity - self.wbc.gravity).abs() > 1e-12 {
+            return Err(ControllerError::Disagree {
+                what: "gravity [m/s²]",
+                values: format!("gait {}, wbc {}", self.gait.gravity, self.wbc.gravity),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// What the controller decided this tick.
+#[derive(Debug, Clone)]
+pub struct ControllerOutput {
+    /// The measured CoM and its velocity.
+    pub com: CentroidalState,
+    /// Centroidal angular momentum L of the measured state, about the CoM, world frame
+    /// [kg·m²/s].
+    pub angular_momentum: Vector3<f64>,
+    /// The stepper's decisions.
+    pub stepper: StepperOutput,
+    /// The whole-body controller's torques and what it planned.
+    pub wbc: WbcOutput,
+    /// Wall time of this tick, from the measured state to the torques [s].
+    pub time: f64,
+}
+
+/// The controller of a biped: stepper, whole-body control, estimation.
+pub struct Controller {
+    model: RobotModel,
+    config: ControllerConfig,
+    kin: Kinematics,
+    stepper: Stepper,
+    wbc: WholeBodyController,
+    /// The heading the gait's velocities and the stepper's frame refer to: the base's starting
+    /// yaw. Bolt cannot turn on purpose (no hip yaw joint), and the base's own yaw wobbles; a
+    /// fixed heading keeps the footsteps on course [rad].
+    heading: f64,
+    command: GaitParams,
+    trim: [f64; 2],
+    /// (time, CoM) at the last three touchdowns.
+    touchdowns: Vec<(f64, Vector3<f64>)>,
+}
+
+impl Controller {
+    /// A controller for `model` with the biped `layout`, starting in `initial` with the right
+    /// foot as the stance foot; `actuation` is what its motors can do.
+    pub fn new(
+        model: &RobotModel,
+        layout: BipedLayout,
+        config: ControllerConfig,
+        actuation: &Actuation,
+        initial: &RobotState,
+    ) -> Result<Self, ControllerError> {
+        config.validate()?;
+        let mut kin = Kinematics::new(model);
+        kin.update(model, initial);
+        let wbc = WholeBodyController::new(config.wbc, layout, model, actuation, &initial.q)?;
+        let right = wbc.foot_contact(&kin, Foot::Right);
+        let stepper = Stepper::new(config.stepper, config.gait, Foot::Right, right)?;
+        Ok(Self {
+            model: model.clone(),
+            config,
+            kin,
+            stepper,
+            wbc,
+            heading: 0.0,
+            command: config.gait,
+            trim: [0.0; 2],
+            touchdowns: Vec::with_capacity(4),
+        })
+    }
+
+    /// The configuration in force.
+    pub fn config(&self) -> &ControllerConfig {
+        &self.config
+    }
+
+    /// The stepper (read-only).
+    pub fn stepper(&self) -> &Stepper {
+        &self.stepper
+    }
+
+    /// The gait commanded.
+    pub fn command(&self) -> &GaitParams {
+        &self.command
+    }
+
+    /// The velocity trim in force [m/s].
+    pub fn trim(&self) -> [f64; 2] {
+        self.trim
+    }
+
+    /// Replaces the stepper's weights and bounds from the next tick; an invalid set is refused
+    /// and the old one kept.
+    pub fn set_stepper_config(&mut self, config: StepperConfig) -> Result<(), ControllerError> {
+        self.stepper.set_config(config)?;
+        self.config.stepper = config;
+        Ok(())
+    }
+
+    /// Keeps every torque within `limits` [N·m] (per joint) from the next tick.
+    pub fn set_torque_limits(&mut self, limits: &[f64]) {
+        self.wbc.set_torque_limits(limits);
+    }
+
+    /// Sets the gait for the next touchdown.
+    pub fn set_gait(&mut self, gait: GaitParams) -> Result<(), StepperError> {
+        self.stepper.set_gait(self.trimmed(gait))?;
+        self.command = gait;
+        Ok(())
+    }
+
+    fn trimmed(&self, gait: GaitParams) -> GaitParams {
+        GaitParams {
+            vx: gait.vx + self.trim[0],
+            vy: gait.vy + self.trim[1],
+            ..gait
+        }
+    }
+
+    /// Updates the velocity trim at a touchdown from the CoM's mean velocity over two steps, in
+    /// the heading frame that the gait's velocity is given in.
+    fn update_trim(&mut self, time: f64, com: Vector3<f64>) {
+        self.touchdowns.push((time, com));
+        if self.touchdowns.len() > 3 {
+            self.touchdowns.remove(0);
+        }
+        let t = &self.config.trim;
+        if t.gain <= 0.0 || self.touchdowns.len() < 3 {
+            return;
+        }
+        let (t0, c0) = self.touchdowns[0];
+        let world = (com - c0) / (time - t0);
+        let (s, c) = self.heading.sin_cos();
+        let v = [c * world.x + s * world.y, -s * world.x + c * world.y];
+        let error = [self.command.vx - v[0], self.command.vy - v[1]];
+        for (trim, e) in self.trim.iter_mut().zip(error) {
+            if e.abs() > t.error_limit {
+                continue;
+            }
+            *trim = (*trim + t.gain * e).clamp(-t.limit, t.limit);
+        }
+        // A trimmed gait the stepper refuses (out of its reach) keeps the previous one.
+        let _ = self.stepper.set_gait(self.trimmed(self.command));
+    }
+
+    /// One control tick: the torques for the measured `state` at `time` [s].
+    pub fn step(&mut self, state: &RobotState, time: f64) -> ControllerOutput {
+        let started = std::time::Instant::now();
+        let model = &self.model;
+        self.kin.update(model, state);
+        let com = CentroidalState::new(self.kin.com(model), self.kin.com_velocity(model));
+        let (angular_momentum, _) =
+            self.kin
+                .centroidal_momentum_about(model, &com.com, &com.com_vel);
+        let swing = self.stepper.stance_foot().other();
+        let input = StepperInput {
+            state: com,
+            yaw: self.heading,
+            swing_foot: Some(self.wbc.foot_contact(&self.kin, swing)),
+            stance_foot: Some(self.wbc.foot_contact(&self.kin, swing.other())),
+            // Flights end at the stepper's planned time: no early landing is sensed. Sensing
+            // one kinematically (the swing foot within 0.3 mm of the last stance foot's
+            // height) changed nothing on flat ground on the inverse-dynamics controller, and
+            // on rough ground it cut flights short (run-rough 0.433 m/s with it, 0.452
+            // without); the controller's force estimate fires in mid-flight, where the legs
+            // accelerate hard and the model's 5 % mismatch with rapier reads as newtons.
+            swing_contact: false,
+        };
+        let stepper = self.stepper.tick(&input);
+        let wbc = self.wbc.compute(model, &self.kin, state, &stepper);
+        if stepper.event == Some(StepEvent::Touchdown) {
+            self.update_trim(time, com.com);
+        }
+        ControllerOutput {
+            com,
+            angular_momentum,
+            stepper,
+            wbc,
+            time: started.elapsed().as_secs_f64(),
+        }
+    }
+}
