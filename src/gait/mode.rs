@@ -39,6 +39,16 @@ impl Mode {
         }
     }
 
+    /// Its name in prose, as the viewer shows it.
+    pub fn label(self) -> &'static str {
+        match self {
+            Mode::LipmWalking => "LIPM walking",
+            Mode::Walking => "walking",
+            Mode::Sneaking => "sneaking",
+            Mode::Running => "running",
+        }
+    }
+
     /// True for the modes with a flight phase.
     pub fn has_flight(self) -> bool {
         self == Mode::Running

@@ -208,6 +208,11 @@ pub struct Expectations {
     pub flight_every_step: bool,
     /// Relative tolerance of the flight time (default: 0.3).
     pub flight_tolerance: f64,
+    /// When set, every step in the window must instead fly at least this long [s]: flights
+    /// are measured from the simulator's contacts (the longest time a step spends with no foot
+    /// on the ground), and a bounce after landing shortens them against the stepper's plan
+    /// (default: none).
+    pub flight_min: Option<f64>,
     /// Mean step time and step length in the window within this fraction of the nominal gait,
     /// when set (default: none).
     pub nominal_tolerance: Option<f64>,
@@ -222,6 +227,7 @@ impl Default for Expectations {
             window: 2.0,
             flight_every_step: false,
             flight_tolerance: 0.3,
+            flight_min: None,
             nominal_tolerance: None,
         }
     }

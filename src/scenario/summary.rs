@@ -3,7 +3,7 @@
 use super::Expectations;
 use crate::gait::NominalStep;
 use crate::runner::Frame;
-use crate::stepper::{Phase, StepEvent};
+use crate::stepper::StepEvent;
 use nalgebra::Vector3;
 use serde::Serialize;
 
@@ -13,7 +13,9 @@ struct StepStat {
     /// The CoM at the step's touchdown.
     com: Vector3<f64>,
     foot: Vector3<f64>,
-    takeoff: Option<f64>,
+    /// The longest time with no foot on the ground, from the simulator's contacts, of the
+    /// flights that began in this step [s].
+    flight: f64,
     end: Option<f64>,
     nominal: NominalStep,
 }
@@ -81,13 +83,14 @@ pub struct Summary {
     pub commanded_speed: Option<[f64; 2]>,
     /// Completed steps.
     pub steps: usize,
-    /// Fraction of the last window spent in flight.
+    /// Fraction of the last window with no foot on the ground (the simulator's contacts).
     pub flight_fraction: f64,
     /// Mean step time of the steps in the last window, and the nominal [s].
     pub step_time: [f64; 2],
     /// Mean step length (along x) in the last window, and the nominal [m].
     pub step_length: [f64; 2],
-    /// Mean flight time in the last window, and the nominal [s].
+    /// Mean flight time of the steps in the last window (the longest time each spent with no
+    /// foot on the ground, from the simulator's contacts), and the nominal [s].
     pub flight_time: [f64; 2],
     /// Peak |τ| each joint was asked for, before the clamp: (joint, N·m).
     pub peak_torque: Vec<(String, f64)>,
@@ -247,6 +250,8 @@ pub struct SummaryBuilder {
     wbc_first_fallback: Option<String>,
     torque_bound_ticks: usize,
     clamped_ticks: usize,
+    /// When the current run of ticks with no foot on the ground began, and in which step.
+    airborne_since: Option<(f64, usize)>,
     constraint: Vec<(crate::gait::Mode, ConstraintSamples)>,
     fall: Option<String>,
     start: Option<Vector3<f64>>,
@@ -271,6 +276,7 @@ impl SummaryBuilder {
             wbc_first_fallback: None,
             torque_bound_ticks: 0,
             clamped_ticks: 0,
+            airborne_since: None,
             constraint: Vec::new(),
             fall: None,
             start: None,
@@ -335,13 +341,24 @@ impl SummaryBuilder {
         if self.fall.is_none() {
             self.fall = f.fall.as_ref().map(|fall| format!("{fall:?}"));
         }
-        self.track
-            .push((f.time, [com.x, com.y], f.stepper.phase == Phase::Flight));
+        // Flights as the simulator's contacts show them: no foot on the ground.
+        let airborne = f.contacts.left.is_none() && f.contacts.right.is_none();
+        match (airborne, self.airborne_since) {
+            (true, None) => self.airborne_since = Some((f.time, self.steps.len().max(1) - 1)),
+            (false, Some((since, step))) => {
+                if let Some(s) = self.steps.get_mut(step) {
+                    s.flight = s.flight.max(f.time - since);
+                }
+                self.airborne_since = None;
+            }
+            _ => {}
+        }
+        self.track.push((f.time, [com.x, com.y], airborne));
         let begins = StepStat {
             start: f.time,
             com,
             foot: f.stepper.stance_position,
-            takeoff: None,
+            flight: 0.0,
             end: None,
             nominal: commanded_nominal(f),
         };
@@ -350,7 +367,6 @@ impl SummaryBuilder {
                 last.end = Some(f.time);
                 self.steps.push(begins);
             }
-            (Some(StepEvent::TakeOff), Some(last)) => last.takeoff = Some(f.time),
             (_, None) => self.steps.push(begins),
             _ => {}
         }
@@ -405,10 +421,7 @@ impl SummaryBuilder {
             .iter()
             .map(|(_, s)| s.end.unwrap_or(s.start) - s.start)
             .collect();
-        let flights: Vec<f64> = done
-            .iter()
-            .map(|(_, s)| s.end.unwrap_or(s.start) - s.takeoff.unwrap_or(s.end.unwrap_or(s.start)))
-            .collect();
+        let flights: Vec<f64> = done.iter().map(|(_, s)| s.flight).collect();
         let lengths: Vec<f64> = done
             .iter()
             .filter_map(|(i, s)| self.steps.get(i + 1).map(|n| n.foot.x - s.foot.x))
@@ -435,7 +448,13 @@ impl SummaryBuilder {
             }
             for ((i, s), tf) in done.iter().zip(&flights) {
                 let nominal = s.nominal.flight_time;
-                if (tf - nominal).abs() > expect.flight_tolerance * nominal {
+                if let Some(min) = expect.flight_min {
+                    if *tf < min {
+                        failures.push(format!(
+                            "step {i} flew {tf:.3} s, less than {min:.3} s (nominal {nominal:.3} s)"
+                        ));
+                    }
+                } else if (tf - nominal).abs() > expect.flight_tolerance * nominal {
                     failures.push(format!(
                         "step {i} flew {tf:.3} s, nominal {nominal:.3} s (tolerance {:.0} %)",
                         100.0 * expect.flight_tolerance

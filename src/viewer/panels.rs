@@ -113,15 +113,6 @@ pub struct Status {
     pub last_event: Option<String>,
 }
 
-fn mode_name(mode: Mode) -> &'static str {
-    match mode {
-        Mode::LipmWalking => "LIPM walking",
-        Mode::Walking => "walking",
-        Mode::Sneaking => "sneaking",
-        Mode::Running => "running",
-    }
-}
-
 /// The gait panel: ω with ω0 and the resulting mode, stance time, velocity, presets.
 pub fn gait_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
     // Edits are found by comparing values: a slider set through accesskit changes without
@@ -152,7 +143,7 @@ pub fn gait_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
             let n = gait.nominal(crate::gait::Foot::Right);
             ui.label(format!(
                 "ω0 = {omega0:.3} rad/s: {}; flight {:.3} s, step {:.3} s",
-                mode_name(n.mode),
+                n.mode.label(),
                 n.flight_time,
                 n.step_time
             ));
@@ -299,7 +290,7 @@ pub fn status_panel(ui: &mut Ui, s: &Status) -> Vec<Command> {
     ui.label(format!("t = {:.3} s", s.time));
     ui.label(format!(
         "mode {}, {} foot, {}",
-        s.mode.map(mode_name).unwrap_or("–"),
+        s.mode.map(Mode::label).unwrap_or("–"),
         s.stance_foot,
         s.phase
     ));
