@@ -255,11 +255,12 @@ impl Controller {
             swing_foot: Some(self.wbc.foot_contact(&self.kin, swing)),
             stance_foot: Some(self.wbc.foot_contact(&self.kin, swing.other())),
             // Flights end at the stepper's planned time: no early landing is sensed. Sensing
-            // one kinematically (the swing foot within 0.3 mm of the last stance foot's
-            // height) changed nothing on flat ground on the inverse-dynamics controller, and
-            // on rough ground it cut flights short (run-rough 0.433 m/s with it, 0.452
-            // without); the controller's force estimate fires in mid-flight, where the legs
-            // accelerate hard and the model's 5 % mismatch with rapier reads as newtons.
+            // one kinematically (the swing foot within a threshold of the last stance foot's
+            // height) changed nothing on flat ground at 0.3 mm, slowed running at 2-5 mm
+            // (run-forward 0.30 of 0.5 m/s) and cut run-rough's flights short (0.433 m/s at
+            // 0.3 mm, 0.452 without); the controller's force estimate fires in mid-flight,
+            // where the legs accelerate hard and the model's 5 % mismatch with rapier reads
+            // as newtons.
             swing_contact: false,
         };
         let stepper = self.stepper.tick(&input);
