@@ -80,11 +80,17 @@ pub struct IdConfig {
     pub momentum_weight: f64,
     /// Rate k_L at which L is driven to zero [1/s] (default: 5.0).
     pub momentum_gain: f64,
-    /// Weight of the base roll, pitch and heading task on ω̇_B [s⁴/rad²] (default: 0.02):
-    /// 1 rad/s² of the base is about 0.05 N of tilted stance force. The tilt it asks for moves
-    /// the CoM: running in place drifted +0.057 m/s at 0.001, +0.029 at 0.01, +0.014 at 0.02,
-    /// +0.003 at 0.03 and −0.104 at 0.1; paper-fig2 falls after its second ball at 0.03.
+    /// Weight of the base roll, pitch and heading task on ω̇_B in the modes without flight
+    /// [s⁴/rad²] (default: 0.0015): 1 rad/s² of the base is about 0.05 N of tilted stance
+    /// force. At 0.02 the walking scenarios realised the constraint's direction within
+    /// 6.6-9.7° (p95), at 0.001-0.003 within 3-6°. paper-fig2's recovery from its second ball
+    /// is sensitive to it: in a sweep of 0.0005, 0.001, 0.0015, 0.002, 0.003 and 0.02 its DCM
+    /// offset returned within 1 cm in 5 steps only at 0.0015 and 0.02.
     pub attitude_weight: f64,
+    /// The same in running [s⁴/rad²] (default: 0.02). The tilt it asks for moves the CoM:
+    /// running in place drifted +0.057 m/s at 0.001, +0.029 at 0.01, +0.014 at 0.02, +0.003 at
+    /// 0.03 and −0.104 at 0.1; paper-fig2 falls after its second ball at 0.03.
+    pub attitude_weight_running: f64,
     /// Base roll and pitch stiffness [1/s²] (default: 100.0).
     pub attitude_kp: f64,
     /// Base roll and pitch damping [1/s] (default: 20.0).
@@ -135,7 +141,8 @@ impl Default for IdConfig {
             force_weight: 1.0,
             momentum_weight: 1.0,
             momentum_gain: 5.0,
-            attitude_weight: 0.02,
+            attitude_weight: 0.0015,
+            attitude_weight_running: 0.02,
             attitude_kp: 100.0,
             attitude_kd: 20.0,
             yaw_kp: 50.0,
@@ -283,6 +290,8 @@ struct Targets {
     tilt: Vector3<f64>,
     /// Base yaw minus the starting heading [rad].
     yaw_error: f64,
+    /// Whether the gait in force has flights.
+    running: bool,
 }
 
 /// The inverse-dynamics workspace: built once, overwritten every tick.
@@ -790,6 +799,7 @@ impl WholeBodyController {
             supported: step.phase == Phase::Stance,
         };
         Targets {
+            running: n.mode.has_flight(),
             stance_foot: stance,
             stance: stance_targets,
             hold,
@@ -966,7 +976,12 @@ impl WholeBodyController {
             -idc.yaw_kp * targets.yaw_error - idc.yaw_kd * wb.z,
         );
         for i in 0..3 {
-            tasks.add_variable(3 + i, alpha[i], idc.attitude_weight);
+            let weight = if targets.running {
+                idc.attitude_weight_running
+            } else {
+                idc.attitude_weight
+            };
+            tasks.add_variable(3 + i, alpha[i], weight);
         }
         // The feet off the ground: J·ν̇ = a_ref + k_p·e + k_d·ė − J̇ν.
         let feet = [

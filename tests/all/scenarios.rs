@@ -9,12 +9,12 @@ use gaitlab::stepper::StepEvent;
 use gaitlab::wbc::WbcMethod;
 
 fn passes(name: &str) {
-    meets_expectations(name, true);
+    meets_expectations(name, Some(5.0));
 }
 
-/// Runs a built-in scenario and checks its expectations, the torque limit and, with
-/// `constraint`, how well the virtual constraint was realised.
-fn meets_expectations(name: &str, constraint: bool) {
+/// Runs a built-in scenario and checks its expectations, the torque limit and, with an
+/// `angle` bound [°], how well the virtual constraint was realised.
+fn meets_expectations(name: &str, angle: Option<f64>) {
     let scenario = Scenario::load(name).unwrap();
     let summary = run_scenario(&scenario, None, &mut NoSink, false).unwrap();
     let report = summary.report();
@@ -26,13 +26,16 @@ fn meets_expectations(name: &str, constraint: bool) {
     if scenario.file.wbc.method == WbcMethod::InverseDynamics {
         assert_eq!(scenario.file.trim.gain, 0.0, "{report}");
     }
-    if constraint && scenario.file.wbc.method == WbcMethod::InverseDynamics {
-        // The virtual constraint as the simulator's contacts realise it: its magnitude within 10 % on 95 % of the stance ticks (the
-        // Jacobian-transpose mapping is 37-82 % off), its direction within 10° (the attitude
-        // and momentum tasks tilt it).
+    if let Some(bound) = angle.filter(|_| scenario.file.wbc.method == WbcMethod::InverseDynamics) {
+        // The virtual constraint as the simulator's contacts realise it: its magnitude within
+        // 10 % on 95 % of the stance ticks (the Jacobian-transpose mapping is 37-82 % off), its
+        // direction within the bound (the attitude and momentum tasks tilt it).
         for c in &summary.constraint {
             assert!(c.ticks > 300, "{report}");
-            assert!(c.magnitude_p95 < 0.10 && c.angle_p95_deg < 10.0, "{report}");
+            assert!(
+                c.magnitude_p95 < 0.10 && c.angle_p95_deg < bound,
+                "{report}"
+            );
         }
     }
 }
@@ -143,7 +146,7 @@ fn paper_fig2_hardware_runs_flies_from_contacts_and_recovers_within_bolts_limit(
     // The ball at 0.95 s leaves some running stance ticks with no foot on the ground (the
     // stepper's stance foot lands late): the running mode's p95 constraint errors are 180° and
     // 100 % there, so they are not asserted; the expectations and the torque limit are.
-    meets_expectations("paper-fig2-hardware", false);
+    meets_expectations("paper-fig2-hardware", None);
     // Flights as the simulator's contacts show them (no foot on the ground), during running.
     // Measured: each step flies 0.095-0.124 s, and the landing foot bounces once, leaving the
     // ground again for 11-29 ms about 20 ms after it lands.
