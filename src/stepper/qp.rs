@@ -243,7 +243,13 @@ fn settings() -> DefaultSettings<f64> {
         .expect("constant clarabel settings are valid")
 }
 
-fn csc_from(order: &[(usize, usize)], values: &[f64], rows: usize, cols: usize) -> CscMatrix<f64> {
+/// A CSC matrix with the non-zeros `values` at `order`, which is sorted by column, then row.
+pub(crate) fn csc_from(
+    order: &[(usize, usize)],
+    values: &[f64],
+    rows: usize,
+    cols: usize,
+) -> CscMatrix<f64> {
     let mut colptr = vec![0usize; cols + 1];
     for &(_, c) in order {
         colptr[c + 1] += 1;

@@ -17,7 +17,7 @@
 //! overwrites clarabel's data.
 
 use crate::robot::{BASE_DOFS, JointVector};
-use clarabel::algebra::CscMatrix;
+use crate::stepper::qp::csc_from;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
@@ -360,18 +360,6 @@ fn settings() -> DefaultSettings<f64> {
         .max_iter(50)
         .build()
         .expect("constant clarabel settings are valid")
-}
-
-fn csc_from(order: &[(usize, usize)], values: &[f64], rows: usize, cols: usize) -> CscMatrix<f64> {
-    let mut colptr = vec![0usize; cols + 1];
-    for &(_, c) in order {
-        colptr[c + 1] += 1;
-    }
-    for c in 0..cols {
-        colptr[c + 1] += colptr[c];
-    }
-    let rowval = order.iter().map(|&(r, _)| r).collect();
-    CscMatrix::new(rows, cols, colptr, rowval, values.to_vec())
 }
 
 impl InverseDynamicsQp {

@@ -5,26 +5,15 @@
 // Matrix rows and columns read best by index.
 #![allow(clippy::needless_range_loop)]
 
+use super::robot::random_state;
 use gaitlab::robot::{
     BASE_DOFS, Dynamics, JointVector, Kinematics, RobotDescription, RobotModel, RobotState,
 };
 use gaitlab::sim::{Sim, SimConfig};
-use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, DVector, Isometry3, UnitQuaternion, Vector3};
 
 const ARMATURE: f64 = 3.6e-4;
 const G: f64 = 9.81;
-
-fn random_state(seed: u64) -> RobotState {
-    let mut rng = super::rng::Rng::new(seed);
-    let mut u = |k: f64| rng.uniform(-k, k);
-    let rot = UnitQuaternion::from_euler_angles(u(0.5), u(0.5), u(3.0));
-    let base = Isometry3::from_parts(Translation3::new(u(1.0), u(1.0), 0.3 + u(0.1)), rot);
-    let mut s = RobotState::at_rest(base, (0..6).map(|_| u(1.2)).collect::<JointVector>());
-    s.base_linear_velocity = Vector3::new(u(1.0), u(1.0), u(1.0));
-    s.base_angular_velocity = Vector3::new(u(2.0), u(2.0), u(2.0));
-    s.qd = (0..6).map(|_| u(5.0)).collect();
-    s
-}
 
 fn nu(s: &RobotState) -> DVector<f64> {
     let mut v = DVector::zeros(BASE_DOFS + s.q.len());

@@ -114,7 +114,8 @@ fn com_at_zero_configuration_matches_a_hand_computation() {
     );
 }
 
-fn random_state(seed: u64) -> RobotState {
+/// A random floating-base state of Bolt: base pose and twist, joint angles and speeds.
+pub fn random_state(seed: u64) -> RobotState {
     let mut rng = super::rng::Rng::new(seed);
     let mut u = |k: f64| rng.uniform(-k, k);
     let rot = UnitQuaternion::from_euler_angles(u(0.5), u(0.5), u(3.0));

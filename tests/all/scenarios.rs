@@ -150,7 +150,14 @@ fn paper_fig2_hardware_runs_flies_from_contacts_and_recovers_within_bolts_limit(
     // Flights as the simulator's contacts show them (no foot on the ground), during running.
     // Measured: each step flies 0.095-0.124 s, and the landing foot bounces once, leaving the
     // ground again for 11-29 ms about 20 ms after it lands.
-    let scenario = Scenario::load("paper-fig2-hardware").unwrap();
+    flies_in_every_running_step("paper-fig2-hardware", 4);
+}
+
+/// Between 0.4 s and 1.6 s, the running of the paper-fig2 scenarios, at least `count` flights
+/// longer than 0.09 s (no foot on the ground, from the simulator's contacts), one in every
+/// 0.3 s step.
+fn flies_in_every_running_step(name: &str, count: usize) {
+    let scenario = Scenario::load(name).unwrap();
     let mut flights = ContactFlights::default();
     run_scenario(&scenario, Some(1.7), &mut flights, false).unwrap();
     let long: Vec<(f64, f64)> = flights
@@ -159,7 +166,7 @@ fn paper_fig2_hardware_runs_flies_from_contacts_and_recovers_within_bolts_limit(
         .copied()
         .filter(|&(start, length)| start > 0.4 && start < 1.6 && length > 0.09)
         .collect();
-    assert!(long.len() >= 4, "{:?}", flights.flights);
+    assert!(long.len() >= count, "{:?}", flights.flights);
     for w in long.windows(2) {
         // One long flight per running step (0.3 s).
         assert!(
@@ -198,23 +205,7 @@ fn paper_fig2_runs_with_a_flight_in_every_step() {
     // the simulator's contacts show it (no foot on the ground). Measured: 0.152-0.154 s
     // against the stepper's nominal 0.2 s: the foot lands about 45 ms before the planned
     // touchdown and bounces once, 5 ms later, for 12-20 ms.
-    let scenario = Scenario::load("paper-fig2").unwrap();
-    let mut flights = ContactFlights::default();
-    run_scenario(&scenario, Some(1.7), &mut flights, false).unwrap();
-    let long: Vec<(f64, f64)> = flights
-        .flights
-        .iter()
-        .copied()
-        .filter(|&(start, length)| start > 0.4 && start < 1.6 && length > 0.09)
-        .collect();
-    assert!(long.len() >= 3, "{:?}", flights.flights);
-    for w in long.windows(2) {
-        // One long flight per running step (0.3 s).
-        assert!(
-            w[1].0 - w[0].0 < 0.45,
-            "a running step without a flight: {long:?}"
-        );
-    }
+    flies_in_every_running_step("paper-fig2", 3);
 }
 
 #[test]
