@@ -75,12 +75,6 @@ pub enum RunnerError {
     },
 }
 
-impl From<StepperError> for RunnerError {
-    fn from(e: StepperError) -> Self {
-        Self::Controller(ControllerError::Stepper(e))
-    }
-}
-
 /// Why the robot is considered fallen.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub enum Fall {
@@ -334,7 +328,9 @@ impl Runner {
     /// next tick; an invalid one is refused and the old kept.
     pub fn set_torque_limit(&mut self, limit: f64) -> Result<(), RunnerError> {
         self.sim.set_torque_limit(limit)?;
-        self.controller.set_torque_limits(self.sim.torque_limits());
+        // The simulator checked the value; the controller takes one per joint of it.
+        self.controller
+            .set_torque_limits(self.sim.torque_limits())?;
         self.config.sim.torque_limit = Some(limit);
         Ok(())
     }

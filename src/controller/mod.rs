@@ -93,6 +93,7 @@ impl ControllerConfig {
         if !legal {
             return Err(ControllerError::Trim(*t));
         }
+        self.wbc.validate()?;
         if (self.gait.gravity - self.wbc.gravity).abs() > 1e-12 {
             return Err(ControllerError::Disagree {
                 what: "gravity [m/s²]",
@@ -152,13 +153,14 @@ impl Controller {
         let wbc = WholeBodyController::new(config.wbc, layout, model, actuation, &initial.q)?;
         let right = wbc.foot_contact(&kin, Foot::Right);
         let stepper = Stepper::new(config.stepper, config.gait, Foot::Right, right)?;
+        let r = initial.world_T_base.rotation.to_rotation_matrix();
         Ok(Self {
             model: model.clone(),
             config,
             kin,
             stepper,
             wbc,
-            heading: 0.0,
+            heading: r[(1, 0)].atan2(r[(0, 0)]),
             command: config.gait,
             trim: [0.0; 2],
             touchdowns: Vec::with_capacity(4),
@@ -193,9 +195,10 @@ impl Controller {
         Ok(())
     }
 
-    /// Keeps every torque within `limits` [N·m] (per joint) from the next tick.
-    pub fn set_torque_limits(&mut self, limits: &[f64]) {
-        self.wbc.set_torque_limits(limits);
+    /// Keeps every torque within `limits` [N·m] (per joint) from the next tick; limits that
+    /// are not positive, or not one per joint, are refused and the old ones kept.
+    pub fn set_torque_limits(&mut self, limits: &[f64]) -> Result<(), ControllerError> {
+        Ok(self.wbc.set_torque_limits(limits)?)
     }
 
     /// Sets the gait for the next touchdown.

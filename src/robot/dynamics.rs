@@ -313,7 +313,7 @@ impl Dynamics {
         self.drift.linear[link] + self.drift.angular[link].cross(&r) + w.cross(&w.cross(&r))
     }
 
-    /// α̇-free angular acceleration of `link` at ν̇ = 0 (the velocity-product part) [rad/s²].
+    /// The angular acceleration of `link` at ν̇ = 0, its velocity-product part [rad/s²].
     pub fn angular_drift(&self, link: usize) -> Vector3<f64> {
         self.drift.angular[link]
     }

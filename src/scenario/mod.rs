@@ -5,7 +5,7 @@
 //! duration = 6.0                      # [s]
 //!
 //! [gait]                              # a preset plus overrides of GaitParams
-//! preset = "lipm-walking"             # or "running"
+//! preset = "lipm-walking"             # walking, sneaking, running (Bolt's 2.7 N·m gait), paper-running
 //! vx = 0.3
 //!
 //! [sim]                               # SimConfig: torque_limit, friction, terrain, …

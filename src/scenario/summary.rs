@@ -98,8 +98,8 @@ pub struct Summary {
     pub torque_limit: Vec<f64>,
     /// Ticks on which the stepper fell back from its QP.
     pub stepper_fallbacks: usize,
-    /// Ticks on which the whole-body QP gave no answer and the Jacobian-transpose mapping
-    /// stood in, and the first reason.
+    /// Ticks on which the exact whole-body QP gave no answer and the relaxed QP, or failing
+    /// that the Jacobian-transpose mapping, stood in.
     pub wbc_fallbacks: usize,
     /// Why the first whole-body fallback happened, in words.
     pub wbc_first_fallback: Option<String>,

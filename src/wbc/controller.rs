@@ -135,6 +135,96 @@ pub struct IdConfig {
     pub contact_grace: f64,
 }
 
+/// Torque limits must be positive (infinite for a joint without one).
+fn check_torque_limits(limits: &[f64]) -> Result<(), IdError> {
+    match limits.iter().find(|l| l.is_nan() || **l <= 0.0) {
+        Some(l) => Err(IdError::Config(format!(
+            "torque limits must be positive, got {l} N·m"
+        ))),
+        None => Ok(()),
+    }
+}
+
+impl WbcConfig {
+    /// Checks every gain, weight and limit: finite, non-negative where a sign matters,
+    /// positive where it divides, f_min ≤ f_max.
+    pub fn validate(&self) -> Result<(), IdError> {
+        let c = self;
+        let i = &c.inverse_dynamics;
+        let non_negative = [
+            ("height_kp", c.height_kp),
+            ("height_kd", c.height_kd),
+            ("moment_weight", c.moment_weight),
+            ("friction", c.friction),
+            ("swing_kp", c.swing_kp),
+            ("swing_kd", c.swing_kd),
+            ("swing_height", c.swing_height),
+            ("flight_lift", c.flight_lift),
+            ("landing_rate", c.landing_rate),
+            ("inverse_dynamics.force_weight", i.force_weight),
+            ("inverse_dynamics.momentum_weight", i.momentum_weight),
+            ("inverse_dynamics.momentum_gain", i.momentum_gain),
+            ("inverse_dynamics.attitude_weight", i.attitude_weight),
+            (
+                "inverse_dynamics.attitude_weight_running",
+                i.attitude_weight_running,
+            ),
+            ("inverse_dynamics.attitude_kp", i.attitude_kp),
+            ("inverse_dynamics.attitude_kd", i.attitude_kd),
+            ("inverse_dynamics.yaw_kp", i.yaw_kp),
+            ("inverse_dynamics.yaw_kd", i.yaw_kd),
+            ("inverse_dynamics.swing_weight", i.swing_weight),
+            ("inverse_dynamics.swing_kp", i.swing_kp),
+            ("inverse_dynamics.swing_kd", i.swing_kd),
+            ("inverse_dynamics.posture_weight", i.posture_weight),
+            ("inverse_dynamics.posture_kp", i.posture_kp),
+            ("inverse_dynamics.posture_kd", i.posture_kd),
+            ("inverse_dynamics.normal_min", i.normal_min),
+            ("inverse_dynamics.contact_damping", i.contact_damping),
+            (
+                "inverse_dynamics.ground_search_speed",
+                i.ground_search_speed,
+            ),
+            ("inverse_dynamics.contact_grace", i.contact_grace),
+        ];
+        for (name, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(IdError::Config(format!(
+                    "wbc.{name} = {v} must be finite and ≥ 0"
+                )));
+            }
+        }
+        let positive = [
+            ("gravity", c.gravity),
+            ("inverse_dynamics.regularisation", i.regularisation),
+            (
+                "inverse_dynamics.joint_limit_horizon",
+                i.joint_limit_horizon,
+            ),
+            ("inverse_dynamics.normal_max", i.normal_max),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(IdError::Config(format!(
+                    "wbc.{name} = {v} must be finite and > 0"
+                )));
+            }
+        }
+        if i.normal_min > i.normal_max {
+            return Err(IdError::Config(format!(
+                "wbc.inverse_dynamics.normal_min ({}) must not exceed normal_max ({})",
+                i.normal_min, i.normal_max
+            )));
+        }
+        if !c.inverse_dynamics.contact_force.is_finite() || !c.touchdown_depth.is_finite() {
+            return Err(IdError::Config(
+                "wbc.inverse_dynamics.contact_force and wbc.touchdown_depth must be finite".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
 impl Default for IdConfig {
     fn default() -> Self {
         Self {
@@ -248,8 +338,9 @@ pub struct WbcOutput {
     /// its dynamics and its last torques, world frame [N]; `None` before it can (the first
     /// tick, or the Jacobian-transpose method).
     pub foot_forces: Option<[Vector3<f64>; 2]>,
-    /// Why the inverse-dynamics QP gave no answer this tick, when the Jacobian-transpose
-    /// mapping stood in for it.
+    /// Why the exact inverse-dynamics QP gave no answer this tick: the relaxed QP stood in
+    /// (then `inverse_dynamics` holds its answer), or, when that failed too, the
+    /// Jacobian-transpose mapping (then it is `None`).
     pub fallback: Option<IdError>,
 }
 
@@ -400,7 +491,13 @@ impl IdWorkspace {
                 }
                 rhs[r] = self.external[BASE_DOFS + dof];
             }
-            forces[foot_index(foot)] = jt.lu().solve(&rhs).unwrap_or_else(Vector3::zeros);
+            // A singular leg (a straight knee) says nothing about its foot: the last estimate
+            // stands.
+            let k = foot_index(foot);
+            forces[k] = match jt.lu().solve(&rhs) {
+                Some(f) if f.iter().all(|v| v.is_finite()) => f,
+                _ => self.foot_forces.map_or_else(Vector3::zeros, |last| last[k]),
+            };
         }
         self.foot_forces = Some(forces);
         Some(forces)
@@ -473,6 +570,26 @@ impl WholeBodyController {
         actuation: &Actuation,
         posture: &[f64],
     ) -> Result<Self, IdError> {
+        config.validate()?;
+        let n = model.dof_count();
+        if posture.len() != n || actuation.torque_limits.len() != n {
+            return Err(IdError::Config(format!(
+                "the robot has {n} joints, the posture {} and the torque limits {}",
+                posture.len(),
+                actuation.torque_limits.len()
+            )));
+        }
+        check_torque_limits(&actuation.torque_limits)?;
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if !(positive(actuation.period)
+            && actuation.armature.is_finite()
+            && actuation.armature >= 0.0)
+        {
+            return Err(IdError::Config(format!(
+                "the control period must be positive ({} s) and the armature non-negative ({} kg·m²)",
+                actuation.period, actuation.armature
+            )));
+        }
         let id = match config.method {
             WbcMethod::JacobianTranspose => None,
             WbcMethod::InverseDynamics => {
@@ -532,29 +649,21 @@ impl WholeBodyController {
         })
     }
 
-    /// The ground force on the left and the right foot [N], estimated from the rigid-body
-    /// dynamics and the last tick's torques (no foot sensor, no ground height): the external
-    /// generalized force M·ν̇ + h − Sᵀτ on each leg's joints is J_legᵀf, with ν̇ from the
-    /// last period. Call it at most once per tick, before [`compute`](Self::compute), which
-    /// then reuses it; `None` on the first tick and with the Jacobian-transpose method.
-    pub fn estimate_foot_forces(
-        &mut self,
-        model: &RobotModel,
-        kin: &Kinematics,
-        state: &RobotState,
-    ) -> Option<[Vector3<f64>; 2]> {
-        let id = self.id.as_mut()?;
-        if !id.measured {
-            id.measure(model, kin, state, &self.layout);
-        }
-        id.foot_forces
-    }
-
-    /// Keeps every torque within `limits` [N·m] from the next tick (per joint).
-    pub fn set_torque_limits(&mut self, limits: &[f64]) {
+    /// Keeps every torque within `limits` [N·m] from the next tick (per joint); limits that
+    /// are not positive, or not one per joint, are refused and the old ones kept.
+    pub fn set_torque_limits(&mut self, limits: &[f64]) -> Result<(), IdError> {
+        check_torque_limits(limits)?;
         if let Some(id) = self.id.as_mut() {
+            if limits.len() != id.limits.torque.len() {
+                return Err(IdError::Config(format!(
+                    "{} torque limits for {} joints",
+                    limits.len(),
+                    id.limits.torque.len()
+                )));
+            }
             id.limits.torque.copy_from_slice(limits);
         }
+        Ok(())
     }
 
     /// Gains in force.
@@ -892,9 +1001,14 @@ impl WholeBodyController {
         if relaxed {
             // The data and tasks of this tick are already in place.
             let solution = id.relaxed.solve(&id.data, &id.limits, &id.tasks)?;
+            let planned = id.data.contact == ContactState::Stance;
             return Ok(WbcOutput {
                 torques: solution.torques,
-                stance_force: targets.stance.as_ref().map(|_| solution.force),
+                stance_force: targets
+                    .stance
+                    .as_ref()
+                    .filter(|_| planned)
+                    .map(|_| solution.force),
                 swing_reference: targets.swing.position,
                 constraint_force: None,
                 foot_forces: None,

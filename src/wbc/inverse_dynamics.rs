@@ -202,7 +202,8 @@ impl IdTasks {
     /// Removes every task, leaving the regulariser ε‖x‖².
     pub fn clear(&mut self, regularisation: f64) {
         self.p.fill(0.0);
-        self.p.fill_diagonal(regularisation);
+        // ½xᵀ(2ε·1)x = ε‖x‖²
+        self.p.fill_diagonal(2.0 * regularisation);
         self.q.fill(0.0);
     }
 
@@ -235,6 +236,9 @@ pub enum IdError {
     /// A datum was NaN or infinite.
     #[error("the inverse-dynamics QP got a non-finite input")]
     NonFiniteInput,
+    /// A setting or a limit is out of its range, or sized for another robot.
+    #[error("whole-body control: {0}")]
+    Config(String),
 }
 
 /// The QP's answer, held inline (no allocation).
@@ -457,10 +461,12 @@ impl InverseDynamicsQp {
         {
             a[(IdLayout::FRICTION + k, f + axis)] = sign;
             a[(IdLayout::FRICTION + k, f + 2)] = -mu;
-            b[IdLayout::FRICTION + k] = 0.0;
+            // In flight f = 0 by the equalities: these rows get room, so that none is active
+            // beside them and the active set's KKT system stays regular.
+            b[IdLayout::FRICTION + k] = if stance { 0.0 } else { 1.0 };
         }
         a[(IdLayout::NORMAL_MIN, f + 2)] = -1.0;
-        b[IdLayout::NORMAL_MIN] = if stance { -limits.normal_min } else { 0.0 };
+        b[IdLayout::NORMAL_MIN] = if stance { -limits.normal_min } else { 1.0 };
         a[(IdLayout::NORMAL_MAX, f + 2)] = 1.0;
         b[IdLayout::NORMAL_MAX] = limits.normal_max;
         let t = limits.horizon;
@@ -476,25 +482,39 @@ impl InverseDynamicsQp {
                 a[(hi, f + i)] = -jt;
                 a[(lo, f + i)] = jt;
             }
-            b[hi] = limits.torque[k] - dynamics.bias[row];
-            b[lo] = limits.torque[k] + dynamics.bias[row];
-            // q + q̇T + ½q̈T² ≤ q_hi  ⇒  q̈ ≤ 2(q_hi − q − q̇T)/T²; an already broken limit asks
-            // only to stop moving further out.
+            // A joint without a limit (continuous, or no effort in the URDF) keeps its rows,
+            // emptied: 0 ≤ 1 never binds, and a huge bound would upset clarabel's scaling.
+            if limits.torque[k].is_finite() {
+                b[hi] = limits.torque[k] - dynamics.bias[row];
+                b[lo] = limits.torque[k] + dynamics.bias[row];
+            } else {
+                for c in 0..l.variables() {
+                    a[(hi, c)] = 0.0;
+                    a[(lo, c)] = 0.0;
+                }
+                b[hi] = 1.0;
+                b[lo] = 1.0;
+            }
+            // q + q̇T + ½q̈T² ≤ q_hi  ⇒  q̈ ≤ 2(q_hi − q − q̇T)/T². Where less travel is left
+            // than q̇T/2 (a limit close ahead at speed, or already broken), the bound only asks
+            // to stop within T, so that it stays reachable within the torque limits.
             let [q_lo, q_hi] = limits.position[k];
             let (q, qd) = (dynamics.q[k], dynamics.qd[k]);
             let reach = |bound: f64| 2.0 * (bound - q - qd * t) / (t * t);
-            a[(l.limit_hi() + k, BASE_DOFS + k)] = 1.0;
-            b[l.limit_hi() + k] = if q_hi.is_finite() && !l.relaxed {
-                reach(q_hi).max(-qd.max(0.0) / t)
+            // No range (or the relaxed problem): the rows are emptied, 0 ≤ 1.
+            let (hi, lo) = (l.limit_hi() + k, l.limit_lo() + k);
+            if q_hi.is_finite() && !l.relaxed {
+                a[(hi, BASE_DOFS + k)] = 1.0;
+                b[hi] = reach(q_hi).max(-qd.max(0.0) / t);
             } else {
-                1e9
-            };
-            a[(l.limit_lo() + k, BASE_DOFS + k)] = -1.0;
-            b[l.limit_lo() + k] = if q_lo.is_finite() && !l.relaxed {
-                (-reach(q_lo)).max(qd.min(0.0) / t)
+                b[hi] = 1.0;
+            }
+            if q_lo.is_finite() && !l.relaxed {
+                a[(lo, BASE_DOFS + k)] = -1.0;
+                b[lo] = (-reach(q_lo)).max(qd.min(0.0) / t);
             } else {
-                1e9
-            };
+                b[lo] = 1.0;
+            }
         }
     }
 
@@ -577,17 +597,29 @@ impl InverseDynamicsQp {
             method,
         };
         for k in 0..l.joints {
-            let row = l.torque_hi() + k;
-            let tau: f64 = (0..l.variables())
-                .map(|c| self.a[(row, c)] * x[c])
-                .sum::<f64>()
-                + dynamics.bias[BASE_DOFS + k];
+            // τ_k = M_k·ν̇ + h_k − J_kᵀf, from the dynamics (the torque rows of A are empty for
+            // a joint without a limit).
+            let row = BASE_DOFS + k;
+            let stance = dynamics.contact == ContactState::Stance;
+            let tau: f64 = (0..nv).map(|c| dynamics.mass[(row, c)] * x[c]).sum::<f64>()
+                + dynamics.bias[row]
+                - if stance {
+                    (0..3)
+                        .map(|i| dynamics.contact_jacobian[(i, row)] * x[nv + i])
+                        .sum::<f64>()
+                } else {
+                    0.0
+                };
             let bound = limits.torque[k];
             if tau.abs() > bound - 1e-6 {
                 out.torque_bound_active += 1;
             }
             // The interior point may end a hair outside a bound.
-            out.torques[k] = tau.clamp(-bound, bound);
+            out.torques[k] = if bound.is_finite() {
+                tau.clamp(-bound, bound)
+            } else {
+                tau
+            };
         }
         Ok(out)
     }

@@ -295,3 +295,101 @@ fn the_warm_active_set_gives_the_interior_points_answer() {
     }
     assert!(warm_ticks > ticks * 9 / 10, "{warm_ticks} of {ticks} warm");
 }
+
+#[test]
+fn the_foot_force_estimate_matches_the_simulators_contacts() {
+    // The controller's estimate at a tick, J_legᵀf = M·ν̇ + h − Sᵀτ over the last period,
+    // against the ground force rapier applied over that period, foot by foot.
+    let scenario = Scenario::load("walk-in-place").unwrap();
+    let mut runner = Runner::new(RobotDescription::bolt(), scenario.runner_config()).unwrap();
+    let mut last = runner.step();
+    let mut errors = Vec::new();
+    for _ in 0..3000 {
+        let frame = runner.step();
+        let estimate = frame
+            .wbc
+            .foot_forces
+            .expect("an estimate after the first tick");
+        let settled = last.stepper.phase_time > 0.02 && frame.stepper.phase_time > 0.02;
+        if frame.time > 1.0 && settled {
+            let applied = [last.contacts.left, last.contacts.right]
+                .map(|c| c.map_or(Vector3::zeros(), |c| c.force));
+            for k in 0..2 {
+                errors.push((estimate[k] - applied[k]).norm());
+            }
+        }
+        last = frame;
+    }
+    errors.sort_by(f64::total_cmp);
+    let (median, p99) = (errors[errors.len() / 2], errors[errors.len() * 99 / 100]);
+    // Measured: median 0.015 N, p99 0.96 N of Bolt's 12.3 N weight; the rare worst ticks
+    // (13 N) are impacts within the period.
+    assert!(errors.len() > 3000);
+    assert!(median < 0.1 && p99 < 2.0, "median {median} N, p99 {p99} N");
+}
+
+#[test]
+fn joints_without_a_torque_limit_are_unbounded_not_an_error() {
+    let model = RobotDescription::bolt().model;
+    let mut qp = InverseDynamicsQp::new(IdLayout {
+        joints: 6,
+        relaxed: false,
+    })
+    .unwrap();
+    let mut p = problem(&model, &stance_state(3), ContactState::Stance, 4.0);
+    p.limits.torque = vec![f64::INFINITY; 6];
+    let sol = qp.solve(&p.data, &p.limits, &p.tasks).unwrap();
+    assert_eq!(sol.torque_bound_active, 0);
+    assert!(
+        sol.torques.iter().any(|t| t.abs() > LIMIT),
+        "{:?}",
+        sol.torques
+    );
+}
+
+#[test]
+fn bad_controller_settings_and_limits_are_refused() {
+    use gaitlab::controller::{Controller, ControllerError};
+    use gaitlab::robot::JointVector;
+    use gaitlab::wbc::{Actuation, BipedLayout};
+    let robot = RobotDescription::bolt();
+    let layout = || BipedLayout::bolt(&robot.model, &robot.source).unwrap();
+    let scenario = Scenario::load("walk-in-place").unwrap();
+    let state = stance_state(5);
+    let actuation = Actuation {
+        torque_limits: JointVector::from_slice(&[2.7; 6]),
+        armature: 3.6e-4,
+        period: 1e-3,
+    };
+    let build = |config: gaitlab::controller::ControllerConfig, actuation: &Actuation| {
+        Controller::new(&robot.model, layout(), config, actuation, &state)
+    };
+    let mut config = scenario.runner_config().controller();
+    config.wbc.inverse_dynamics.normal_min = 10.0;
+    config.wbc.inverse_dynamics.normal_max = 1.0;
+    assert!(matches!(
+        build(config, &actuation),
+        Err(ControllerError::Wbc(IdError::Config(_)))
+    ));
+    let mut config = scenario.runner_config().controller();
+    config.wbc.inverse_dynamics.joint_limit_horizon = 0.0;
+    assert!(build(config, &actuation).is_err());
+    let config = scenario.runner_config().controller();
+    let short = Actuation {
+        torque_limits: JointVector::from_slice(&[2.7; 5]),
+        ..actuation.clone()
+    };
+    assert!(build(config, &short).is_err());
+    let negative = Actuation {
+        torque_limits: JointVector::from_slice(&[-1.0; 6]),
+        ..actuation.clone()
+    };
+    assert!(build(config, &negative).is_err());
+    let mut controller = build(config, &actuation).unwrap();
+    assert!(controller.set_torque_limits(&[f64::NAN; 6]).is_err());
+    assert!(controller.set_torque_limits(&[1.0; 4]).is_err());
+    assert!(controller.set_torque_limits(&[1.0; 6]).is_ok());
+    // It runs on what hardware gives it: a measured state and the time.
+    let out = controller.step(&state, 0.0);
+    assert!(out.wbc.torques.iter().all(|t| t.abs() <= 1.0 + 1e-9));
+}
