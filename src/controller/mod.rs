@@ -267,7 +267,7 @@ impl Controller {
             swing_contact: false,
         };
         let stepper = self.stepper.tick(&input);
-        let wbc = self.wbc.compute(model, &self.kin, state, &stepper);
+        let wbc = self.wbc.compute(model, &self.kin, state, &stepper, time);
         if stepper.event == Some(StepEvent::Touchdown) {
             self.update_trim(time, com.com);
         }

@@ -417,6 +417,9 @@ struct IdWorkspace {
     foot_forces: Option<[Vector3<f64>; 2]>,
     /// Whether `measure` ran for this tick.
     measured: bool,
+    /// This tick's time and the last one's [s].
+    time: f64,
+    last_time: f64,
 }
 
 fn foot_index(foot: Foot) -> usize {
@@ -459,10 +462,18 @@ impl IdWorkspace {
         layout: &BipedLayout,
     ) -> Option<[Vector3<f64>; 2]> {
         let had_last = self.has_last;
-        // ν̇ over the last period, into `external`, then M·ν̇ + h − Sᵀτ.
+        // ν̇ over the time since the last tick (the control period when that is not a
+        // plausible one), into `external`, then M·ν̇ + h − Sᵀτ.
+        let elapsed = self.time - self.last_time;
+        let dt = if elapsed > 0.0 && elapsed < 10.0 * self.period {
+            elapsed
+        } else {
+            self.period
+        };
+        self.last_time = self.time;
         self.external.copy_from(&self.nu);
         self.external -= &self.last_nu;
-        self.external /= self.period;
+        self.external /= dt;
         self.last_nu.copy_from(&self.nu);
         self.has_last = true;
         if !had_last {
@@ -634,6 +645,8 @@ impl WholeBodyController {
                     last_torques: JointVector::zeros(model.dof_count()),
                     foot_forces: None,
                     measured: false,
+                    time: 0.0,
+                    last_time: 0.0,
                 }))
             }
         };
@@ -753,14 +766,18 @@ impl WholeBodyController {
         }
     }
 
-    /// Joint torques for this tick.
+    /// Joint torques for this tick, measured at `time` [s].
     pub fn compute(
         &mut self,
         model: &RobotModel,
         kin: &Kinematics,
         state: &RobotState,
         step: &StepperOutput,
+        time: f64,
     ) -> WbcOutput {
+        if let Some(id) = self.id.as_mut() {
+            id.time = time;
+        }
         let targets = self.targets(model, kin, state, step);
         let mut output = match self.config.method {
             WbcMethod::JacobianTranspose => self.transpose_torques(model, kin, state, &targets),
