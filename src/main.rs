@@ -91,7 +91,7 @@ struct RunArgs {
     rrd: Option<std::path::PathBuf>,
 }
 
-/// Omitted flags take Bolt's running preset (ω 10.18, Ts 0.1, z0 0.3, l_p 0.1235).
+/// Omitted flags take the paper's running gait (ω 10.18, Ts 0.1, z0 0.3, l_p 0.1235).
 #[derive(clap::Args)]
 struct GaitArgs {
     /// Desired mean forward velocity v_x [m/s].
