@@ -430,6 +430,123 @@ fn foot_index(foot: Foot) -> usize {
 }
 
 impl IdWorkspace {
+    /// The contact of this tick and the stance tasks: the force f = f_vc and L̇ = (p − x) × f
+    /// → −k_L·L. A stance foot the estimate finds unloaded (a step cut short, a landing late)
+    /// gets no force and no contact; the target it should reach down to is returned.
+    fn contact_tasks(
+        &mut self,
+        model: &RobotModel,
+        kin: &Kinematics,
+        layout: &BipedLayout,
+        targets: &Targets,
+        idc: &IdConfig,
+    ) -> Option<FootTarget> {
+        let fcol = self.qp.layout().force();
+        // A touchdown's force shows in the estimate a tick later, and builds up over a few:
+        // the stance foot is trusted for `contact_grace` after it.
+        let stance = targets.stance_foot;
+        let settled = targets
+            .stance
+            .is_some_and(|st| st.since_touchdown >= idc.contact_grace);
+        let supported = !settled
+            || self
+                .foot_forces
+                .is_none_or(|e| e[foot_index(stance)].z >= idc.contact_force);
+        let d = &mut self.data;
+        match targets.stance.as_ref() {
+            Some(st) if supported => {
+                let link = layout.leg(stance).foot_link;
+                d.contact = ContactState::Stance;
+                self.dynamics
+                    .point_jacobian(model, kin, link, &st.cop, &mut d.contact_jacobian);
+                d.contact_drift = self.dynamics.point_drift(kin, link, &st.cop);
+                d.contact_velocity = kin.point_velocity(link, &st.cop);
+                for i in 0..3 {
+                    self.tasks
+                        .add_variable(fcol + i, st.force[i], idc.force_weight);
+                }
+                let (l, _) = kin.centroidal_momentum_about(model, &st.com, &st.com_vel);
+                let lever = skew(&(st.cop - st.com));
+                self.rows.fill(0.0);
+                for i in 0..3 {
+                    for k in 0..3 {
+                        self.rows[(i, fcol + k)] = lever[(i, k)];
+                    }
+                }
+                let target = -idc.momentum_gain * l;
+                self.tasks
+                    .add(&self.rows, target.as_slice(), idc.momentum_weight);
+                None
+            }
+            stance_targets => {
+                d.contact = ContactState::Flight;
+                d.contact_jacobian.fill(0.0);
+                d.contact_drift = Vector3::zeros();
+                d.contact_velocity = Vector3::zeros();
+                stance_targets.map(|st| FootTarget {
+                    position: st.cop + Vector3::new(0.0, 0.0, layout.foot_radius),
+                    velocity: Vector3::new(0.0, 0.0, -idc.ground_search_speed),
+                    acceleration: Vector3::zeros(),
+                    supported: true,
+                })
+            }
+        }
+    }
+
+    /// Base roll, pitch and heading on ω̇_B.
+    fn attitude_task(&mut self, state: &RobotState, targets: &Targets, idc: &IdConfig) {
+        let (tilt, wb) = (targets.tilt, state.base_angular_velocity);
+        let alpha = Vector3::new(
+            -idc.attitude_kp * tilt.x - idc.attitude_kd * wb.x,
+            -idc.attitude_kp * tilt.y - idc.attitude_kd * wb.y,
+            -idc.yaw_kp * targets.yaw_error - idc.yaw_kd * wb.z,
+        );
+        let weight = if targets.running {
+            idc.attitude_weight_running
+        } else {
+            idc.attitude_weight
+        };
+        for i in 0..3 {
+            self.tasks.add_variable(3 + i, alpha[i], weight);
+        }
+    }
+
+    /// A foot off the ground: J·ν̇ = a_ref + k_p·e + k_d·ė − J̇ν.
+    fn foot_task(
+        &mut self,
+        model: &RobotModel,
+        kin: &Kinematics,
+        link: usize,
+        target: &FootTarget,
+        idc: &IdConfig,
+    ) {
+        let nv = self.qp.layout().velocities();
+        let p = kin.pose(link).translation.vector;
+        self.dynamics
+            .point_jacobian(model, kin, link, &p, &mut self.jacobian);
+        let v = kin.point_velocity(link, &p);
+        let drift = self.dynamics.point_drift(kin, link, &p);
+        let a = target.acceleration
+            + idc.swing_kp * (target.position - p)
+            + idc.swing_kd * (target.velocity - v)
+            - drift;
+        self.rows.fill(0.0);
+        self.rows
+            .view_mut((0, 0), (3, nv))
+            .copy_from(&self.jacobian);
+        self.tasks.add(&self.rows, a.as_slice(), idc.swing_weight);
+    }
+
+    /// The joints toward the standing posture, weakly.
+    fn posture_task(&mut self, state: &RobotState, idc: &IdConfig) {
+        for k in 0..self.qp.layout().joints {
+            let target =
+                idc.posture_kp * (self.posture[k] - state.q[k]) - idc.posture_kd * state.qd[k];
+            self.tasks
+                .add_variable(BASE_DOFS + k, target, idc.posture_weight);
+        }
+    }
+
     /// This tick's dynamics, ν and foot-force estimate, once per tick.
     fn measure(
         &mut self,
@@ -999,7 +1116,8 @@ impl WholeBodyController {
         }
     }
 
-    /// The inverse-dynamics QP on the same references.
+    /// The inverse-dynamics QP on the same references; with `relaxed`, the relaxed QP on the
+    /// data and tasks this tick already assembled.
     fn inverse_dynamics_torques(
         &mut self,
         model: &RobotModel,
@@ -1009,147 +1127,46 @@ impl WholeBodyController {
         relaxed: bool,
     ) -> Result<WbcOutput, IdError> {
         let idc = self.config.inverse_dynamics;
+        let layout = &self.layout;
         let Some(id) = self.id.as_mut() else {
             return Err(IdError::Setup(
                 "the inverse-dynamics workspace was not built".into(),
             ));
         };
-        let layout = id.qp.layout();
-        if relaxed {
-            // The data and tasks of this tick are already in place.
-            let solution = id.relaxed.solve(&id.data, &id.limits, &id.tasks)?;
-            let planned = id.data.contact == ContactState::Stance;
-            return Ok(WbcOutput {
-                torques: solution.torques,
-                stance_force: targets
-                    .stance
-                    .as_ref()
-                    .filter(|_| planned)
-                    .map(|_| solution.force),
-                swing_reference: targets.swing.position,
-                constraint_force: None,
-                foot_forces: None,
-                inverse_dynamics: Some(solution),
-                fallback: None,
-            });
-        }
-        let nv = layout.velocities();
-        let fcol = layout.force();
-        if !id.measured {
-            id.measure(model, kin, state, &self.layout);
-        }
-        let d = &mut id.data;
-        d.mass.copy_from(id.dynamics.mass_matrix());
-        d.bias.copy_from(id.dynamics.bias());
-        d.q.copy_from_slice(&state.q);
-        d.qd.copy_from_slice(&state.qd);
-        let stance = targets.stance_foot;
-        let estimate = id.foot_forces;
-        // A touchdown's force shows in the estimate a tick later, and builds up over a few:
-        // the stance foot is trusted for `contact_grace` after it.
-        let settled = targets
-            .stance
-            .is_some_and(|st| st.since_touchdown >= idc.contact_grace);
-        let supported =
-            !settled || estimate.is_none_or(|e| e[foot_index(stance)].z >= idc.contact_force);
-        let tasks = &mut id.tasks;
-        tasks.clear(idc.regularisation);
-        let rows = &mut id.rows;
-        let d = &mut id.data;
-        let mut stance_hold = None;
-        if let Some(st) = targets.stance.as_ref().filter(|_| !supported) {
-            // The stepper's stance foot is off the ground (a step cut short, a landing late):
-            // no force can be planned on it; it reaches down for the ground instead.
-            d.contact = ContactState::Flight;
-            d.contact_jacobian.fill(0.0);
-            d.contact_drift = Vector3::zeros();
-            d.contact_velocity = Vector3::zeros();
-            let down = Vector3::new(0.0, 0.0, -idc.ground_search_speed);
-            stance_hold = Some(FootTarget {
-                position: st.cop + Vector3::new(0.0, 0.0, self.layout.foot_radius),
-                velocity: down,
-                acceleration: Vector3::zeros(),
-                supported: true,
-            });
-        } else if let Some(st) = &targets.stance {
-            let link = self.layout.leg(stance).foot_link;
-            d.contact = ContactState::Stance;
-            id.dynamics
-                .point_jacobian(model, kin, link, &st.cop, &mut d.contact_jacobian);
-            d.contact_drift = id.dynamics.point_drift(kin, link, &st.cop);
-            d.contact_velocity = kin.point_velocity(link, &st.cop);
-            // The virtual constraint: f = f_vc.
-            for i in 0..3 {
-                tasks.add_variable(fcol + i, st.force[i], idc.force_weight);
+        if !relaxed {
+            if !id.measured {
+                id.measure(model, kin, state, layout);
             }
-            // L̇ = (p − x) × f → −k_L·L.
-            let (l, _) = kin.centroidal_momentum_about(model, &st.com, &st.com_vel);
-            let lever = skew(&(st.cop - st.com));
-            rows.fill(0.0);
-            let target = -idc.momentum_gain * l;
-            for i in 0..3 {
-                for k in 0..3 {
-                    rows[(i, fcol + k)] = lever[(i, k)];
+            let d = &mut id.data;
+            d.mass.copy_from(id.dynamics.mass_matrix());
+            d.bias.copy_from(id.dynamics.bias());
+            d.q.copy_from_slice(&state.q);
+            d.qd.copy_from_slice(&state.qd);
+            id.tasks.clear(idc.regularisation);
+            let stance_hold = id.contact_tasks(model, kin, layout, targets, &idc);
+            id.attitude_task(state, targets, &idc);
+            let stance = targets.stance_foot;
+            let feet = [
+                (stance.other(), Some(targets.swing)),
+                (stance, targets.hold.or(stance_hold)),
+            ];
+            for (foot, target) in feet {
+                if let Some(target) = target {
+                    id.foot_task(model, kin, layout.leg(foot).foot_link, &target, &idc);
                 }
             }
-            tasks.add(rows, target.as_slice(), idc.momentum_weight);
-        } else {
-            d.contact = ContactState::Flight;
-            d.contact_jacobian.fill(0.0);
-            d.contact_drift = Vector3::zeros();
-            d.contact_velocity = Vector3::zeros();
+            id.posture_task(state, &idc);
         }
-        // Base roll, pitch and heading on ω̇_B.
-        let (tilt, wb) = (targets.tilt, state.base_angular_velocity);
-        let alpha = Vector3::new(
-            -idc.attitude_kp * tilt.x - idc.attitude_kd * wb.x,
-            -idc.attitude_kp * tilt.y - idc.attitude_kd * wb.y,
-            -idc.yaw_kp * targets.yaw_error - idc.yaw_kd * wb.z,
-        );
-        for i in 0..3 {
-            let weight = if targets.running {
-                idc.attitude_weight_running
-            } else {
-                idc.attitude_weight
-            };
-            tasks.add_variable(3 + i, alpha[i], weight);
-        }
-        // The feet off the ground: J·ν̇ = a_ref + k_p·e + k_d·ė − J̇ν.
-        let feet = [
-            (stance.other(), Some(targets.swing)),
-            (stance, targets.hold.or(stance_hold)),
-        ];
-        for (foot, target) in feet {
-            let Some(target) = target else { continue };
-            let link = self.layout.leg(foot).foot_link;
-            let p = kin.pose(link).translation.vector;
-            id.dynamics
-                .point_jacobian(model, kin, link, &p, &mut id.jacobian);
-            let v = kin.point_velocity(link, &p);
-            let drift = id.dynamics.point_drift(kin, link, &p);
-            let a = target.acceleration
-                + idc.swing_kp * (target.position - p)
-                + idc.swing_kd * (target.velocity - v)
-                - drift;
-            rows.fill(0.0);
-            rows.view_mut((0, 0), (3, nv)).copy_from(&id.jacobian);
-            tasks.add(rows, a.as_slice(), idc.swing_weight);
-        }
-        // Posture.
-        for k in 0..layout.joints {
-            let target =
-                idc.posture_kp * (id.posture[k] - state.q[k]) - idc.posture_kd * state.qd[k];
-            tasks.add_variable(BASE_DOFS + k, target, idc.posture_weight);
-        }
-        let solution = id.qp.solve(&id.data, &id.limits, &id.tasks)?;
-        let stance_force = targets
-            .stance
-            .as_ref()
-            .filter(|_| supported)
-            .map(|_| solution.force);
+        let qp = if relaxed { &mut id.relaxed } else { &mut id.qp };
+        let solution = qp.solve(&id.data, &id.limits, &id.tasks)?;
+        let planned = id.data.contact == ContactState::Stance;
         Ok(WbcOutput {
             torques: solution.torques,
-            stance_force,
+            stance_force: targets
+                .stance
+                .as_ref()
+                .filter(|_| planned)
+                .map(|_| solution.force),
             swing_reference: targets.swing.position,
             constraint_force: None,
             foot_forces: None,
