@@ -43,12 +43,50 @@ pub struct ConstraintStats {
     pub momentum_rms: f64,
 }
 
+/// The steps of the last window: (index, nominal flight time) of each, and their durations,
+/// flights (from the contacts) and lengths [s], [m].
+struct WindowSteps {
+    index: Vec<(usize, f64)>,
+    times: Vec<f64>,
+    flights: Vec<f64>,
+    lengths: Vec<f64>,
+    nominal: Option<NominalStep>,
+}
+
+fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
 /// Per-tick errors of one mode.
 #[derive(Debug, Clone, Default)]
 struct ConstraintSamples {
     angle: Vec<f64>,
     magnitude: Vec<f64>,
     momentum: Vec<f64>,
+}
+
+impl ConstraintSamples {
+    fn stats(&self, mode: crate::gait::Mode) -> ConstraintStats {
+        let (mut a, mut m, mut l) = (
+            self.angle.clone(),
+            self.magnitude.clone(),
+            self.momentum.clone(),
+        );
+        ConstraintStats {
+            mode: mode.name().into(),
+            ticks: a.len(),
+            angle_p95_deg: percentile(&mut a, 0.95),
+            angle_rms_deg: rms(&a),
+            magnitude_p95: percentile(&mut m, 0.95),
+            magnitude_rms: rms(&m),
+            momentum_p95: percentile(&mut l, 0.95),
+            momentum_rms: rms(&l),
+        }
+    }
 }
 
 fn percentile(values: &mut [f64], q: f64) -> f64 {
@@ -375,106 +413,15 @@ impl SummaryBuilder {
     /// The summary, checked against `expect`; `wall` is the wall-clock time of the run [s].
     pub fn finish(mut self, scenario: &str, expect: &Expectations, wall: f64) -> Summary {
         let from = self.time - expect.window;
+        let mean_speed = self.mean_speed(from);
         let window: Vec<_> = self.track.iter().filter(|(t, _, _)| *t >= from).collect();
-        // Over whole gait cycles (touchdown to touchdown of the same foot) where the window
-        // holds two or more: the lateral sway then cancels, which it does not between two
-        // arbitrary instants (a 3 cm sway over 2 s reads as 0.03 m/s).
-        // The first entry is the start from rest, not a touchdown.
-        let touchdowns: Vec<&StepStat> = self
-            .steps
-            .iter()
-            .skip(1)
-            .filter(|s| s.start >= from)
-            .collect();
-        let cycles = touchdowns.len().saturating_sub(1) / 2;
-        let mean_speed = if cycles >= 2 {
-            let (a, b) = (touchdowns[0], touchdowns[2 * cycles]);
-            let d = b.com - a.com;
-            [d.x / (b.start - a.start), d.y / (b.start - a.start)]
-        } else {
-            match (window.first(), window.last()) {
-                (Some(a), Some(b)) if b.0 > a.0 => [
-                    (b.1[0] - a.1[0]) / (b.0 - a.0),
-                    (b.1[1] - a.1[1]) / (b.0 - a.0),
-                ],
-                _ => [0.0, 0.0],
-            }
-        };
         let flight_fraction =
             window.iter().filter(|w| w.2).count() as f64 / window.len().max(1) as f64;
-        // Steps that started and ended inside the window; the first step of a run is excluded.
-        let done: Vec<(usize, &StepStat)> = self
-            .steps
-            .iter()
-            .enumerate()
-            .skip(1)
-            .filter(|(_, s)| s.end.is_some() && s.start >= from)
-            .collect();
-        let mean = |v: &[f64]| {
-            if v.is_empty() {
-                f64::NAN
-            } else {
-                v.iter().sum::<f64>() / v.len() as f64
-            }
-        };
-        let times: Vec<f64> = done
-            .iter()
-            .map(|(_, s)| s.end.unwrap_or(s.start) - s.start)
-            .collect();
-        let flights: Vec<f64> = done.iter().map(|(_, s)| s.flight).collect();
-        let lengths: Vec<f64> = done
-            .iter()
-            .filter_map(|(i, s)| self.steps.get(i + 1).map(|n| n.foot.x - s.foot.x))
-            .collect();
-        let nominal = done.last().map(|(_, s)| s.nominal);
-        let (nom_t, nom_l, nom_f) = nominal.map_or((f64::NAN, f64::NAN, f64::NAN), |n| {
+        let steps = self.window_steps(from);
+        let failures = self.failures(expect, mean_speed, &steps);
+        let (nom_t, nom_l, nom_f) = steps.nominal.map_or((f64::NAN, f64::NAN, f64::NAN), |n| {
             (n.step_time, n.step.x, n.flight_time)
         });
-        let mut failures = Vec::new();
-        if let (true, Some(f)) = (expect.no_fall, &self.fall) {
-            failures.push(format!("the robot fell: {f}"));
-        }
-        if let Some(v) = expect.speed {
-            let cmd = (v[0] * v[0] + v[1] * v[1]).sqrt();
-            let tol = (expect.speed_tolerance * cmd).max(0.03);
-            let err = ((mean_speed[0] - v[0]).powi(2) + (mean_speed[1] - v[1]).powi(2)).sqrt();
-            if err > tol {
-                failures.push(format!("mean speed [{:+.3}, {:+.3}] m/s over the last {} s is {err:.3} m/s from the expected [{:+.3}, {:+.3}] (tolerance {tol:.3})", mean_speed[0], mean_speed[1], expect.window, v[0], v[1]));
-            }
-        }
-        if expect.flight_every_step {
-            if done.is_empty() {
-                failures.push("no complete step in the window to check for flight".into());
-            }
-            for ((i, s), tf) in done.iter().zip(&flights) {
-                let nominal = s.nominal.flight_time;
-                if let Some(min) = expect.flight_min {
-                    if *tf < min {
-                        failures.push(format!(
-                            "step {i} flew {tf:.3} s, less than {min:.3} s (nominal {nominal:.3} s)"
-                        ));
-                    }
-                } else if (tf - nominal).abs() > expect.flight_tolerance * nominal {
-                    failures.push(format!(
-                        "step {i} flew {tf:.3} s, nominal {nominal:.3} s (tolerance {:.0} %)",
-                        100.0 * expect.flight_tolerance
-                    ));
-                }
-            }
-        }
-        if let Some(tol) = expect.nominal_tolerance {
-            let (t, l) = (mean(&times), mean(&lengths));
-            let within = |err: f64, bound: f64| err.abs() <= bound;
-            if !within(t - nom_t, tol * nom_t) {
-                failures.push(format!(
-                    "mean step time {t:.3} s is not within {:.0} % of the nominal {nom_t:.3} s",
-                    100.0 * tol
-                ));
-            }
-            if !within(l - nom_l, tol * nom_l.abs() + 0.01) {
-                failures.push(format!("mean step length {l:+.3} m is not within {:.0} % (+1 cm) of the nominal {nom_l:+.3} m", 100.0 * tol));
-            }
-        }
         let stepper = [
             percentile(&mut self.solve_us, 0.5),
             percentile(&mut self.solve_us, 0.99),
@@ -494,9 +441,9 @@ impl SummaryBuilder {
             commanded_speed: expect.speed,
             steps: self.steps.len().saturating_sub(1),
             flight_fraction,
-            step_time: [mean(&times), nom_t],
-            step_length: [mean(&lengths), nom_l],
-            flight_time: [mean(&flights), nom_f],
+            step_time: [mean(&steps.times), nom_t],
+            step_length: [mean(&steps.lengths), nom_l],
+            flight_time: [mean(&steps.flights), nom_f],
             peak_torque: self
                 .joints
                 .iter()
@@ -512,20 +459,7 @@ impl SummaryBuilder {
             constraint: self
                 .constraint
                 .iter()
-                .map(|(mode, c)| {
-                    let (mut a, mut m, mut l) =
-                        (c.angle.clone(), c.magnitude.clone(), c.momentum.clone());
-                    ConstraintStats {
-                        mode: mode.name().into(),
-                        ticks: a.len(),
-                        angle_p95_deg: percentile(&mut a, 0.95),
-                        angle_rms_deg: rms(&a),
-                        magnitude_p95: percentile(&mut m, 0.95),
-                        magnitude_rms: rms(&m),
-                        momentum_p95: percentile(&mut l, 0.95),
-                        momentum_rms: rms(&l),
-                    }
-                })
+                .map(|(mode, c)| c.stats(*mode))
                 .collect(),
             controller_tick_median_us: controller[0],
             controller_tick_p99_us: controller[1],
@@ -538,5 +472,112 @@ impl SummaryBuilder {
             },
             failures,
         }
+    }
+
+    /// The mean CoM velocity from `from` on: over whole gait cycles (touchdown to touchdown of
+    /// the same foot) where the window holds two or more, so that the lateral sway cancels,
+    /// which it does not between two arbitrary instants (a 3 cm sway over 2 s reads as
+    /// 0.03 m/s); else between the window's ends.
+    fn mean_speed(&self, from: f64) -> [f64; 2] {
+        // The first entry is the start from rest, not a touchdown.
+        let touchdowns: Vec<&StepStat> = self
+            .steps
+            .iter()
+            .skip(1)
+            .filter(|s| s.start >= from)
+            .collect();
+        let cycles = touchdowns.len().saturating_sub(1) / 2;
+        if cycles >= 2 {
+            let (a, b) = (touchdowns[0], touchdowns[2 * cycles]);
+            let d = b.com - a.com;
+            return [d.x / (b.start - a.start), d.y / (b.start - a.start)];
+        }
+        let window: Vec<_> = self.track.iter().filter(|(t, _, _)| *t >= from).collect();
+        match (window.first(), window.last()) {
+            (Some(a), Some(b)) if b.0 > a.0 => [
+                (b.1[0] - a.1[0]) / (b.0 - a.0),
+                (b.1[1] - a.1[1]) / (b.0 - a.0),
+            ],
+            _ => [0.0, 0.0],
+        }
+    }
+
+    /// The steps that started and ended from `from` on; the first step of a run is excluded.
+    fn window_steps(&self, from: f64) -> WindowSteps {
+        let done: Vec<(usize, &StepStat)> = self
+            .steps
+            .iter()
+            .enumerate()
+            .skip(1)
+            .filter(|(_, s)| s.end.is_some() && s.start >= from)
+            .collect();
+        WindowSteps {
+            index: done
+                .iter()
+                .map(|(i, s)| (*i, s.nominal.flight_time))
+                .collect(),
+            times: done
+                .iter()
+                .map(|(_, s)| s.end.unwrap_or(s.start) - s.start)
+                .collect(),
+            flights: done.iter().map(|(_, s)| s.flight).collect(),
+            lengths: done
+                .iter()
+                .filter_map(|(i, s)| self.steps.get(i + 1).map(|n| n.foot.x - s.foot.x))
+                .collect(),
+            nominal: done.last().map(|(_, s)| s.nominal),
+        }
+    }
+
+    /// The expectations that did not hold, in words.
+    fn failures(&self, expect: &Expectations, speed: [f64; 2], steps: &WindowSteps) -> Vec<String> {
+        let mut failures = Vec::new();
+        if let (true, Some(f)) = (expect.no_fall, &self.fall) {
+            failures.push(format!("the robot fell: {f}"));
+        }
+        if let Some(v) = expect.speed {
+            let cmd = (v[0] * v[0] + v[1] * v[1]).sqrt();
+            let tol = (expect.speed_tolerance * cmd).max(0.03);
+            let err = ((speed[0] - v[0]).powi(2) + (speed[1] - v[1]).powi(2)).sqrt();
+            if err > tol {
+                failures.push(format!("mean speed [{:+.3}, {:+.3}] m/s over the last {} s is {err:.3} m/s from the expected [{:+.3}, {:+.3}] (tolerance {tol:.3})", speed[0], speed[1], expect.window, v[0], v[1]));
+            }
+        }
+        if expect.flight_every_step {
+            if steps.index.is_empty() {
+                failures.push("no complete step in the window to check for flight".into());
+            }
+            for (&(i, nominal), tf) in steps.index.iter().zip(&steps.flights) {
+                if let Some(min) = expect.flight_min {
+                    if *tf < min {
+                        failures.push(format!(
+                            "step {i} flew {tf:.3} s, less than {min:.3} s (nominal {nominal:.3} s)"
+                        ));
+                    }
+                } else if (tf - nominal).abs() > expect.flight_tolerance * nominal {
+                    failures.push(format!(
+                        "step {i} flew {tf:.3} s, nominal {nominal:.3} s (tolerance {:.0} %)",
+                        100.0 * expect.flight_tolerance
+                    ));
+                }
+            }
+        }
+        if let (Some(_), None) = (expect.nominal_tolerance, steps.nominal) {
+            failures.push("no complete step in the window to compare with the nominal gait".into());
+        }
+        if let (Some(tol), Some(n)) = (expect.nominal_tolerance, steps.nominal) {
+            let (t, l) = (mean(&steps.times), mean(&steps.lengths));
+            let (nom_t, nom_l) = (n.step_time, n.step.x);
+            if (t - nom_t).abs() > tol * nom_t || t.is_nan() {
+                failures.push(format!(
+                    "mean step time {t:.3} s is not within {:.0} % of the nominal {nom_t:.3} s",
+                    100.0 * tol
+                ));
+            }
+            if (l - nom_l).abs() > tol * nom_l.abs() + 0.01 || l.is_nan() {
+                failures.push(format!("mean step length {l:+.3} m is not within {:.0} % (+1 cm) of the nominal {nom_l:+.3} m", 100.0 * tol));
+            }
+        }
+        failures
     }
 }
