@@ -19,9 +19,10 @@ use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::keyboard::{Key, ModifiersState, NamedKey};
 use winit::window::{Window, WindowId};
 
-/// Most control ticks simulated per drawn frame; beyond it the simulation runs slower than asked
-/// (the status shows the real-time factor).
-const MAX_TICKS_PER_FRAME: usize = 40;
+/// Most CPU time spent simulating per drawn frame: the simulation catches up with the wall
+/// clock within it, and beyond it runs slower than asked (the status says so). A tick cap of
+/// 40 per frame held the window at 0.65× real time at llvmpipe's 16 fps.
+const FRAME_BUDGET: std::time::Duration = std::time::Duration::from_millis(40);
 /// Stiffness of the Ctrl+drag spring [N/m] and the most it stretches [m].
 const SPRING: (f64, f64) = (60.0, 0.15);
 /// Width of the side panel [logical px].
@@ -35,6 +36,18 @@ pub fn run(scenario: Scenario, quit_after: Option<f64>) -> anyhow::Result<()> {
     let mut app = App::new(scenario)?;
     app.quit_after = quit_after.map(|s| (Instant::now(), s));
     event_loop.run_app(&mut app)?;
+    if let Some((start, _)) = app.quit_after {
+        // For scripts: the real-time factor the window kept.
+        let wall = start.elapsed().as_secs_f64();
+        println!(
+            "viewer: {} frames drawn, {:.3} s simulated, {:.3} s wall ({:.2}× real time, {:.1} fps)",
+            app.frames,
+            app.simulated,
+            wall,
+            app.simulated / wall.max(1e-9),
+            app.frames as f64 / wall.max(1e-9)
+        );
+    }
     match app.error.take() {
         Some(e) => Err(e),
         None => Ok(()),
@@ -91,6 +104,9 @@ struct App {
     cpu_ms: f64,
     /// When the window opened and how long it stays [s].
     quit_after: Option<(Instant, f64)>,
+    /// Frames drawn, and seconds simulated, since the window opened (resets included).
+    frames: usize,
+    simulated: f64,
 }
 
 impl App {
@@ -117,6 +133,8 @@ impl App {
             rtf: 0.0,
             cpu_ms: 0.0,
             quit_after: None,
+            frames: 0,
+            simulated: 0.0,
         })
     }
 
@@ -242,12 +260,17 @@ impl App {
             self.backlog += wall.min(0.1) * self.controls.speed;
             let n = (self.backlog / dt).floor() as usize;
             self.backlog -= n as f64 * dt;
-            if n > MAX_TICKS_PER_FRAME {
-                self.backlog = 0.0;
-            }
-            n.min(MAX_TICKS_PER_FRAME)
+            n
         };
-        for _ in 0..ticks {
+        let started = Instant::now();
+        let simulated_before = self.simulated;
+        for done in 0..ticks {
+            if done > 0 && started.elapsed() > FRAME_BUDGET {
+                // Out of time: what is left is dropped, not carried into the next frame.
+                self.backlog = 0.0;
+                break;
+            }
+            self.simulated += dt;
             if let Some(Drag::Spring { link, local, depth }) = self.drag {
                 let pose = self.session.runner().link_poses()[link];
                 let anchor = (pose * nalgebra::Point3::from(local)).coords;
@@ -289,7 +312,8 @@ impl App {
             .extend(self.session.push_times.iter().filter(|&&t| t >= from));
         if wall > 0.0 {
             let a = 0.1;
-            self.rtf = (1.0 - a) * self.rtf + a * (ticks as f64 * dt / wall);
+            let simulated = self.simulated - simulated_before;
+            self.rtf = (1.0 - a) * self.rtf + a * (simulated / wall);
             self.fps = (1.0 - a) * self.fps + a / wall;
         }
         Ok(())
@@ -330,6 +354,9 @@ impl App {
             constraint: self.session.stats.constraint_p95(),
             angular_momentum: frame.map_or(0.0, |f| f.angular_momentum.norm()),
             real_time_factor: self.rtf,
+            lagging: !self.controls.paused
+                && frame.is_some_and(|f| f.fall.is_none())
+                && self.rtf < 0.95 * self.controls.speed,
             fps: self.fps,
             cpu_ms: self.cpu_ms,
             adapter,
@@ -347,6 +374,7 @@ impl App {
         let now = Instant::now();
         let wall = now.duration_since(self.last_frame).as_secs_f64();
         self.last_frame = now;
+        self.frames += 1;
         self.advance(wall)?;
         if self.session.frame.is_none() {
             self.session.step()?;

@@ -101,6 +101,8 @@ pub struct Status {
     pub angular_momentum: f64,
     /// Simulated seconds per wall second over the last frames.
     pub real_time_factor: f64,
+    /// The simulation runs below the speed asked for (the machine cannot keep up).
+    pub lagging: bool,
     /// Frames per second.
     pub fps: f64,
     /// CPU time of a frame without waiting for the GPU: simulation, scene, egui, encoding [ms].
@@ -298,6 +300,15 @@ pub fn status_panel(ui: &mut Ui, s: &Status) -> Vec<Command> {
         "controller {:.1} µs/tick (stepper {:.1}) · {:.2}× real time",
         s.controller_us, s.stepper_us, s.real_time_factor
     ));
+    if s.lagging {
+        ui.colored_label(
+            Color32::from_rgb(230, 150, 40),
+            format!(
+                "slower than real time: {:.2}× (the CPU cannot keep up)",
+                s.real_time_factor
+            ),
+        );
+    }
     let (bound, ticks) = s.bound_ticks;
     ui.label(format!(
         "torque peak {:.2} / {:.2} N·m · at a bound on {:.1} % of ticks",

@@ -280,4 +280,16 @@ fn the_viewer_opens_runs_and_closes_on_a_virtual_display() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     assert!(!err.contains("panicked"), "{err}");
+    // It says what it drew and simulated, for scripts that want the real-time factor.
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("viewer: "))
+        .unwrap_or_else(|| panic!("no summary line: {stdout}"));
+    let numbers: Vec<f64> = line
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    let (frames, simulated, wall) = (numbers[0], numbers[1], numbers[2]);
+    assert!(frames >= 1.0 && simulated > 0.0 && wall >= 6.0, "{line}");
 }
