@@ -13,7 +13,7 @@ use crate::stepper::{
     StepEvent, Stepper, StepperConfig, StepperError, StepperInput, StepperOutput,
 };
 use crate::wbc::inverse_dynamics::IdError;
-use crate::wbc::{Actuation, BipedLayout, WbcConfig, WbcOutput, WholeBodyController};
+use crate::wbc::{Actuation, BipedLayout, Measurement, WbcConfig, WbcOutput, WholeBodyController};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -267,7 +267,14 @@ impl Controller {
             swing_contact: false,
         };
         let stepper = self.stepper.tick(&input);
-        let wbc = self.wbc.compute(model, &self.kin, state, &stepper, time);
+        let measured = Measurement {
+            time,
+            com,
+            angular_momentum,
+        };
+        let wbc = self
+            .wbc
+            .compute(model, &self.kin, state, &measured, &stepper);
         if stepper.event == Some(StepEvent::Touchdown) {
             self.update_trim(time, com.com);
         }

@@ -34,7 +34,8 @@ pub const BASE_DOFS: usize = 6;
 /// The most generalized velocities of a robot: the base's and [`MAX_DOFS`] joints.
 pub const MAX_VELOCITIES: usize = BASE_DOFS + MAX_DOFS;
 
-fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+/// The cross-product matrix [v]×: [v]×·u = v × u.
+pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 

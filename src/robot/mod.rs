@@ -7,7 +7,7 @@ mod joints;
 mod model;
 mod urdf;
 
-pub use dynamics::{BASE_DOFS, Dynamics, MAX_VELOCITIES};
+pub use dynamics::{BASE_DOFS, Dynamics, MAX_VELOCITIES, skew};
 pub use joints::{JointVector, MAX_DOFS};
 pub use model::{
     JointKind, JointModel, Kinematics, LinkModel, RobotModel, RobotState, Shape, Visual,

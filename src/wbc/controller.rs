@@ -6,7 +6,7 @@ use super::inverse_dynamics::{
 use super::layout::BipedLayout;
 use crate::centroidal::{CentroidalState, HeightGains, constraint_acceleration};
 use crate::gait::Foot;
-use crate::robot::{BASE_DOFS, Dynamics, JointVector, Kinematics, RobotModel, RobotState};
+use crate::robot::{BASE_DOFS, Dynamics, JointVector, Kinematics, RobotModel, RobotState, skew};
 use crate::stepper::{Phase, StepEvent, StepperOutput};
 use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -309,6 +309,17 @@ impl Default for WbcConfig {
     }
 }
 
+/// What this tick's measurement says about the whole robot, computed once by its caller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement {
+    /// The time of the measured state [s].
+    pub time: f64,
+    /// The CoM and its velocity, world frame.
+    pub com: CentroidalState,
+    /// The centroidal angular momentum L about the CoM, world frame [kg·m²/s].
+    pub angular_momentum: Vector3<f64>,
+}
+
 /// What the motors can do: the controller keeps its torques within these itself.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Actuation {
@@ -383,6 +394,8 @@ struct Targets {
     yaw_error: f64,
     /// Whether the gait in force has flights.
     running: bool,
+    /// The measured centroidal angular momentum [kg·m²/s].
+    angular_momentum: Vector3<f64>,
 }
 
 /// The inverse-dynamics workspace: built once, overwritten every tick.
@@ -465,7 +478,7 @@ impl IdWorkspace {
                     self.tasks
                         .add_variable(fcol + i, st.force[i], idc.force_weight);
                 }
-                let (l, _) = kin.centroidal_momentum_about(model, &st.com, &st.com_vel);
+                let l = targets.angular_momentum;
                 let lever = skew(&(st.cop - st.com));
                 self.rows.fill(0.0);
                 for i in 0..3 {
@@ -682,10 +695,6 @@ fn lift(s: f64) -> (f64, f64, f64) {
     (64.0 * u * u * u, 192.0 * u * u * w, 384.0 * u * (w * w - u))
 }
 
-fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
-    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
-}
-
 impl WholeBodyController {
     /// A controller for the biped `layout`.
     ///
@@ -883,19 +892,19 @@ impl WholeBodyController {
         }
     }
 
-    /// Joint torques for this tick, measured at `time` [s].
+    /// Joint torques for this tick.
     pub fn compute(
         &mut self,
         model: &RobotModel,
         kin: &Kinematics,
         state: &RobotState,
+        measured: &Measurement,
         step: &StepperOutput,
-        time: f64,
     ) -> WbcOutput {
         if let Some(id) = self.id.as_mut() {
-            id.time = time;
+            id.time = measured.time;
         }
-        let targets = self.targets(model, kin, state, step);
+        let targets = self.targets(model, kin, state, measured, step);
         let mut output = match self.config.method {
             WbcMethod::JacobianTranspose => self.transpose_torques(model, kin, state, &targets),
             WbcMethod::InverseDynamics => {
@@ -939,14 +948,14 @@ impl WholeBodyController {
         model: &RobotModel,
         kin: &Kinematics,
         state: &RobotState,
+        measured: &Measurement,
         step: &StepperOutput,
     ) -> Targets {
         let c = self.config;
         let stance = step.stance_foot;
         let swing = stance.other();
         let n = &step.nominal;
-        let com = kin.com(model);
-        let com_vel = kin.com_velocity(model);
+        let (com, com_vel) = (measured.com.com, measured.com.com_vel);
         let step_time = match step.phase {
             Phase::Stance => step.phase_time,
             Phase::Flight => step.plan.stance_time + step.phase_time,
@@ -1042,6 +1051,7 @@ impl WholeBodyController {
             supported: step.phase == Phase::Stance,
         };
         Targets {
+            angular_momentum: measured.angular_momentum,
             running: n.mode.has_flight(),
             stance_foot: stance,
             stance: stance_targets,

@@ -30,6 +30,7 @@ pub mod inverse_dynamics;
 mod layout;
 
 pub use controller::{
-    Actuation, AttitudeGains, IdConfig, WbcConfig, WbcMethod, WbcOutput, WholeBodyController,
+    Actuation, AttitudeGains, IdConfig, Measurement, WbcConfig, WbcMethod, WbcOutput,
+    WholeBodyController,
 };
 pub use layout::{BipedLayout, LegLayout};
