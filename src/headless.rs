@@ -60,6 +60,18 @@ pub fn apply_event(runner: &mut Runner, event: &EventSpec) -> anyhow::Result<Str
                 p.omega, p.stance_time, p.vx, p.vy
             ))
         }
+        EventSpec::SetStepper { stepper, .. } => {
+            runner
+                .set_stepper_config(*stepper)
+                .context("the scenario's set-stepper event is refused")?;
+            Ok("stepper settings changed".into())
+        }
+        EventSpec::SetTorqueLimit { limit, .. } => {
+            runner
+                .set_torque_limit(*limit)
+                .context("the scenario's set-torque-limit event is refused")?;
+            Ok(format!("torque limit {limit:.2} N·m"))
+        }
         EventSpec::Push {
             link,
             impulse,
@@ -113,7 +125,7 @@ pub fn run_scenario(
     let joints = (0..model.dof_count())
         .map(|d| model.dof_joint(d).name.clone())
         .collect();
-    let mut summary = SummaryBuilder::new(joints, runner.sim().torque_limits().to_vec());
+    let mut summary = SummaryBuilder::new(joints, runner.torque_limits().to_vec());
     let mut schedule = EventSchedule::new(scenario);
     let dt = runner.config().sim.dt;
     let ticks = (duration / dt).round() as usize;

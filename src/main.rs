@@ -203,7 +203,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let summary = match &args.rrd {
                 Some(path) => {
                     let model = gaitlab::robot::RobotDescription::bolt().model;
-                    let mut recorder = gaitlab::record::Recorder::create(path, &model, 10)?;
+                    let mut recorder = gaitlab::record::Recorder::create(
+                        path,
+                        &model,
+                        gaitlab::record::FRAME_EVERY,
+                    )?;
                     let summary = gaitlab::headless::run_scenario(
                         &scenario,
                         args.duration,

@@ -107,6 +107,11 @@ pub struct Frame {
     pub wbc: WbcOutput,
     /// Torques applied after the simulator's clamp [N·m].
     pub applied_torques: JointVector,
+    /// The torque limit of each joint this tick, as the simulator and the controller enforce
+    /// it [N·m].
+    pub torque_limits: JointVector,
+    /// Thrown balls still in the world, after the step: centre [m] and radius [m].
+    pub balls: Vec<(Vector3<f64>, f64)>,
     /// Contacts after the step.
     pub contacts: ContactReport,
     /// Wall time of the controller this tick, from the measured state to the torques
@@ -355,6 +360,27 @@ impl Runner {
         self.sim.throw_ball(from, velocity, mass, 0.03, 1.5);
     }
 
+    /// The terrain of this run, when the ground is uneven (fixed for the run).
+    pub fn terrain(&self) -> Option<&crate::sim::Terrain> {
+        self.sim.terrain()
+    }
+
+    /// The torque limit of each joint [N·m].
+    pub fn torque_limits(&self) -> &[f64] {
+        self.sim.torque_limits()
+    }
+
+    /// The first robot link hit by a ray from `origin` along `direction` within `max` metres:
+    /// its index and the hit point, world frame (picking in the viewer).
+    pub fn ray_cast(
+        &self,
+        origin: &Vector3<f64>,
+        direction: &Vector3<f64>,
+        max: f64,
+    ) -> Option<(usize, Vector3<f64>)> {
+        self.sim.ray_cast(origin, direction, max)
+    }
+
     /// One control period: measure, control, simulate.
     pub fn step(&mut self) -> Frame {
         let model = &self.robot.model;
@@ -364,6 +390,12 @@ impl Runner {
         let out = self.controller.step(&state, time);
         self.sim.step(model, &out.wbc.torques);
         let contacts = self.sim.contacts();
+        let balls = self
+            .sim
+            .balls()
+            .iter()
+            .filter_map(|b| Some((self.sim.ball_position(b)?, b.radius)))
+            .collect();
         if self.fall.is_none() {
             let p = state.world_T_base.translation.vector;
             let height = p.z - self.sim.ground_height(p.x, p.y);
@@ -383,6 +415,8 @@ impl Runner {
             stepper: out.stepper,
             wbc: out.wbc,
             applied_torques: JointVector::from_slice(self.sim.applied_torques()),
+            torque_limits: JointVector::from_slice(self.sim.torque_limits()),
+            balls,
             contacts,
             angular_momentum: out.angular_momentum,
             controller_time: out.time,

@@ -5,6 +5,7 @@ mod all {
     pub mod cli;
     pub mod dynamics;
     pub mod gait;
+    pub mod replay;
     pub mod rng;
     pub mod robot;
     pub mod scenarios;

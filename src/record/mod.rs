@@ -57,6 +57,73 @@ pub mod paths {
     pub const ANGULAR_MOMENTUM: &str = "plots/momentum/angular";
     /// Per joint: `<joint>/commanded`, `<joint>/applied` and `<joint>/limit` [N·m].
     pub const TORQUE: &str = "plots/torque";
+    /// The ground plane (static).
+    pub const GROUND: &str = "world/ground";
+    /// Per axis `x|y|z`: the CoM's coordinates [m].
+    pub const COM_PLOT: &str = "plots/com";
+    /// Per axis: the DCM's.
+    pub const DCM_PLOT: &str = "plots/dcm";
+    /// Per axis: the VRP's (NaN in flight, so absent).
+    pub const VRP_PLOT: &str = "plots/vrp";
+    /// Per foot `left|right`: 1 in contact, 0 not.
+    pub const CONTACT_PLOT: &str = "plots/contact";
+    /// The stepper's QP: `gamma`, `flight_time`, `dcm_offset/x|y`, `qp_time_us`.
+    pub const STEPPER: &str = "plots/stepper";
+    /// The feet, as the paths name them.
+    pub const FEET: [&str; 2] = ["left", "right"];
+    /// The axes of the per-axis plots.
+    pub const AXES: [&str; 3] = ["x", "y", "z"];
+    /// The stepper's plotted quantities under [`STEPPER`].
+    pub const STEPPER_PLOTS: [&str; 5] = [
+        "gamma",
+        "flight_time",
+        "dcm_offset/x",
+        "dcm_offset/y",
+        "qp_time_us",
+    ];
+
+    /// Every entity a recording of `model` holds once a stance tick, a touchdown and an event
+    /// have been recorded: the README's table, spelled out.
+    pub fn all(model: &crate::robot::RobotModel) -> Vec<String> {
+        let mut out: Vec<String> = [
+            COM,
+            DCM,
+            VRP,
+            FOOTSTEPS_PAST,
+            FOOTSTEPS_PLANNED,
+            EVENTS,
+            EVENT_MARKERS,
+            STEP_TIME,
+            CONSTRAINT_ANGLE,
+            CONSTRAINT_MAGNITUDE,
+            ANGULAR_MOMENTUM,
+            GROUND,
+        ]
+        .map(String::from)
+        .into();
+        for foot in FEET {
+            out.push(format!("{CONTACTS}/{foot}"));
+            out.push(format!("{CONTACT_PLOT}/{foot}"));
+        }
+        for axis in AXES {
+            for plot in [COM_PLOT, DCM_PLOT, VRP_PLOT] {
+                out.push(format!("{plot}/{axis}"));
+            }
+        }
+        out.extend(STEPPER_PLOTS.iter().map(|p| format!("{STEPPER}/{p}")));
+        for link in model.links() {
+            out.push(format!("{BOLT}/{}", link.name));
+            out.extend(
+                (0..link.visuals.len()).map(|k| format!("{BOLT}/{}/geometry/{k}", link.name)),
+            );
+        }
+        for d in 0..model.dof_count() {
+            for what in ["commanded", "applied", "limit"] {
+                out.push(format!("{TORQUE}/{}/{what}", model.dof_joint(d).name));
+            }
+        }
+        out
+    }
 }
 
 fn color(c: [f32; 4]) -> rerun::Color {
@@ -86,23 +153,30 @@ pub fn blueprint() -> Blueprint {
     let axis = |a: &str| {
         ContainerLike::from(
             TimeSeriesView::new(format!("CoM, DCM, VRP — {a}")).with_contents([
-                format!("/plots/com/{a}"),
-                format!("/plots/dcm/{a}"),
-                format!("/plots/vrp/{a}"),
-                "/plots/events".into(),
+                format!("/{}/{a}", paths::COM_PLOT),
+                format!("/{}/{a}", paths::DCM_PLOT),
+                format!("/{}/{a}", paths::VRP_PLOT),
+                format!("/{}", paths::EVENT_MARKERS),
             ]),
         )
     };
-    let step = TimeSeriesView::new("Step time T (Fig. 3)")
-        .with_contents(["/plots/step_time", "/plots/events"]);
-    let stepper =
-        TimeSeriesView::new("Stepper").with_contents(["/plots/stepper/**", "/plots/contact/**"]);
-    let constraint = TimeSeriesView::new("Virtual constraint as realised")
-        .with_contents(["/plots/constraint/**", "/plots/momentum/**"]);
+    let step = TimeSeriesView::new("Step time T (Fig. 3)").with_contents([
+        format!("/{}", paths::STEP_TIME),
+        format!("/{}", paths::EVENT_MARKERS),
+    ]);
+    let stepper = TimeSeriesView::new("Stepper").with_contents([
+        format!("/{}/**", paths::STEPPER),
+        format!("/{}/**", paths::CONTACT_PLOT),
+    ]);
+    let constraint = TimeSeriesView::new("Virtual constraint as realised").with_contents([
+        format!("/{}", paths::CONSTRAINT_ANGLE),
+        format!("/{}", paths::CONSTRAINT_MAGNITUDE),
+        format!("/{}", paths::ANGULAR_MOMENTUM),
+    ]);
     let torques = TimeSeriesView::new("Joint torques: commanded, applied, limit")
-        .with_contents(["/plots/torque/**"]);
+        .with_contents([format!("/{}/**", paths::TORQUE)]);
     let robot = Spatial3DView::new("Bolt")
-        .with_origin("/world/bolt/base_link")
+        .with_origin(format!("/{}/base_link", paths::BOLT))
         .with_contents(["/world/**"]);
     Blueprint::new(Horizontal::new([
         ContainerLike::from(robot),
@@ -117,6 +191,9 @@ pub fn blueprint() -> Blueprint {
         ])),
     ]))
 }
+
+/// Frames kept per control tick in a recording: one in 10, 100 Hz.
+pub const FRAME_EVERY: usize = 10;
 
 /// Writes frames to an `.rrd` file.
 pub struct Recorder {
@@ -187,7 +264,7 @@ impl Recorder {
             }
         }
         rec.log_static(
-            "world/ground",
+            paths::GROUND,
             &rerun::Boxes3D::from_centers_and_half_sizes([[0.0, 0.0, -0.005]], [[3.0, 3.0, 0.005]])
                 .with_colors([rerun::Color::from_rgb(200, 200, 190)]),
         )?;
@@ -267,7 +344,10 @@ impl FrameSink for Recorder {
                 .with_radii([0.015])
                 .with_colors([color(colors::PLANNED_STEP)]),
         )?;
-        for (name, contact) in [("left", f.contacts.left), ("right", f.contacts.right)] {
+        for (name, contact) in paths::FEET
+            .into_iter()
+            .zip([f.contacts.left, f.contacts.right])
+        {
             let path = format!("{}/{name}", paths::CONTACTS);
             match contact {
                 Some(c) => rec.log(
@@ -279,28 +359,33 @@ impl FrameSink for Recorder {
                 None => rec.log(path, &rerun::Clear::flat())?,
             }
             self.scalar(
-                &format!("plots/contact/{name}"),
+                &format!("{}/{name}", paths::CONTACT_PLOT),
                 f64::from(u8::from(contact.is_some())),
             )?;
         }
         let vrp = s.vrp.unwrap_or(Vector3::new(f64::NAN, f64::NAN, f64::NAN));
-        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
-            self.scalar(&format!("plots/com/{axis}"), com[k])?;
-            self.scalar(&format!("plots/dcm/{axis}"), dcm[k])?;
-            self.scalar(&format!("plots/vrp/{axis}"), vrp[k])?;
+        for (k, axis) in paths::AXES.iter().enumerate() {
+            self.scalar(&format!("{}/{axis}", paths::COM_PLOT), com[k])?;
+            self.scalar(&format!("{}/{axis}", paths::DCM_PLOT), dcm[k])?;
+            self.scalar(&format!("{}/{axis}", paths::VRP_PLOT), vrp[k])?;
         }
         self.scalar(paths::STEP_TIME, s.plan.step_time)?;
-        self.scalar("plots/stepper/gamma", s.plan.gamma)?;
-        self.scalar("plots/stepper/flight_time", s.plan.flight_time)?;
-        self.scalar("plots/stepper/dcm_offset/x", s.plan.dcm_offset.x)?;
-        self.scalar("plots/stepper/dcm_offset/y", s.plan.dcm_offset.y)?;
-        self.scalar("plots/stepper/qp_time_us", s.solve_time * 1e6)?;
+        let stepper = [
+            s.plan.gamma,
+            s.plan.flight_time,
+            s.plan.dcm_offset.x,
+            s.plan.dcm_offset.y,
+            s.solve_time * 1e6,
+        ];
+        for (name, v) in paths::STEPPER_PLOTS.iter().zip(stepper) {
+            self.scalar(&format!("{}/{name}", paths::STEPPER), v)?;
+        }
         if let Some(error) = f.constraint_error() {
             self.scalar(paths::CONSTRAINT_ANGLE, error.angle_deg)?;
             self.scalar(paths::CONSTRAINT_MAGNITUDE, error.magnitude)?;
         }
         self.scalar(paths::ANGULAR_MOMENTUM, f.angular_momentum.norm())?;
-        for (d, limit) in runner.sim().torque_limits().iter().enumerate() {
+        for (d, limit) in f.torque_limits.iter().enumerate() {
             let joint = &model.dof_joint(d).name;
             self.scalar(
                 &format!("{}/{joint}/commanded", paths::TORQUE),
@@ -327,27 +412,48 @@ impl FrameSink for Recorder {
     }
 }
 
-/// What a recording holds: each entity path of the recording (not the blueprint), with the
-/// timelines it was logged on (empty for static data).
-pub fn recorded_entities(
-    path: &Path,
-) -> anyhow::Result<std::collections::BTreeMap<String, std::collections::BTreeSet<String>>> {
+/// Calls `each` with every chunk of the recording (not the blueprint) in `path`.
+fn for_each_chunk(path: &Path, mut each: impl FnMut(&rerun::log::Chunk)) -> anyhow::Result<()> {
     use rerun::external::re_log_encoding::DecoderApp;
     use rerun::log::{Chunk, LogMsg};
     let file =
         std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-    let mut entities =
-        std::collections::BTreeMap::<String, std::collections::BTreeSet<String>>::new();
     for msg in DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
         let msg = msg.with_context(|| format!("{} is not a valid recording", path.display()))?;
         if let LogMsg::ArrowMsg(store, arrow) = msg {
             if store.kind() != rerun::StoreKind::Recording {
                 continue;
             }
-            let chunk = Chunk::from_arrow_msg(&arrow)?;
-            let timelines = entities.entry(chunk.entity_path().to_string()).or_default();
-            timelines.extend(chunk.timelines().keys().map(|t| t.to_string()));
+            each(&Chunk::from_arrow_msg(&arrow)?);
         }
     }
+    Ok(())
+}
+
+/// What a recording holds: each entity path of the recording (not the blueprint), with the
+/// timelines it was logged on (empty for static data).
+pub fn recorded_entities(
+    path: &Path,
+) -> anyhow::Result<std::collections::BTreeMap<String, std::collections::BTreeSet<String>>> {
+    let mut entities =
+        std::collections::BTreeMap::<String, std::collections::BTreeSet<String>>::new();
+    for_each_chunk(path, |chunk| {
+        let timelines = entities.entry(chunk.entity_path().to_string()).or_default();
+        timelines.extend(chunk.timelines().keys().map(|t| t.to_string()));
+    })?;
     Ok(entities)
+}
+
+/// The text of every event a recording logged on [`paths::EVENTS`], in the file's order.
+pub fn recorded_events(path: &Path) -> anyhow::Result<Vec<String>> {
+    let component = rerun::TextLog::descriptor_text().component;
+    let mut events = Vec::new();
+    for_each_chunk(path, |chunk| {
+        if chunk.entity_path().to_string().trim_start_matches('/') == paths::EVENTS {
+            for batch in chunk.iter_slices::<String>(component) {
+                events.extend(batch.iter().map(|s| s.as_str().to_string()));
+            }
+        }
+    })?;
+    Ok(events)
 }

@@ -11,7 +11,8 @@
 //! [sim]                               # SimConfig: torque_limit, friction, terrain, …
 //! torque_limit = 2.7
 //!
-//! [[events]]                          # set-gait, push or ball, at a time [s]
+//! [[events]]                          # set-gait, set-stepper, set-torque-limit, push, ball
+//!                                     # at a time [s]
 //! kind = "push"
 //! time = 3.0
 //! link = "base_link"
@@ -26,7 +27,7 @@
 
 mod summary;
 
-pub use summary::{Summary, SummaryBuilder};
+pub use summary::{SpeedWindow, Summary, SummaryBuilder};
 
 use crate::gait::{Gait, GaitParams, Mode, Preset};
 use crate::runner::RunnerConfig;
@@ -124,6 +125,43 @@ impl GaitSpec {
             mode: self.mode.or(base.mode),
         }
     }
+
+    /// The spec that gives exactly `params`, as a person would write it: the preset closest to
+    /// it and the fields that differ. `None` when no preset has its mode and gravity.
+    pub fn exact(params: &GaitParams) -> Option<Self> {
+        let differs = |a: f64, b: f64| (a != b).then_some(a);
+        let spec = |preset: Preset| {
+            let base = preset.gait();
+            Self {
+                preset,
+                vx: differs(params.vx, base.vx),
+                vy: differs(params.vy, base.vy),
+                omega: differs(params.omega, base.omega),
+                stance_time: differs(params.stance_time, base.stance_time),
+                com_height: differs(params.com_height, base.com_height),
+                pelvis_width: differs(params.pelvis_width, base.pelvis_width),
+                mode: (params.mode != base.mode).then_some(params.mode).flatten(),
+            }
+        };
+        let overrides = |s: &Self| {
+            [
+                s.vx,
+                s.vy,
+                s.omega,
+                s.stance_time,
+                s.com_height,
+                s.pelvis_width,
+            ]
+            .iter()
+            .filter(|v| v.is_some())
+            .count()
+        };
+        Preset::ALL
+            .into_iter()
+            .map(spec)
+            .filter(|s| s.params() == *params)
+            .min_by_key(overrides)
+    }
 }
 
 /// Something that happens during a run.
@@ -136,6 +174,20 @@ pub enum EventSpec {
         time: f64,
         /// The gait.
         gait: GaitSpec,
+    },
+    /// New stepper weights and bounds, from the next tick.
+    SetStepper {
+        /// When [s].
+        time: f64,
+        /// The settings.
+        stepper: StepperConfig,
+    },
+    /// The torque limit of every joint [N·m], in the simulator and the controller.
+    SetTorqueLimit {
+        /// When [s].
+        time: f64,
+        /// The limit [N·m].
+        limit: f64,
     },
     /// An impulse on a link, at its origin plus `offset` (world axes).
     Push {
@@ -184,6 +236,8 @@ impl EventSpec {
     pub fn time(&self) -> f64 {
         match self {
             EventSpec::SetGait { time, .. }
+            | EventSpec::SetStepper { time, .. }
+            | EventSpec::SetTorqueLimit { time, .. }
             | EventSpec::Push { time, .. }
             | EventSpec::Ball { time, .. } => *time,
         }
@@ -353,6 +407,18 @@ impl Scenario {
                 EventSpec::SetGait { gait, .. } => {
                     Gait::try_from(gait.params())
                         .map_err(|err| invalid(format!("events[{k}].gait: {err}")))?;
+                }
+                EventSpec::SetStepper { stepper, .. } => {
+                    stepper
+                        .validate()
+                        .map_err(|err| invalid(format!("events[{k}].stepper: {err}")))?;
+                }
+                EventSpec::SetTorqueLimit { limit, .. } => {
+                    if !(limit.is_finite() && *limit > 0.0) {
+                        return Err(invalid(format!(
+                            "events[{k}]: limit = {limit} must be a positive torque [N·m]"
+                        )));
+                    }
                 }
                 EventSpec::Push {
                     impulse, offset, ..

@@ -274,6 +274,89 @@ fn commanded_nominal(f: &Frame) -> NominalStep {
         .map_or(f.stepper.nominal, |g| g.nominal(f.stepper.stance_foot))
 }
 
+/// The mean CoM velocity from `from` on [m/s]: over whole gait cycles (touchdown to the
+/// touchdown two steps later) when the window holds two, else from the first to the last CoM
+/// sample. `touchdowns` are (time, CoM) of each touchdown, `track` (time, CoM xy) of each tick,
+/// both in time order.
+fn window_speed(
+    touchdowns: impl Iterator<Item = (f64, Vector3<f64>)>,
+    track: impl Iterator<Item = (f64, [f64; 2])>,
+    from: f64,
+) -> [f64; 2] {
+    let touchdowns: Vec<_> = touchdowns.filter(|(t, _)| *t >= from).collect();
+    let cycles = touchdowns.len().saturating_sub(1) / 2;
+    if cycles >= 2 {
+        let (a, b) = (touchdowns[0], touchdowns[2 * cycles]);
+        let d = b.1 - a.1;
+        return [d.x / (b.0 - a.0), d.y / (b.0 - a.0)];
+    }
+    let mut window = track.filter(|(t, _)| *t >= from);
+    let first = window.next();
+    match (first, window.last()) {
+        (Some(a), Some(b)) if b.0 > a.0 => [
+            (b.1[0] - a.1[0]) / (b.0 - a.0),
+            (b.1[1] - a.1[1]) / (b.0 - a.0),
+        ],
+        _ => [0.0, 0.0],
+    }
+}
+
+/// The mean speed over the last `window` seconds exactly as a [`Summary`] measures it, in
+/// bounded memory: what a long interactive session keeps to fill a saved scenario's
+/// `[expect]`.
+#[derive(Debug, Clone)]
+pub struct SpeedWindow {
+    window: f64,
+    started: bool,
+    touchdowns: std::collections::VecDeque<(f64, Vector3<f64>)>,
+    track: std::collections::VecDeque<(f64, [f64; 2])>,
+}
+
+impl SpeedWindow {
+    /// Over the last `window` seconds [s].
+    pub fn new(window: f64) -> Self {
+        Self {
+            window,
+            started: false,
+            touchdowns: Default::default(),
+            track: Default::default(),
+        }
+    }
+
+    /// Adds one tick.
+    pub fn add(&mut self, f: &Frame) {
+        let com = f.com.com;
+        // As in the summary, the first tick is the start from rest, even when it touches down.
+        if self.started && f.stepper.event == Some(StepEvent::Touchdown) {
+            self.touchdowns.push_back((f.time, com));
+        }
+        self.started = true;
+        self.track.push_back((f.time, [com.x, com.y]));
+        // A margin of a tenth of the window keeps the oldest sample the query may use.
+        let keep = f.time - 1.1 * self.window;
+        while self.track.front().is_some_and(|(t, _)| *t < keep) {
+            self.track.pop_front();
+        }
+        while self.touchdowns.front().is_some_and(|(t, _)| *t < keep) {
+            self.touchdowns.pop_front();
+        }
+    }
+
+    /// The mean velocity over the window [m/s]; `None` before a whole window has run.
+    pub fn speed(&self) -> Option<[f64; 2]> {
+        let (&(first, _), &(last, _)) = (self.track.front()?, self.track.back()?);
+        if last - first < self.window {
+            return None;
+        }
+        let from = last - self.window;
+        Some(window_speed(
+            self.touchdowns.iter().copied(),
+            self.track.iter().copied(),
+            from,
+        ))
+    }
+}
+
 /// Accumulates frames into a [`Summary`].
 pub struct SummaryBuilder {
     joints: Vec<String>,
@@ -480,26 +563,9 @@ impl SummaryBuilder {
     /// 0.03 m/s); else between the window's ends.
     fn mean_speed(&self, from: f64) -> [f64; 2] {
         // The first entry is the start from rest, not a touchdown.
-        let touchdowns: Vec<&StepStat> = self
-            .steps
-            .iter()
-            .skip(1)
-            .filter(|s| s.start >= from)
-            .collect();
-        let cycles = touchdowns.len().saturating_sub(1) / 2;
-        if cycles >= 2 {
-            let (a, b) = (touchdowns[0], touchdowns[2 * cycles]);
-            let d = b.com - a.com;
-            return [d.x / (b.start - a.start), d.y / (b.start - a.start)];
-        }
-        let window: Vec<_> = self.track.iter().filter(|(t, _, _)| *t >= from).collect();
-        match (window.first(), window.last()) {
-            (Some(a), Some(b)) if b.0 > a.0 => [
-                (b.1[0] - a.1[0]) / (b.0 - a.0),
-                (b.1[1] - a.1[1]) / (b.0 - a.0),
-            ],
-            _ => [0.0, 0.0],
-        }
+        let touchdowns = self.steps.iter().skip(1).map(|s| (s.start, s.com));
+        let track = self.track.iter().map(|(t, p, _)| (*t, *p));
+        window_speed(touchdowns, track, from)
     }
 
     /// The steps that started and ended from `from` on; the first step of a run is excluded.

@@ -2,6 +2,7 @@
 //! session at the chosen speed, then draws the scene and egui on top.
 
 use super::camera::OrbitCamera;
+use super::files::{FileAction, FileDialogs};
 use super::gpu::{Gpu, ViewerError};
 use super::panels::{self, BOLT_TORQUE_LIMIT, Controls, History, Sample, Status};
 use super::renderer::Renderer;
@@ -35,7 +36,10 @@ pub fn run(scenario: Scenario, quit_after: Option<f64>) -> anyhow::Result<()> {
     event_loop.set_control_flow(ControlFlow::Poll);
     let mut app = App::new(scenario)?;
     app.quit_after = quit_after.map(|s| (Instant::now(), s));
-    event_loop.run_app(&mut app)?;
+    let ran = event_loop.run_app(&mut app);
+    // Quitting, or an error, closes a recording in progress cleanly.
+    let closed = app.session.stop_recording();
+    ran?;
     if let Some((start, _)) = app.quit_after {
         // For scripts: the real-time factor the window kept.
         let wall = start.elapsed().as_secs_f64();
@@ -50,7 +54,7 @@ pub fn run(scenario: Scenario, quit_after: Option<f64>) -> anyhow::Result<()> {
     }
     match app.error.take() {
         Some(e) => Err(e),
-        None => Ok(()),
+        None => closed,
     }
 }
 
@@ -107,6 +111,7 @@ struct App {
     /// Frames drawn, and seconds simulated, since the window opened (resets included).
     frames: usize,
     simulated: f64,
+    files: FileDialogs,
 }
 
 impl App {
@@ -135,6 +140,7 @@ impl App {
             quit_after: None,
             frames: 0,
             simulated: 0.0,
+            files: FileDialogs::default(),
         })
     }
 
@@ -171,7 +177,7 @@ impl App {
         config.present_mode = wgpu::PresentMode::AutoVsync;
         surface.configure(&gpu.device, &config);
         let mut renderer = Renderer::new(&gpu.device, config.format);
-        renderer.set_terrain(&gpu.device, self.session.runner().sim().terrain());
+        renderer.set_terrain(&gpu.device, self.session.runner().terrain());
         let egui = egui::Context::default();
         let egui_state = egui_winit::State::new(
             egui.clone(),
@@ -225,7 +231,7 @@ impl App {
                     self.backlog = 0.0;
                     if let Some(g) = &mut self.gfx {
                         g.renderer
-                            .set_terrain(&g.gpu.device, self.session.runner().sim().terrain());
+                            .set_terrain(&g.gpu.device, self.session.runner().terrain());
                         g.window
                             .set_title(&format!("gaitlab — {}", self.session.scenario.name));
                     }
@@ -335,14 +341,8 @@ impl App {
                 .unwrap_or_default(),
             stepper_us: frame.map_or(0.0, |f| f.stepper.solve_time * 1e6),
             controller_us: frame.map_or(0.0, |f| f.controller_time * 1e6),
-            torque_limit: self
-                .session
-                .runner()
-                .sim()
-                .torque_limits()
-                .iter()
-                .copied()
-                .fold(0.0, f64::max),
+            torque_limit: frame
+                .map_or(0.0, |f| f.torque_limits.iter().copied().fold(0.0, f64::max)),
             peak_torque: self
                 .session
                 .stats
@@ -361,6 +361,7 @@ impl App {
             cpu_ms: self.cpu_ms,
             adapter,
             fall: frame.and_then(|f| f.fall.as_ref().map(|x| format!("{x:?}"))),
+            recording: self.controls.recording.clone(),
             last_event: self.controls.refused.clone().or_else(|| {
                 self.session
                     .log
@@ -381,6 +382,13 @@ impl App {
         }
         // The scenario's own events change the gait too: the panel shows the one in force.
         self.controls.gait = *self.session.runner().command();
+        self.controls.recording = self
+            .session
+            .recording()
+            .map(|(file, length)| (file.display().to_string(), length));
+        if let Some(action) = self.controls.file_request.take() {
+            self.files.request(action, &self.session.scenario.name);
+        }
         let Some(adapter) = self.gfx.as_ref().map(|g| g.gpu.describe()) else {
             return Ok(());
         };
@@ -413,6 +421,7 @@ impl App {
         let mut central = egui::Rect::NOTHING;
         let controls = &mut self.controls;
         let history = &self.history;
+        let files = &mut self.files;
         let output = gfx.egui.run_ui(raw, |ui| {
             egui::Panel::left("controls")
                 .default_size(PANEL_WIDTH)
@@ -444,6 +453,7 @@ impl App {
                     panels::plots(ui, history);
                 });
             panels::help_window(ui.ctx(), &mut controls.help);
+            commands.extend(files.show(ui.ctx()));
             central = ui.available_rect_before_wrap();
         });
         let ppp = output.pixels_per_point;
@@ -565,7 +575,6 @@ impl App {
         let (eye, dir) = self.ray(self.cursor);
         self.session
             .runner()
-            .sim()
             .ray_cast(&eye.cast(), &dir.cast(), 50.0)
     }
 
@@ -674,6 +683,19 @@ impl App {
     }
 }
 
+impl App {
+    /// Ctrl+S, Ctrl+O, Ctrl+R.
+    fn control_key(&mut self, key: &Key) {
+        let Key::Character(c) = key else { return };
+        match c.to_lowercase().as_str() {
+            "s" => self.controls.file_request = Some(FileAction::SaveScenario),
+            "o" => self.controls.file_request = Some(FileAction::LoadScenario),
+            "r" => self.command(self.controls.toggle_recording()),
+            _ => {}
+        }
+    }
+}
+
 impl ApplicationHandler for App {
     fn resumed(&mut self, event_loop: &ActiveEventLoop) {
         if self.gfx.is_some() {
@@ -708,6 +730,15 @@ impl ApplicationHandler for App {
             }
             WindowEvent::ModifiersChanged(m) => self.modifiers = m.state(),
             _ if response.consumed => {}
+            WindowEvent::KeyboardInput { event, .. }
+                if event.state == ElementState::Pressed
+                    && !event.repeat
+                    && self.modifiers.control_key() =>
+            {
+                // The logical key carries the control character (Ctrl+S is "\u{13}" on X11).
+                use winit::platform::modifier_supplement::KeyEventExtModifierSupplement;
+                self.control_key(&event.key_without_modifiers())
+            }
             WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
                 let chorded = self.modifiers.control_key() || self.modifiers.alt_key();
                 let steps = event.logical_key == Key::Character(".".into());

@@ -9,6 +9,7 @@
 
 pub mod app;
 pub mod camera;
+pub mod files;
 pub mod gpu;
 pub mod mesh;
 pub mod offscreen;
@@ -60,7 +61,7 @@ pub fn render_scenario(
         target: scene.focus,
         ..OrbitCamera::default()
     };
-    offscreen.set_terrain(session.runner().sim().terrain());
+    offscreen.set_terrain(session.runner().terrain());
     let image = offscreen.render(&scene, &camera)?;
     Ok((image, camera, scene, offscreen.describe()))
 }

@@ -2,6 +2,7 @@
 //! Each panel edits [`Controls`] and returns the [`Command`]s the session must apply, so panel
 //! logic is testable without a window.
 
+use super::files::{FileAction, recording_path};
 use super::scene::colors;
 use super::session::Command;
 use crate::gait::{Gait, GaitParams, Mode, Preset};
@@ -48,6 +49,10 @@ pub struct Controls {
     pub help: bool,
     /// Why the last gait or stepper edit was refused.
     pub refused: Option<String>,
+    /// A file dialog asked for (by a button or a shortcut), for the window to open.
+    pub file_request: Option<FileAction>,
+    /// The recording in progress: its file and the simulated seconds it holds.
+    pub recording: Option<(String, f64)>,
 }
 
 impl Controls {
@@ -70,6 +75,16 @@ impl Controls {
             reset_view: false,
             help: false,
             refused: None,
+            file_request: None,
+            recording: None,
+        }
+    }
+
+    /// Starts a recording, or stops the one in progress (the Record button, Ctrl+R).
+    pub fn toggle_recording(&self) -> Command {
+        match self.recording {
+            Some(_) => Command::StopRecording,
+            None => Command::StartRecording(recording_path(&self.scenario)),
         }
     }
 }
@@ -113,6 +128,8 @@ pub struct Status {
     pub fall: Option<String>,
     /// The last event or action.
     pub last_event: Option<String>,
+    /// The recording in progress: its file and the simulated seconds it holds.
+    pub recording: Option<(String, f64)>,
 }
 
 /// The gait panel: ω with ω0 and the resulting mode, stance time, velocity, presets.
@@ -229,6 +246,37 @@ pub fn simulation_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
         c.scenario = picked.clone();
         out.push(Command::Load(picked));
     }
+    ui.horizontal(|ui| {
+        if ui
+            .button("Save scenario…")
+            .on_hover_text(
+                "the session since the last reset, replayable with `gaitlab run` (Ctrl+S)",
+            )
+            .clicked()
+        {
+            c.file_request = Some(FileAction::SaveScenario);
+        }
+        if ui
+            .button("Load scenario…")
+            .on_hover_text("Ctrl+O")
+            .clicked()
+        {
+            c.file_request = Some(FileAction::LoadScenario);
+        }
+        let label = if c.recording.is_some() {
+            "Stop recording"
+        } else {
+            "Record"
+        };
+        if ui
+            .button(label)
+            .on_hover_text("record the session from now on to an .rrd (Ctrl+R)")
+            .clicked()
+        {
+            out.push(c.toggle_recording());
+        }
+    });
+
     let limit = ui.add(
         egui::Slider::new(&mut c.torque_limit, 0.5..=10.0)
             .text("torque limit [N·m]")
@@ -290,6 +338,12 @@ pub fn status_panel(ui: &mut Ui, s: &Status) -> Vec<Command> {
     let mut out = Vec::new();
     ui.heading("Status");
     ui.label(format!("t = {:.3} s", s.time));
+    if let Some((file, length)) = &s.recording {
+        ui.colored_label(
+            Color32::from_rgb(220, 60, 60),
+            format!("REC {file} · {length:.1} s"),
+        );
+    }
     ui.label(format!(
         "mode {}, {} foot, {}",
         s.mode.map(Mode::label).unwrap_or("–"),
@@ -464,7 +518,7 @@ pub fn plots(ui: &mut Ui, h: &History) {
 }
 
 /// Every shortcut, for the help overlay.
-pub const SHORTCUTS: [(&str, &str); 9] = [
+pub const SHORTCUTS: [(&str, &str); 12] = [
     ("Space", "pause / play"),
     ("R", "reset the scenario"),
     (". (period)", "one control tick (pauses)"),
@@ -477,6 +531,9 @@ pub const SHORTCUTS: [(&str, &str); 9] = [
     ),
     ("right or middle drag", "pan; wheel: zoom"),
     ("Ctrl + left drag on the robot", "pull it with a spring"),
+    ("Ctrl+S", "save the session as a scenario"),
+    ("Ctrl+O", "load a scenario file"),
+    ("Ctrl+R", "record to .rrd / stop recording"),
 ];
 
 /// The help overlay.

@@ -205,10 +205,8 @@ impl Scene {
                 colors::FORCE,
             );
         }
-        for ball in runner.sim().balls() {
-            if let Some(p) = runner.sim().ball_position(ball) {
-                s.ball(&p, ball.radius);
-            }
+        for (p, radius) in &frame.balls {
+            s.ball(p, *radius);
         }
         for p in pushes {
             let length = (0.6 * p.vector.norm()).clamp(0.05, 0.3);

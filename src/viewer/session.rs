@@ -1,17 +1,25 @@
 //! One scenario running in the viewer: the runner, the scenario's events on time, and what the
 //! scene shows besides the robot (footsteps taken, recent pushes). The viewer changes the
 //! simulation only through [`Command`]s.
+//!
+//! Every change a command makes to the run (a gait, stepper settings, a torque limit, a push, a
+//! spring's pull, a ball) is turned into a scenario [`EventSpec`] at the current time and applied
+//! through the same [`apply_event`] as a headless run. The session keeps these events, and the
+//! scenario's own as they fire, since the last reset: [`Session::scenario_file`] writes them
+//! with the start's settings, and `gaitlab run` replays the session tick for tick.
 
 use super::scene::PushMark;
 use crate::gait::GaitParams;
-use crate::headless::{EventSchedule, apply_event};
+use crate::headless::{EventSchedule, FrameSink, apply_event};
+use crate::record::Recorder;
 use crate::robot::RobotDescription;
-use crate::runner::{ConstraintError, Frame, Runner};
-use crate::scenario::{EventSpec, Scenario};
+use crate::runner::{ConstraintError, Frame, Runner, RunnerConfig};
+use crate::scenario::{EventSpec, Expectations, GaitSpec, Scenario, ScenarioFile, SpeedWindow};
 use crate::stepper::{StepEvent, StepperConfig};
 use anyhow::Context;
 use nalgebra::Vector3;
 use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
 
 /// What the viewer asks of the simulation.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,6 +62,13 @@ pub enum Command {
         /// Speed [m/s].
         speed: f64,
     },
+    /// Writes the session since the last reset as a scenario file that `gaitlab run` replays.
+    SaveScenario(PathBuf),
+    /// Records the session from now on to this `.rrd` file (a recording in progress is closed
+    /// first).
+    StartRecording(PathBuf),
+    /// Closes the recording.
+    StopRecording,
 }
 
 /// How long a push arrow stays on screen [s].
@@ -83,7 +98,26 @@ pub struct Session {
     torque_limit: Option<f64>,
     /// What the controller's limits cost and how well the constraint holds.
     pub stats: LiveStats,
+    /// The runner's settings at the last reset.
+    start: RunnerConfig,
+    /// What changed the run since the last reset, in the order applied.
+    history: Vec<EventSpec>,
+    /// The speed over the last 2 s, as the saved scenario's `[expect]` states it.
+    speed: SpeedWindow,
+    /// The spring of a drag in progress: when it began, and its peak force [N].
+    drag: Option<(f64, f64)>,
+    recording: Option<Recording>,
 }
+
+/// A live recording: the file, and the simulated time it began [s].
+struct Recording {
+    recorder: Recorder,
+    path: PathBuf,
+    since: f64,
+}
+
+/// The averaging window of a saved scenario's speed [s]: the [`Expectations`] default.
+const SPEED_WINDOW: f64 = 2.0;
 
 /// Since the last reset: ticks, ticks with a torque bound of the whole-body QP active, and the
 /// peak |τ| of each joint; over the last second of stance: the virtual constraint as the
@@ -145,6 +179,7 @@ impl Session {
     pub fn new(scenario: Scenario) -> anyhow::Result<Self> {
         let runner = Runner::new(RobotDescription::bolt(), scenario.runner_config())
             .with_context(|| format!("scenario `{}` cannot start", scenario.name))?;
+        let start = *runner.config();
         Ok(Self {
             schedule: EventSchedule::new(&scenario),
             scenario,
@@ -158,6 +193,145 @@ impl Session {
             terrain: None,
             torque_limit: None,
             stats: LiveStats::default(),
+            start,
+            history: Vec::new(),
+            speed: SpeedWindow::new(SPEED_WINDOW),
+            drag: None,
+            recording: None,
+        })
+    }
+
+    /// The recording in progress: its file and the simulated seconds it holds.
+    pub fn recording(&self) -> Option<(&Path, f64)> {
+        self.recording
+            .as_ref()
+            .map(|r| (r.path.as_path(), self.time() - r.since))
+    }
+
+    /// The events applied since the last reset, in order.
+    pub fn history(&self) -> &[EventSpec] {
+        &self.history
+    }
+
+    /// The session since the last reset as a scenario: the start's gait and settings, every
+    /// event applied since, and expectations from what happened (no fall; the speed over the
+    /// last 2 s). Replayed headless, it gives this session's trajectory.
+    pub fn scenario_file(&self) -> anyhow::Result<ScenarioFile> {
+        let now = self.time();
+        if now <= 0.0 {
+            anyhow::bail!("nothing to save yet: the session has not run");
+        }
+        let start = &self.start;
+        let gait = GaitSpec::exact(&start.gait).with_context(|| {
+            format!(
+                "the starting gait (mode {:?}, g = {}) matches no preset",
+                start.gait.mode, start.gait.gravity
+            )
+        })?;
+        let fell = self.frame.as_ref().is_some_and(|f| f.fall.is_some());
+        let (pushes, changes) = self.history.iter().fold((0, 0), |(p, c), e| match e {
+            EventSpec::Push { .. } | EventSpec::Ball { .. } => (p + 1, c),
+            _ => (p, c + 1),
+        });
+        Ok(ScenarioFile {
+            description: format!(
+                "Saved from the viewer: `{}` for {now:.3} s, with {pushes} pushes and balls and \
+                 {changes} changes of settings",
+                self.scenario.name
+            ),
+            duration: now,
+            gait,
+            sim: start.sim,
+            stepper: start.stepper,
+            wbc: start.wbc,
+            trim: start.trim,
+            events: self.history.clone(),
+            expect: Expectations {
+                no_fall: !fell,
+                speed: if fell { None } else { self.speed.speed() },
+                window: SPEED_WINDOW,
+                ..Expectations::default()
+            },
+        })
+    }
+
+    /// Writes [`Self::scenario_file`] to `path` as TOML, once it has read back as a valid
+    /// scenario.
+    pub fn save_scenario(&self, path: &Path) -> anyhow::Result<()> {
+        let file = self.scenario_file()?;
+        let text = toml::to_string(&file).context("the session cannot be written as TOML")?;
+        let text = format!(
+            "# Saved by the gaitlab viewer; replay with `gaitlab run --scenario {}`.\n{text}",
+            path.display()
+        );
+        Scenario::parse(&text, &path.display().to_string())
+            .context("the saved scenario does not read back")?;
+        std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+    }
+
+    /// Records from now on to `path`, with the recording's entity paths and blueprint of
+    /// `gaitlab run --rrd`.
+    pub fn start_recording(&mut self, path: &Path) -> anyhow::Result<()> {
+        self.stop_recording()?;
+        let recorder =
+            Recorder::create(path, &self.runner.robot().model, crate::record::FRAME_EVERY)?;
+        self.recording = Some(Recording {
+            recorder,
+            path: path.to_path_buf(),
+            since: self.time(),
+        });
+        self.note(format!("recording to {}", path.display()));
+        Ok(())
+    }
+
+    /// Closes the recording, if one runs, flushing it to its file.
+    pub fn stop_recording(&mut self) -> anyhow::Result<()> {
+        let Some(r) = self.recording.take() else {
+            return Ok(());
+        };
+        let length = self.time() - r.since;
+        r.recorder.finish()?;
+        self.log.push((
+            self.time(),
+            format!("recorded {length:.2} s to {}", r.path.display()),
+        ));
+        Ok(())
+    }
+
+    /// A line for the log, and for the recording's events.
+    fn note(&mut self, what: String) {
+        let now = self.time();
+        if let Some(r) = &mut self.recording
+            && let Err(e) = r.recorder.event(now, &what)
+        {
+            self.recording = None;
+            self.log.push((now, format!("recording stopped: {e:#}")));
+        }
+        self.log.push((now, what));
+    }
+
+    /// Applies a change to the run as a scenario event at the current time, and keeps it for
+    /// [`Self::scenario_file`].
+    fn apply_now(&mut self, event: EventSpec) -> anyhow::Result<String> {
+        let what = apply_event(&mut self.runner, &event)?;
+        self.history.push(event);
+        Ok(what)
+    }
+
+    /// The push event that applies `impulse` at the world `point` of `link` now.
+    fn push_event(
+        &self,
+        link: usize,
+        point: &Vector3<f64>,
+        impulse: &Vector3<f64>,
+    ) -> anyhow::Result<EventSpec> {
+        self.check_push(link, point, impulse)?;
+        let origin = self.runner.link_poses()[link].translation.vector;
+        Ok(EventSpec::Push {
+            time: self.time(),
+            link: self.runner.robot().model.links()[link].name.clone(),
+            impulse: (*impulse).into(),
+            offset: (point - origin).into(),
         })
     }
 
@@ -189,13 +363,14 @@ impl Session {
         let dt = self.runner.config().sim.dt;
         self.pushes.retain(|(t, _)| now - t < PUSH_SHOWN);
         while let Some(event) = self.schedule.next_due(now, dt) {
-            let what = apply_event(&mut self.runner, event)?;
+            let event = event.clone();
+            let what = self.apply_now(event.clone())?;
             if let EventSpec::Push {
                 link,
                 impulse,
                 offset,
                 ..
-            } = event
+            } = &event
                 && let Some(l) = self.runner.robot().model.link_index(link)
             {
                 let pose = self.runner.link_poses()[l];
@@ -211,10 +386,28 @@ impl Session {
             if matches!(event, EventSpec::Push { .. } | EventSpec::Ball { .. }) {
                 self.push_times.push(now);
             }
-            self.log.push((now, what));
+            self.note(what);
+        }
+        if let Some((since, peak)) = self.drag
+            && self.spring.is_none_or(|(t, _)| t < now)
+        {
+            self.drag = None;
+            self.note(format!(
+                "spring drag ended: {:.2} s, peak {peak:.1} N",
+                now - since
+            ));
         }
         let frame = self.runner.step();
         self.stats.add(&frame);
+        self.speed.add(&frame);
+        if let Some(r) = &mut self.recording
+            && let Err(e) = r.recorder.frame(&self.runner, &frame)
+        {
+            // The file keeps what was written; the session runs on.
+            let r = self.recording.take().expect("checked above");
+            let _ = r.recorder.finish();
+            self.log.push((now, format!("recording stopped: {e:#}")));
+        }
         if frame.stepper.event == Some(StepEvent::Touchdown) || self.footsteps.is_empty() {
             self.footsteps.push(frame.stepper.stance_position);
         }
@@ -247,15 +440,17 @@ impl Session {
                 self.restart_with(runner);
             }
             Command::SetGait(gait) => {
-                self.runner
-                    .set_gait(gait)
-                    .context("the viewer's gait is refused")?;
-                self.log
-                    .push((now, "gait set; applies at the next touchdown".into()));
+                let spec = GaitSpec::exact(&gait)
+                    .context("the viewer's gait matches no preset's mode and gravity")?;
+                self.apply_now(EventSpec::SetGait {
+                    time: now,
+                    gait: spec,
+                })
+                .context("the viewer's gait is refused")?;
+                self.note("gait set; applies at the next touchdown".into());
             }
-            Command::SetStepper(config) => {
-                self.runner
-                    .set_stepper_config(config)
+            Command::SetStepper(stepper) => {
+                self.apply_now(EventSpec::SetStepper { time: now, stepper })
                     .context("the viewer's stepper settings are refused")?;
             }
             Command::SetTerrain(amplitude) => {
@@ -263,17 +458,17 @@ impl Session {
                 self.restart()?;
             }
             Command::SetTorqueLimit(limit) => {
-                self.runner.set_torque_limit(limit)?;
+                let what = self.apply_now(EventSpec::SetTorqueLimit { time: now, limit })?;
                 self.torque_limit = Some(limit);
-                self.log.push((now, format!("torque limit {limit:.2} N·m")));
+                self.note(what);
             }
             Command::Push {
                 link,
                 point,
                 impulse,
             } => {
-                self.check_push(link, &point, &impulse)?;
-                self.runner.push_link(link, point, impulse);
+                let event = self.push_event(link, &point, &impulse)?;
+                self.apply_now(event)?;
                 self.pushes.push((
                     now,
                     PushMark {
@@ -281,19 +476,35 @@ impl Session {
                         vector: impulse,
                     },
                 ));
-                self.log
-                    .push((now, format!("push {:.2} N·s", impulse.norm())));
+                self.note(format!(
+                    "push {}: [{:+.2}, {:+.2}, {:+.2}] N·s (click)",
+                    self.runner.robot().model.links()[link].name,
+                    impulse.x,
+                    impulse.y,
+                    impulse.z
+                ));
                 self.push_times.push(now);
             }
             Command::Pull { link, point, force } => {
-                self.check_push(link, &point, &force)?;
                 let dt = self.runner.config().sim.dt;
-                self.runner.push_link(link, point, force * dt);
+                let event = self.push_event(link, &point, &(force * dt))?;
+                self.apply_now(event)?;
                 let mark = PushMark {
                     point,
                     vector: force * 0.05,
                 };
                 self.spring = Some((now, mark));
+                match &mut self.drag {
+                    Some((_, peak)) => *peak = peak.max(force.norm()),
+                    None => {
+                        self.drag = Some((now, force.norm()));
+                        self.note(format!(
+                            "spring drag on {}",
+                            self.runner.robot().model.links()[link].name
+                        ));
+                        self.push_times.push(now);
+                    }
+                }
             }
             Command::Ball { direction, speed } => {
                 let dir = direction
@@ -303,15 +514,21 @@ impl Session {
                 if !(speed.is_finite() && speed > 0.0) {
                     anyhow::bail!("a ball needs a positive speed, not {speed}");
                 }
-                let base = self
-                    .frame
-                    .as_ref()
-                    .map(|f| f.state.world_T_base.translation.vector)
-                    .unwrap_or_else(Vector3::zeros);
-                self.runner.throw_ball(base - 0.3 * dir, speed * dir, 0.1);
-                self.log.push((now, format!("ball at {speed:.1} m/s")));
+                let what = self.apply_now(EventSpec::Ball {
+                    time: now,
+                    direction: dir.into(),
+                    speed,
+                    mass: 0.1,
+                })?;
+                self.note(what);
                 self.push_times.push(now);
             }
+            Command::SaveScenario(path) => {
+                self.save_scenario(&path)?;
+                self.log.push((now, format!("saved {}", path.display())));
+            }
+            Command::StartRecording(path) => self.start_recording(&path)?,
+            Command::StopRecording => self.stop_recording()?,
         }
         Ok(())
     }
@@ -334,6 +551,19 @@ impl Session {
     }
 
     fn restart_with(&mut self, runner: Runner) {
+        // A reset starts the clock again: the recording ends with the run it recorded.
+        let stopped = self
+            .recording
+            .as_ref()
+            .map(|r| r.path.display().to_string());
+        let stopped = stopped.map(|file| match self.stop_recording() {
+            Ok(()) => format!("the reset closed the recording {file}"),
+            Err(e) => format!("{e:#}"),
+        });
+        self.start = *runner.config();
+        self.history.clear();
+        self.speed = SpeedWindow::new(SPEED_WINDOW);
+        self.drag = None;
         self.runner = runner;
         self.schedule = EventSchedule::new(&self.scenario);
         self.footsteps.clear();
@@ -341,6 +571,7 @@ impl Session {
         self.spring = None;
         self.frame = None;
         self.log.clear();
+        self.log.extend(stopped.map(|s| (0.0, s)));
         self.push_times.clear();
         self.stats = LiveStats::default();
     }

@@ -1,0 +1,85 @@
+//! The viewer's files: "Save scenario…" and "Load scenario…" in egui_file's dialog, drawn inside
+//! the window (it needs no desktop portal, so it works under Xvfb and in tests too), and the
+//! names of live recordings.
+
+use super::session::Command;
+use std::path::{Path, PathBuf};
+
+/// What a file dialog is open for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FileAction {
+    /// Write the session as a scenario.
+    SaveScenario,
+    /// Open a scenario file.
+    LoadScenario,
+}
+
+/// The file dialog, when one is open.
+#[derive(Default)]
+pub struct FileDialogs {
+    open: Option<(FileAction, egui_file::FileDialog)>,
+}
+
+/// The stem of a scenario's name: `walk-forward` for both the built-in and `dir/walk-forward.toml`.
+fn stem(scenario: &str) -> String {
+    Path::new(scenario)
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .filter(|s| !s.is_empty())
+        .unwrap_or("session")
+        .to_string()
+}
+
+impl FileDialogs {
+    /// Opens the dialog for `action`, in the working directory; a save proposes
+    /// `<scenario>-tuned.toml`.
+    pub fn request(&mut self, action: FileAction, scenario: &str) {
+        let toml_only: egui_file::Filter<PathBuf> =
+            Box::new(|p: &Path| p.extension().is_some_and(|e| e == "toml"));
+        let mut dialog = match action {
+            FileAction::SaveScenario => egui_file::FileDialog::save_file()
+                .title("Save the session as a scenario")
+                .default_filename(format!("{}-tuned.toml", stem(scenario))),
+            FileAction::LoadScenario => egui_file::FileDialog::open_file().title("Load a scenario"),
+        }
+        .show_files_filter(toml_only)
+        .initial_path(std::env::current_dir().unwrap_or_default());
+        dialog.open();
+        self.open = Some((action, dialog));
+    }
+
+    /// Whether a dialog is open.
+    pub fn is_open(&self) -> bool {
+        self.open.is_some()
+    }
+
+    /// Draws the open dialog; once the user confirms, its command.
+    pub fn show(&mut self, ctx: &egui::Context) -> Option<Command> {
+        let (action, dialog) = self.open.as_mut()?;
+        let state = dialog.show(ctx).state();
+        match state {
+            egui_file::State::Open => None,
+            egui_file::State::Selected => {
+                let path = dialog.path().map(Path::to_path_buf);
+                let action = *action;
+                self.open = None;
+                path.map(|p| match action {
+                    FileAction::SaveScenario => Command::SaveScenario(p),
+                    FileAction::LoadScenario => Command::Load(p.display().to_string()),
+                })
+            }
+            egui_file::State::Cancelled | egui_file::State::Closed => {
+                self.open = None;
+                None
+            }
+        }
+    }
+}
+
+/// A new recording's file: `gaitlab-<scenario>-<unix seconds>.rrd` in the working directory.
+pub fn recording_path(scenario: &str) -> PathBuf {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    PathBuf::from(format!("gaitlab-{}-{secs}.rrd", stem(scenario)))
+}
