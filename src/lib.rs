@@ -33,6 +33,7 @@ pub mod scenario;
 pub mod sim;
 pub mod stepper;
 pub mod style;
+pub mod sweep;
 pub mod template;
 pub mod viewer;
 pub mod wbc;

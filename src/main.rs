@@ -29,6 +29,135 @@ enum Command {
     View(ViewArgs),
     /// Render one instant of a scenario to a PNG, with the viewer's renderer and no window.
     Render(RenderArgs),
+    /// Many runs on every core, or as the shards of a Slurm job array: push envelopes, gait maps.
+    #[command(subcommand)]
+    Sweep(SweepCommand),
+}
+
+#[derive(Subcommand)]
+enum SweepCommand {
+    /// The largest recovered push on the base per direction and phase of the step.
+    Push(PushSweepArgs),
+    /// The gait map: every (ω, Ts, vx, vy) of a grid, refused or run on the robot.
+    Gait(GaitSweepArgs),
+    /// Merge the cells of one sweep from the shards' folders into sweep.json, sweep.csv and
+    /// pictures, as a single run writes them.
+    Merge(MergeArgs),
+}
+
+/// How a sweep runs.
+#[derive(clap::Args)]
+struct SweepRunArgs {
+    /// The output folder: one sweep per folder.
+    #[arg(long)]
+    out: std::path::PathBuf,
+    /// Worker threads (default: every core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Run only the cells whose index is K modulo N (default: a Slurm job array's task, else
+    /// every cell).
+    #[arg(long)]
+    shard: Option<gaitlab::sweep::Shard>,
+    /// Skip the cells already finished in the folder.
+    #[arg(long)]
+    resume: bool,
+}
+
+impl SweepRunArgs {
+    fn run(&self, spec: &gaitlab::sweep::SweepSpec) -> anyhow::Result<()> {
+        let shard = match self.shard {
+            Some(s) => s,
+            None => gaitlab::sweep::Shard::from_slurm_env()?.unwrap_or_default(),
+        };
+        let options = gaitlab::sweep::RunOptions {
+            threads: self.threads,
+            shard,
+            resume: self.resume,
+            progress: true,
+        };
+        let report = gaitlab::sweep::run(spec, &self.out, &options)?;
+        eprintln!(
+            "{} cells run ({} skipped) in {:.1} s on shard {}/{}; {}",
+            report.ran,
+            report.skipped,
+            report.wall,
+            shard.index,
+            shard.count,
+            if report.complete {
+                format!(
+                    "every cell is there: wrote {}/sweep.json",
+                    self.out.display()
+                )
+            } else {
+                "other shards' cells are missing: `gaitlab sweep merge` once they are done".into()
+            }
+        );
+        Ok(())
+    }
+}
+
+#[derive(clap::Args)]
+struct PushSweepArgs {
+    /// A built-in scenario or a TOML file.
+    #[arg(long, default_value = "walk-in-place")]
+    scenario: String,
+    /// Push the robot, or the template model (the CoM's velocity changes by J/m).
+    #[arg(long, value_enum, default_value = "robot")]
+    model: gaitlab::sweep::push::Model,
+    /// Directions in the horizontal plane, from the heading.
+    #[arg(long, default_value_t = 4)]
+    directions: usize,
+    /// Phases of the step, from its touchdown.
+    #[arg(long, default_value_t = 4)]
+    phases: usize,
+    /// The largest impulse tried [N·s].
+    #[arg(long, default_value_t = 3.0)]
+    max_impulse: f64,
+    /// The step between impulses [N·s].
+    #[arg(long, default_value_t = 0.15)]
+    resolution: f64,
+    /// The pushed step is the first from this time on [s] (default: 2 s after the last gait change).
+    #[arg(long)]
+    after: Option<f64>,
+    #[command(flatten)]
+    run: SweepRunArgs,
+}
+
+#[derive(clap::Args)]
+struct GaitSweepArgs {
+    /// ω [rad/s]: a:b:n (n values from a to b) or one value.
+    #[arg(long, allow_negative_numbers = true)]
+    omega: gaitlab::sweep::Range,
+    /// Ts [s]: a:b:n or one value.
+    #[arg(long, allow_negative_numbers = true)]
+    stance_time: gaitlab::sweep::Range,
+    /// vx [m/s]: a:b:n or one value.
+    #[arg(long, allow_negative_numbers = true, default_value = "0")]
+    vx: gaitlab::sweep::Range,
+    /// vy [m/s]: a:b:n or one value.
+    #[arg(long, allow_negative_numbers = true, default_value = "0")]
+    vy: gaitlab::sweep::Range,
+    /// z0 [m].
+    #[arg(long, default_value_t = 0.3)]
+    com_height: f64,
+    /// The torque limit of every joint [N·m] (Bolt's hardware: 2.7).
+    #[arg(long, default_value_t = 2.7)]
+    torque_limit: f64,
+    /// Only the nominal gait and the stepper's verdict, no closed-loop run.
+    #[arg(long)]
+    nominal_only: bool,
+    #[command(flatten)]
+    run: SweepRunArgs,
+}
+
+#[derive(clap::Args)]
+struct MergeArgs {
+    /// The shards' folders (one sweep).
+    #[arg(required = true)]
+    dirs: Vec<std::path::PathBuf>,
+    /// Where to write the merged outputs (default: the first folder).
+    #[arg(long)]
+    out: Option<std::path::PathBuf>,
 }
 
 /// The viewer's default scenario.
@@ -186,6 +315,44 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 image.width,
                 image.height,
                 start.elapsed().as_secs_f64()
+            );
+        }
+        Command::Sweep(SweepCommand::Push(args)) => {
+            let scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
+            let spec = gaitlab::sweep::SweepSpec::Push(gaitlab::sweep::push::PushSpec {
+                scenario: args.scenario.clone(),
+                scenario_toml: toml::to_string(&scenario.file)?,
+                model: args.model,
+                directions: args.directions,
+                phases: args.phases,
+                max_impulse: args.max_impulse,
+                resolution: args.resolution,
+                after: args.after,
+                window: 3.0,
+            });
+            args.run.run(&spec)?;
+        }
+        Command::Sweep(SweepCommand::Gait(args)) => {
+            let spec = gaitlab::sweep::SweepSpec::Gait(gaitlab::sweep::gait::GaitSweepSpec {
+                omega: args.omega,
+                stance_time: args.stance_time,
+                vx: args.vx,
+                vy: args.vy,
+                com_height: args.com_height,
+                torque_limit: args.torque_limit,
+                switch_at: 1.0,
+                run_for: 4.0,
+                nominal_only: args.nominal_only,
+            });
+            args.run.run(&spec)?;
+        }
+        Command::Sweep(SweepCommand::Merge(args)) => {
+            let out = args.out.clone().unwrap_or_else(|| args.dirs[0].clone());
+            let merged = gaitlab::sweep::merge(&args.dirs, &out)?;
+            eprintln!(
+                "merged {} cells into {}/sweep.json",
+                merged.cells.len(),
+                out.display()
             );
         }
         Command::Gait(args) => {

@@ -11,6 +11,7 @@ mod all {
     pub mod scenarios;
     pub mod sim;
     pub mod stepper;
+    pub mod sweep;
     pub mod template;
     pub mod viewer;
     pub mod wbc;

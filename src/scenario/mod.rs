@@ -27,7 +27,7 @@
 
 mod summary;
 
-pub use summary::{SpeedWindow, Summary, SummaryBuilder};
+pub use summary::{ConstraintStats, SpeedWindow, Summary, SummaryBuilder};
 
 use crate::gait::{Gait, GaitParams, Mode, Preset};
 use crate::runner::RunnerConfig;

@@ -325,15 +325,23 @@ impl SpeedWindow {
 
     /// Adds one tick.
     pub fn add(&mut self, f: &Frame) {
-        let com = f.com.com;
+        self.add_sample(
+            f.time,
+            f.com.com,
+            f.stepper.event == Some(StepEvent::Touchdown),
+        );
+    }
+
+    /// Adds one tick of any model: its time [s], the CoM [m], and whether it touched down.
+    pub fn add_sample(&mut self, time: f64, com: Vector3<f64>, touchdown: bool) {
         // As in the summary, the first tick is the start from rest, even when it touches down.
-        if self.started && f.stepper.event == Some(StepEvent::Touchdown) {
-            self.touchdowns.push_back((f.time, com));
+        if self.started && touchdown {
+            self.touchdowns.push_back((time, com));
         }
         self.started = true;
-        self.track.push_back((f.time, [com.x, com.y]));
+        self.track.push_back((time, [com.x, com.y]));
         // A margin of a tenth of the window keeps the oldest sample the query may use.
-        let keep = f.time - 1.1 * self.window;
+        let keep = time - 1.1 * self.window;
         while self.track.front().is_some_and(|(t, _)| *t < keep) {
             self.track.pop_front();
         }

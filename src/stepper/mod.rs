@@ -11,6 +11,6 @@ pub use bounds::{Interval, PhaseClock, Prediction, Relaxations, StepBounds, pred
 pub use config::{ConfigError, StepperConfig, Weights};
 pub use machine::{
     Fallback, FallbackPlan, Phase, StepEvent, StepPlan, Stepper, StepperError, StepperInput,
-    StepperOutput,
+    StepperOutput, check_nominal,
 };
 pub use qp::{KktResiduals, QpError, QpSolution, SolveMethod, StepQp};

@@ -1,0 +1,285 @@
+//! The gait map: for every (ω, Ts, vx, vy) of a grid, the nominal gait, whether the stepper
+//! accepts it (and if not, which bound refuses it), and a closed-loop run on the robot.
+//!
+//! The run starts in LIPM walking in place at the cell's CoM height (ω = √(g/z0)), switches to
+//! the cell's gait at `switch_at` (1 s) and runs `run_for` (4 s) more at the cell's torque limit.
+//! Its outcome: `falls`, `runs` (a flight in the steps of the last 2 s, from the simulator's
+//! contacts) or `walks`; with the speed error over the last 2 s, the flight, the peak torque
+//! against the limit and the virtual constraint as realised.
+
+use super::Range;
+use crate::gait::{Foot, Gait, GaitParams, Preset};
+use crate::headless::{NoSink, run_scenario};
+use crate::scenario::{EventSpec, Expectations, GaitSpec, Scenario, ScenarioFile, Summary};
+use crate::sim::SimConfig;
+use crate::stepper::{StepperConfig, check_nominal};
+use anyhow::{Context, bail};
+use serde::{Deserialize, Serialize};
+
+/// A gait-map sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaitSweepSpec {
+    /// ω [rad/s].
+    pub omega: Range,
+    /// Ts [s].
+    pub stance_time: Range,
+    /// vx [m/s].
+    pub vx: Range,
+    /// vy [m/s].
+    pub vy: Range,
+    /// z0 [m].
+    pub com_height: f64,
+    /// The torque limit of every joint [N·m].
+    pub torque_limit: f64,
+    /// When the run switches from LIPM walking to the cell's gait [s].
+    pub switch_at: f64,
+    /// How long it runs the cell's gait [s].
+    pub run_for: f64,
+    /// Without a closed-loop run: only the nominal gait and the stepper's verdict.
+    pub nominal_only: bool,
+}
+
+/// The CSV's columns, as JSON pointers into a cell.
+pub const CSV_COLUMNS: &[&str] = &[
+    "index",
+    "omega",
+    "stance_time",
+    "vx",
+    "vy",
+    "outcome",
+    "refused",
+    "nominal.mode",
+    "nominal.flight_time",
+    "nominal.step_length",
+    "nominal.step_width",
+    "run.speed_error",
+    "run.flight_time",
+    "run.peak_torque",
+    "run.torque_limit",
+    "run.constraint_angle_p95_deg",
+    "run.constraint_magnitude_p95",
+    "wall_s",
+];
+
+/// The axes of the map, in index order (the last varies fastest).
+pub const AXES: [&str; 4] = ["omega", "stance_time", "vx", "vy"];
+
+impl GaitSweepSpec {
+    /// Refuses what cannot run.
+    pub fn validate(&self) -> anyhow::Result<()> {
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if !positive(self.com_height) || !positive(self.torque_limit) {
+            bail!("--com-height and --torque-limit must be positive");
+        }
+        if !positive(self.switch_at) || !positive(self.run_for) {
+            bail!("the switch time and the run length must be positive");
+        }
+        if self.cell_count() > 100_000 {
+            bail!("{} cells: at most 100 000", self.cell_count());
+        }
+        Ok(())
+    }
+
+    fn ranges(&self) -> [&Range; 4] {
+        [&self.omega, &self.stance_time, &self.vx, &self.vy]
+    }
+
+    /// The product of the ranges' counts.
+    pub fn cell_count(&self) -> usize {
+        self.ranges().iter().map(|r| r.count).product()
+    }
+
+    /// Cell `index`'s (ω, Ts, vx, vy).
+    pub fn values(&self, index: usize) -> [f64; 4] {
+        let mut rest = index;
+        let mut out = [0.0; 4];
+        for (k, r) in self.ranges().iter().enumerate().rev() {
+            out[k] = r.values()[rest % r.count];
+            rest /= r.count;
+        }
+        out
+    }
+
+    /// Nothing to share between cells.
+    pub fn prepare(&self) -> anyhow::Result<Prepared> {
+        Ok(Prepared { spec: self.clone() })
+    }
+}
+
+/// What every cell of a gait sweep shares.
+pub struct Prepared {
+    spec: GaitSweepSpec,
+}
+
+/// The nominal gait of a cell.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NominalSummary {
+    /// Its mode.
+    pub mode: String,
+    /// T_f [s].
+    pub flight_time: f64,
+    /// Step length [m] (right stance).
+    pub step_length: f64,
+    /// Step width [m] (right stance).
+    pub step_width: f64,
+}
+
+/// The closed-loop run of a cell.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunSummary {
+    /// Whether it fell.
+    pub fell: bool,
+    /// |mean speed − command| over the last 2 s [m/s].
+    pub speed_error: f64,
+    /// Mean flight per step from the contacts, last 2 s [s].
+    pub flight_time: f64,
+    /// The largest |τ| of any joint [N·m].
+    pub peak_torque: f64,
+    /// The limit [N·m].
+    pub torque_limit: f64,
+    /// The worst mode's p95 angle of the realised stance force [°].
+    pub constraint_angle_p95_deg: Option<f64>,
+    /// The worst mode's p95 relative magnitude error.
+    pub constraint_magnitude_p95: Option<f64>,
+    /// The whole summary.
+    pub summary: Summary,
+}
+
+/// One cell of the map.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GaitCell {
+    /// ω [rad/s].
+    pub omega: f64,
+    /// Ts [s].
+    pub stance_time: f64,
+    /// vx [m/s].
+    pub vx: f64,
+    /// vy [m/s].
+    pub vy: f64,
+    /// `refused`, `falls`, `walks`, `runs`, or `nominal` (accepted, not run).
+    pub outcome: String,
+    /// Why it was refused, in words.
+    pub refused: Option<String>,
+    /// The nominal gait, when the parameters make one.
+    pub nominal: Option<NominalSummary>,
+    /// The closed-loop run, when the stepper accepts the gait.
+    pub run: Option<RunSummary>,
+}
+
+impl Prepared {
+    /// The gait of cell `index`.
+    fn params(&self, index: usize) -> GaitParams {
+        let [omega, stance_time, vx, vy] = self.spec.values(index);
+        GaitParams {
+            omega,
+            stance_time,
+            vx,
+            vy,
+            com_height: self.spec.com_height,
+            mode: None,
+            ..Preset::LipmWalking.gait()
+        }
+    }
+
+    /// The closed-loop scenario of a cell.
+    fn scenario(&self, params: &GaitParams) -> anyhow::Result<Scenario> {
+        let z0 = self.spec.com_height;
+        let start = GaitParams {
+            com_height: z0,
+            omega: (params.gravity / z0).sqrt(),
+            vx: 0.0,
+            vy: 0.0,
+            ..Preset::LipmWalking.gait()
+        };
+        let spec = |p: &GaitParams| GaitSpec::exact(p).context("no preset has this gravity");
+        let file = ScenarioFile {
+            description: format!(
+                "gait map cell: ω {:.3}, Ts {:.3}, v [{:+.2}, {:+.2}]",
+                params.omega, params.stance_time, params.vx, params.vy
+            ),
+            duration: self.spec.switch_at + self.spec.run_for,
+            gait: spec(&start)?,
+            sim: SimConfig {
+                torque_limit: Some(self.spec.torque_limit),
+                ..SimConfig::default()
+            },
+            stepper: StepperConfig::default(),
+            wbc: Default::default(),
+            trim: Default::default(),
+            events: vec![EventSpec::SetGait {
+                time: self.spec.switch_at,
+                gait: spec(params)?,
+            }],
+            expect: Expectations {
+                speed: Some([params.vx, params.vy]),
+                ..Expectations::default()
+            },
+        };
+        let text = toml::to_string(&file)?;
+        Ok(Scenario::parse(&text, "gait map cell")?)
+    }
+
+    /// Cell `index`.
+    pub fn run_cell(&self, index: usize) -> anyhow::Result<GaitCell> {
+        let params = self.params(index);
+        let mut cell = GaitCell {
+            omega: params.omega,
+            stance_time: params.stance_time,
+            vx: params.vx,
+            vy: params.vy,
+            outcome: "refused".into(),
+            refused: None,
+            nominal: None,
+            run: None,
+        };
+        let gait = match Gait::try_from(params) {
+            Ok(g) => g,
+            Err(e) => {
+                cell.refused = Some(format!("gait: {e}"));
+                return Ok(cell);
+            }
+        };
+        let n = gait.nominal(Foot::Right);
+        cell.nominal = Some(NominalSummary {
+            mode: n.mode.name().into(),
+            flight_time: n.flight_time,
+            step_length: n.step.x,
+            step_width: n.step.y,
+        });
+        if let Err(e) = check_nominal(&gait, &StepperConfig::default()) {
+            cell.refused = Some(format!("stepper: {e}"));
+            return Ok(cell);
+        }
+        if self.spec.nominal_only {
+            cell.outcome = "nominal".into();
+            return Ok(cell);
+        }
+        let scenario = self.scenario(&params)?;
+        let summary = run_scenario(&scenario, None, &mut NoSink, false)?;
+        let speed_error =
+            (summary.mean_speed[0] - params.vx).hypot(summary.mean_speed[1] - params.vy);
+        let worst = |f: fn(&crate::scenario::ConstraintStats) -> f64| {
+            summary.constraint.iter().map(f).reduce(f64::max)
+        };
+        cell.outcome = if summary.fell {
+            "falls"
+        } else if summary.flight_time[0] > 0.02 {
+            "runs"
+        } else {
+            "walks"
+        }
+        .into();
+        cell.run = Some(RunSummary {
+            fell: summary.fell,
+            speed_error,
+            flight_time: summary.flight_time[0],
+            peak_torque: summary.peak_torque.iter().map(|p| p.1).fold(0.0, f64::max),
+            torque_limit: self.spec.torque_limit,
+            constraint_angle_p95_deg: worst(|c| c.angle_p95_deg),
+            constraint_magnitude_p95: worst(|c| c.magnitude_p95),
+            summary,
+        });
+        Ok(cell)
+    }
+}

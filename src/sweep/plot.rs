@@ -1,0 +1,372 @@
+//! The sweeps' pictures, drawn with plotters as SVG and rasterised to PNG by resvg with egui's
+//! bundled font (plotters' bitmap backend would need the system's fonts):
+//! - a push sweep: `push-envelope.png` (and `.svg`), a polar plot of the largest recovered Δv
+//!   per direction, one curve per phase and the minimum over the phases in bold; seen from
+//!   above with the robot facing up, its left to the left;
+//! - a gait map: `gait-map-K.png` (and `.svg`), one heat map per 2-D slice: the first two axes
+//!   of (ω, Ts, vx, vy) that vary, ω down and vx across in the usual case, at each combination
+//!   of the other axes' values; each cell coloured by its outcome.
+
+use super::{Merged, SweepSpec};
+use anyhow::{Context, anyhow};
+use plotters::prelude::*;
+use serde_json::Value;
+use std::path::Path;
+
+/// Writes the pictures of `merged` into `out`.
+pub fn pictures(merged: &Merged, out: &Path) -> anyhow::Result<()> {
+    match &merged.spec {
+        SweepSpec::Push(spec) => {
+            let title = format!(
+                "Push recovery: {} ({:?}), largest Δv of the CoM [m/s]",
+                spec.scenario, spec.model
+            );
+            let svg = push_envelope(&merged.cells, spec.phases, &title)?;
+            write(&svg, &out.join("push-envelope"))
+        }
+        SweepSpec::Gait(spec) => {
+            for (k, svg) in gait_maps(&merged.cells, spec)?.iter().enumerate() {
+                write(svg, &out.join(format!("gait-map-{k}")))?;
+            }
+            Ok(())
+        }
+    }
+}
+
+/// Writes `svg` to `stem.svg` and its rasterisation to `stem.png`.
+fn write(svg: &str, stem: &Path) -> anyhow::Result<()> {
+    let svg_path = stem.with_extension("svg");
+    std::fs::write(&svg_path, svg)
+        .with_context(|| format!("cannot write {}", svg_path.display()))?;
+    let png = rasterise(svg)?;
+    let png_path = stem.with_extension("png");
+    std::fs::write(&png_path, png).with_context(|| format!("cannot write {}", png_path.display()))
+}
+
+/// An SVG as PNG bytes, its text in egui's Ubuntu Light.
+pub fn rasterise(svg: &str) -> anyhow::Result<Vec<u8>> {
+    let mut db = resvg::usvg::fontdb::Database::new();
+    db.load_font_data(epaint_default_fonts::UBUNTU_LIGHT.to_vec());
+    let family = db
+        .faces()
+        .next()
+        .and_then(|f| f.families.first().map(|(name, _)| name.clone()))
+        .context("egui's font did not load")?;
+    db.set_sans_serif_family(family);
+    let options = resvg::usvg::Options {
+        fontdb: std::sync::Arc::new(db),
+        ..Default::default()
+    };
+    let tree = resvg::usvg::Tree::from_str(svg, &options).context("plotters wrote a bad SVG")?;
+    let size = tree.size().to_int_size();
+    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height())
+        .context("the picture has no area")?;
+    pixmap.fill(resvg::tiny_skia::Color::WHITE);
+    resvg::render(
+        &tree,
+        resvg::tiny_skia::Transform::identity(),
+        &mut pixmap.as_mut(),
+    );
+    // Opaque (a white ground), so the premultiplied pixels are the plain ones.
+    let mut png = Vec::new();
+    {
+        let mut encoder = png::Encoder::new(&mut png, size.width(), size.height());
+        encoder.set_color(png::ColorType::Rgba);
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header()?;
+        writer.write_image_data(pixmap.data())?;
+    }
+    Ok(png)
+}
+
+fn num(cell: &Value, key: &str) -> f64 {
+    cell.get(key).and_then(Value::as_f64).unwrap_or(f64::NAN)
+}
+
+/// Plot coordinates of a Δv `r` at `deg` from forward: forward up, left to the left.
+fn polar(r: f64, deg: f64) -> (f64, f64) {
+    let a = deg.to_radians();
+    (-r * a.sin(), r * a.cos())
+}
+
+/// The polar plot of a push sweep.
+pub fn push_envelope(cells: &[Value], phases: usize, title: &str) -> anyhow::Result<String> {
+    let err = |e: &dyn std::fmt::Display| anyhow!("cannot draw the envelope: {e}");
+    let rmax = cells
+        .iter()
+        .map(|c| num(c, "max_dv"))
+        .filter(|v| v.is_finite())
+        .fold(0.1, f64::max)
+        * 1.15;
+    let ring = [0.05, 0.1, 0.2, 0.25, 0.5, 1.0]
+        .into_iter()
+        .find(|s| rmax / s <= 6.0)
+        .unwrap_or(1.0);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 900)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 22))
+            .margin(30)
+            .build_cartesian_2d(-rmax..rmax, -rmax..rmax)
+            .map_err(|e| err(&e))?;
+        let grey = RGBColor(190, 190, 190);
+        let mut r = ring;
+        while r < rmax {
+            let circle: Vec<(f64, f64)> = (0..=120).map(|k| polar(r, 3.0 * k as f64)).collect();
+            chart
+                .draw_series(LineSeries::new(circle, grey.stroke_width(1)))
+                .map_err(|e| err(&e))?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("{r:.2} m/s"),
+                    polar(r, 45.0),
+                    ("sans-serif", 14)
+                        .into_font()
+                        .color(&RGBColor(120, 120, 120)),
+                )))
+                .map_err(|e| err(&e))?;
+            r += ring;
+        }
+        for (deg, label) in [
+            (0.0, "forward"),
+            (90.0, "left"),
+            (180.0, "back"),
+            (270.0, "right"),
+        ] {
+            chart
+                .draw_series(LineSeries::new(
+                    [(0.0, 0.0), polar(rmax, deg)],
+                    grey.stroke_width(1),
+                ))
+                .map_err(|e| err(&e))?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    label,
+                    polar(0.93 * rmax, deg),
+                    ("sans-serif", 16),
+                )))
+                .map_err(|e| err(&e))?;
+        }
+        // Per phase, the directions in order, closed.
+        let curve = |values: &[(f64, f64)]| -> Vec<(f64, f64)> {
+            let mut v: Vec<(f64, f64)> = values.iter().map(|&(d, r)| polar(r, d)).collect();
+            if let Some(&first) = v.first() {
+                v.push(first);
+            }
+            v
+        };
+        let mut by_direction = std::collections::BTreeMap::<i64, f64>::new();
+        for k in 0..phases {
+            let mut values: Vec<(f64, f64)> = cells
+                .iter()
+                .filter(|c| cell_phase(c, phases) == k)
+                .map(|c| (num(c, "direction_deg"), num(c, "max_dv")))
+                .collect();
+            values.sort_by(|a, b| a.0.total_cmp(&b.0));
+            for &(d, r) in &values {
+                let e = by_direction
+                    .entry((d * 1e6) as i64)
+                    .or_insert(f64::INFINITY);
+                *e = e.min(r);
+            }
+            let color = Palette99::pick(k).to_rgba();
+            let phase = values
+                .first()
+                .and_then(|_| cells.iter().find(|c| cell_phase(c, phases) == k))
+                .map(|c| {
+                    format!(
+                        "phase {:.2} ({})",
+                        num(c, "phase"),
+                        c.get("part").and_then(Value::as_str).unwrap_or("?")
+                    )
+                })
+                .unwrap_or_default();
+            chart
+                .draw_series(LineSeries::new(curve(&values), color.stroke_width(2)))
+                .map_err(|e| err(&e))?
+                .label(phase)
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+        }
+        let min: Vec<(f64, f64)> = by_direction
+            .iter()
+            .map(|(d, r)| (*d as f64 * 1e-6, *r))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(curve(&min), BLACK.stroke_width(4)))
+            .map_err(|e| err(&e))?
+            .label("minimum over the phases")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.stroke_width(4)));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(|e| err(&e))?;
+        root.present().map_err(|e| err(&e))?;
+    }
+    Ok(svg)
+}
+
+/// The phase index of a push cell.
+fn cell_phase(cell: &Value, phases: usize) -> usize {
+    cell.get("index")
+        .and_then(Value::as_u64)
+        .map_or(usize::MAX, |i| i as usize % phases)
+}
+
+/// The map's axes, with their units, in the order of [`super::gait::AXES`].
+const AXIS_LABELS: [&str; 4] = ["ω [rad/s]", "Ts [s]", "vx [m/s]", "vy [m/s]"];
+
+/// The colour of a gait-map outcome.
+fn outcome_color(outcome: &str) -> RGBColor {
+    match outcome {
+        "walks" => RGBColor(90, 170, 90),
+        "runs" => RGBColor(70, 120, 210),
+        "falls" => RGBColor(215, 70, 60),
+        "nominal" => RGBColor(200, 200, 120),
+        _ => RGBColor(185, 185, 185),
+    }
+}
+
+/// The heat maps of a gait sweep, one per 2-D slice.
+pub fn gait_maps(
+    cells: &[Value],
+    spec: &super::gait::GaitSweepSpec,
+) -> anyhow::Result<Vec<String>> {
+    use super::gait::AXES;
+    let err = |e: &dyn std::fmt::Display| anyhow!("cannot draw the gait map: {e}");
+    let ranges = [&spec.omega, &spec.stance_time, &spec.vx, &spec.vy];
+    let varying: Vec<usize> = (0..4).filter(|&a| ranges[a].count > 1).collect();
+    // Rows and columns: the first two axes that vary (a single row or cell when fewer do).
+    let row_axis = varying.first().copied().unwrap_or(0);
+    let col_axis = varying
+        .get(1)
+        .copied()
+        .unwrap_or(if row_axis == 3 { 2 } else { 3 });
+    let (rows, cols) = (ranges[row_axis].values(), ranges[col_axis].values());
+    let others: Vec<usize> = (0..4)
+        .filter(|a| *a != row_axis && *a != col_axis)
+        .collect();
+    let value = |c: &Value, a: usize| num(c, AXES[a]);
+    let mut slices = std::collections::BTreeMap::<Vec<i64>, Vec<&Value>>::new();
+    for c in cells {
+        let key = others
+            .iter()
+            .map(|&a| (value(c, a) * 1e9).round() as i64)
+            .collect();
+        slices.entry(key).or_default().push(c);
+    }
+    let index_of = |values: &[f64], v: f64| {
+        values
+            .iter()
+            .position(|x| (x - v).abs() <= 1e-9 * x.abs().max(1.0))
+            .unwrap_or(0)
+    };
+    let mut out = Vec::new();
+    for slice in slices.values() {
+        let fixed: Vec<String> = others
+            .iter()
+            .map(|&a| format!("{} {:.3}", AXES[a], value(slice[0], a)))
+            .collect();
+        let title = format!(
+            "Gait map at {} N·m, z0 {} m ({})",
+            spec.torque_limit,
+            spec.com_height,
+            fixed.join(", ")
+        );
+        let mut svg = String::new();
+        {
+            let (w, h) = (
+                (300 + 90 * cols.len()).clamp(640, 1900) as u32,
+                (200 + 50 * rows.len()).clamp(400, 1400) as u32,
+            );
+            let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+            root.fill(&WHITE).map_err(|e| err(&e))?;
+            let (nc, nr) = (cols.len() as f64, rows.len() as f64);
+            let label = |values: Vec<f64>| {
+                move |v: &f64| {
+                    let i = v.round();
+                    if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < values.len() {
+                        format!("{:.3}", values[i as usize])
+                    } else {
+                        String::new()
+                    }
+                }
+            };
+            let (col_label, row_label) = (label(cols.clone()), label(rows.clone()));
+            let mut chart = ChartBuilder::on(&root)
+                .caption(&title, ("sans-serif", 20))
+                .margin(20)
+                .margin_right(150)
+                .x_label_area_size(45)
+                .y_label_area_size(70)
+                .build_cartesian_2d(-0.5..nc - 0.5, -0.5..nr - 0.5)
+                .map_err(|e| err(&e))?;
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_labels(cols.len() * 2 + 1)
+                .y_labels(rows.len() * 2 + 1)
+                .x_label_formatter(&col_label)
+                .y_label_formatter(&row_label)
+                .x_desc(AXIS_LABELS[col_axis])
+                .y_desc(AXIS_LABELS[row_axis])
+                .label_style(("sans-serif", 14))
+                .draw()
+                .map_err(|e| err(&e))?;
+            for c in slice {
+                let (i, j) = (
+                    index_of(&cols, value(c, col_axis)) as f64,
+                    index_of(&rows, value(c, row_axis)) as f64,
+                );
+                let outcome = c.get("outcome").and_then(Value::as_str).unwrap_or("?");
+                chart
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(i - 0.48, j - 0.48), (i + 0.48, j + 0.48)],
+                        outcome_color(outcome).filled(),
+                    )))
+                    .map_err(|e| err(&e))?;
+                let text = match c.pointer("/run/speed_error").and_then(Value::as_f64) {
+                    Some(e) if outcome != "falls" => format!("{outcome} {e:.3}"),
+                    _ => outcome.to_string(),
+                };
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        text,
+                        (i - 0.42, j + 0.1),
+                        ("sans-serif", 12),
+                    )))
+                    .map_err(|e| err(&e))?;
+            }
+            // The legend, right of the map.
+            for (k, outcome) in ["walks", "runs", "falls", "refused", "nominal"]
+                .into_iter()
+                .enumerate()
+            {
+                let (x, y) = (w as i32 - 125, 80 + 26 * k as i32);
+                root.draw(&Rectangle::new(
+                    [(x, y), (x + 16, y + 16)],
+                    outcome_color(outcome).filled(),
+                ))
+                .map_err(|e| err(&e))?;
+                root.draw(&Text::new(outcome, (x + 22, y), ("sans-serif", 14)))
+                    .map_err(|e| err(&e))?;
+            }
+            root.draw(&Text::new(
+                "in a cell: the speed error [m/s]",
+                (20, h as i32 - 22),
+                ("sans-serif", 13),
+            ))
+            .map_err(|e| err(&e))?;
+            root.present().map_err(|e| err(&e))?;
+        }
+        out.push(svg);
+    }
+    Ok(out)
+}

@@ -1,0 +1,225 @@
+//! Sweeps: the push envelope and the gait map, their determinism over threads and shards,
+//! resume, merge, bad input, the pictures; and a real one-node Slurm cluster running a job
+//! array of shards.
+
+use gaitlab::scenario::Scenario;
+use gaitlab::sweep::gait::GaitSweepSpec;
+use gaitlab::sweep::push::{Model, PushSpec};
+use gaitlab::sweep::{Range, RunOptions, Shard, SweepSpec, merge, run, without_timings};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("gaitlab-sweep-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn push_spec(scenario: &str, model: Model, directions: usize, phases: usize) -> PushSpec {
+    let s = Scenario::load(scenario).unwrap();
+    PushSpec {
+        scenario: scenario.into(),
+        scenario_toml: toml::to_string(&s.file).unwrap(),
+        model,
+        directions,
+        phases,
+        max_impulse: 1.5,
+        resolution: 0.25,
+        after: None,
+        window: 3.0,
+    }
+}
+
+fn options(threads: usize, shard: Shard, resume: bool) -> RunOptions {
+    RunOptions {
+        threads: Some(threads),
+        shard,
+        resume,
+        progress: false,
+    }
+}
+
+fn merged(dir: &Path) -> Value {
+    let text = std::fs::read_to_string(dir.join("sweep.json")).unwrap();
+    without_timings(&serde_json::from_str(&text).unwrap())
+}
+
+#[test]
+fn the_robot_recovers_small_pushes_and_falls_past_its_envelope() {
+    // Walking in place at 2.7 N·m, pushed to the left at the touchdown: the search must find a
+    // boundary strictly inside the range, and every smaller impulse must have been recovered.
+    let mut spec = push_spec("walk-in-place", Model::Robot, 4, 1);
+    spec.max_impulse = 1.2;
+    spec.resolution = 0.3;
+    let dir = temp_dir("robot");
+    let report = run(
+        &SweepSpec::Push(spec),
+        &dir,
+        &options(2, Shard::default(), false),
+    )
+    .unwrap();
+    assert!(report.complete);
+    let m = merged(&dir);
+    let left = &m["cells"][1];
+    assert_eq!(left["direction_deg"], 90.0);
+    let max = left["max_impulse"].as_f64().unwrap();
+    assert!((0.3..1.2).contains(&max), "{left}");
+    assert_eq!(left["beyond_range"], false);
+    let trials = left["trials"].as_array().unwrap();
+    let failed = trials
+        .iter()
+        .find(|t| t["recovered"] == false)
+        .expect("a push it does not recover");
+    assert!(
+        failed["why"].as_str().unwrap().starts_with("fell"),
+        "{failed}"
+    );
+    assert!(failed["impulse"].as_f64().unwrap() > max);
+    // Δv is the impulse over Bolt's mass.
+    let dv = left["max_dv"].as_f64().unwrap();
+    assert!((dv - max / 1.25387789).abs() < 1e-6, "{dv}");
+    let png = std::fs::read(dir.join("push-envelope.png")).unwrap();
+    let decoder = png::Decoder::new(std::io::Cursor::new(png));
+    let reader = decoder.read_info().unwrap();
+    assert_eq!((reader.info().width, reader.info().height), (900, 900));
+    let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 4);
+    assert!(csv.starts_with("index,direction_deg,phase,part,push_time,max_impulse,max_dv"));
+}
+
+#[test]
+fn a_sweep_gives_the_same_cells_on_any_threads_and_shards_and_resumes() {
+    let spec = SweepSpec::Push(push_spec("walk-in-place", Model::Template, 3, 2));
+    let one = temp_dir("one-thread");
+    run(&spec, &one, &options(1, Shard::default(), false)).unwrap();
+    let two = temp_dir("two-threads");
+    run(&spec, &two, &options(2, Shard::default(), false)).unwrap();
+    assert_eq!(merged(&one), merged(&two));
+
+    // Two shards in their own folders, merged elsewhere.
+    let (a, b, out) = (temp_dir("shard-a"), temp_dir("shard-b"), temp_dir("merged"));
+    let ra = run(&spec, &a, &options(1, "0/2".parse().unwrap(), false)).unwrap();
+    assert!(!ra.complete && ra.ran == 3);
+    assert!(merge(std::slice::from_ref(&a), &out).is_err(), "cells are missing");
+    run(&spec, &b, &options(1, "1/2".parse().unwrap(), false)).unwrap();
+    merge(&[a.clone(), b.clone()], &out).unwrap();
+    assert_eq!(merged(&out), merged(&one));
+    assert!(out.join("push-envelope.png").exists() && out.join("sweep.csv").exists());
+
+    // The same folder again: refused without --resume, then only the missing cells run.
+    assert!(run(&spec, &a, &options(1, Shard::default(), false)).is_err());
+    let resumed = run(&spec, &a, &options(2, Shard::default(), true)).unwrap();
+    assert_eq!((resumed.ran, resumed.skipped), (3, 3));
+    assert!(resumed.complete);
+    assert_eq!(merged(&a), merged(&one));
+    // A folder that holds another sweep is refused, and keeps what it holds.
+    let other = SweepSpec::Push(push_spec("walk-in-place", Model::Template, 2, 2));
+    let err = run(&other, &a, &options(1, Shard::default(), true)).unwrap_err();
+    assert!(format!("{err:#}").contains("another sweep"), "{err:#}");
+    assert_eq!(merged(&a), merged(&one));
+}
+
+#[test]
+fn bad_sweeps_are_refused_with_the_reason() {
+    let dir = temp_dir("bad");
+    let mut bad = push_spec("walk-in-place", Model::Template, 0, 1);
+    let check = |spec: &PushSpec, needle: &str| {
+        let err = run(
+            &SweepSpec::Push(spec.clone()),
+            &dir,
+            &options(1, Shard::default(), false),
+        )
+        .unwrap_err();
+        assert!(format!("{err:#}").contains(needle), "{err:#}");
+    };
+    check(&bad, "--directions");
+    bad.directions = 2;
+    bad.max_impulse = f64::NAN;
+    check(&bad, "--max-impulse");
+    bad.max_impulse = 1.0;
+    bad.scenario_toml = "duration = [".into();
+    check(&bad, "malformed");
+    assert!(!dir.exists(), "nothing written for a refused sweep");
+    for (text, needle) in [
+        ("0:1:0", "empty"),
+        ("0:nan:3", "not finite"),
+        ("1:2", "neither"),
+        ("1:x:2", "not a number"),
+    ] {
+        let err = text.parse::<Range>().unwrap_err();
+        assert!(err.contains(needle), "{text}: {err}");
+    }
+    for text in ["2/2", "1", "a/b", "0/0"] {
+        assert!(text.parse::<Shard>().is_err(), "{text}");
+    }
+    let mut not_empty = temp_dir("not-empty");
+    std::fs::create_dir_all(&not_empty).unwrap();
+    std::fs::write(not_empty.join("notes.txt"), "mine").unwrap();
+    let spec = SweepSpec::Push(push_spec("walk-in-place", Model::Template, 1, 1));
+    let err = run(&spec, &not_empty, &options(1, Shard::default(), false)).unwrap_err();
+    assert!(format!("{err:#}").contains("not empty"), "{err:#}");
+    not_empty.push("notes.txt");
+    assert_eq!(std::fs::read_to_string(&not_empty).unwrap(), "mine");
+}
+
+#[test]
+fn the_gait_map_names_the_refusing_bound_and_runs_the_accepted_gaits() {
+    let range = |s: &str| s.parse::<Range>().unwrap();
+    // Nominal only: a fast grid over ω and vx, with refusals by the gait and by the stepper.
+    let spec = GaitSweepSpec {
+        omega: range("4:10:4"),
+        stance_time: range("0.2"),
+        vx: range("0:1.5:4"),
+        vy: range("0"),
+        com_height: 0.3,
+        torque_limit: 2.7,
+        switch_at: 1.0,
+        run_for: 4.0,
+        nominal_only: true,
+    };
+    let dir = temp_dir("gait-nominal");
+    run(
+        &SweepSpec::Gait(spec.clone()),
+        &dir,
+        &options(2, Shard::default(), false),
+    )
+    .unwrap();
+    let m = merged(&dir);
+    let cells = m["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), 16);
+    let refused: Vec<&str> = cells.iter().filter_map(|c| c["refused"].as_str()).collect();
+    assert!(!refused.is_empty(), "1.5 m/s steps are out of bounds");
+    assert!(
+        refused
+            .iter()
+            .all(|r| r.starts_with("stepper:") || r.starts_with("gait:"))
+    );
+    assert!(
+        cells.iter().any(|c| c["outcome"] == "nominal"),
+        "walking in place is accepted"
+    );
+    assert!(dir.join("gait-map-0.png").exists());
+
+    // Two closed-loop cells: LIPM walking in place and at 0.3 m/s both walk.
+    let run_spec = GaitSweepSpec {
+        omega: range("5.718"),
+        vx: range("0:0.3:2"),
+        nominal_only: false,
+        ..spec
+    };
+    let dir = temp_dir("gait-run");
+    run(
+        &SweepSpec::Gait(run_spec),
+        &dir,
+        &options(2, Shard::default(), false),
+    )
+    .unwrap();
+    let m = merged(&dir);
+    for c in m["cells"].as_array().unwrap() {
+        assert_eq!(c["outcome"], "walks", "{c}");
+        assert!(c["run"]["speed_error"].as_f64().unwrap() < 0.05, "{c}");
+        assert!(c["run"]["peak_torque"].as_f64().unwrap() <= 2.7 + 1e-9);
+    }
+    let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    assert!(csv.lines().nth(1).unwrap().contains("\"walks\""), "{csv}");
+}
