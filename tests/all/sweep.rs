@@ -223,3 +223,157 @@ fn the_gait_map_names_the_refusing_bound_and_runs_the_accepted_gaits() {
     let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
     assert!(csv.lines().nth(1).unwrap().contains("\"walks\""), "{csv}");
 }
+
+/// A one-node Slurm cluster in a temporary folder: munged on its own key and socket, slurmctld
+/// and slurmd on their own ports. Dropping it stops the daemons by the pids in their pid files.
+struct Cluster {
+    dir: PathBuf,
+}
+
+impl Cluster {
+    fn start(dir: PathBuf) -> Self {
+        use std::os::unix::fs::PermissionsExt;
+        use std::process::Command;
+        for tool in ["munged", "slurmctld", "slurmd", "sbatch", "sinfo"] {
+            let found = Command::new("sh")
+                .args(["-c", &format!("command -v {tool} || test -x /usr/sbin/{tool}")])
+                .output()
+                .is_ok_and(|o| o.status.success());
+            assert!(
+                found,
+                "{tool} is missing: apt install slurmctld slurmd slurm-client munge (.ci/run does)"
+            );
+        }
+        std::fs::create_dir_all(dir.join("state")).unwrap();
+        std::fs::create_dir_all(dir.join("spool")).unwrap();
+        std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700)).unwrap();
+        let cluster = Cluster { dir: dir.clone() };
+        let key: Vec<u8> = (0..1024u32)
+            .map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8 ^ std::process::id() as u8)
+            .collect();
+        let key_file = dir.join("munge.key");
+        std::fs::write(&key_file, key).unwrap();
+        std::fs::set_permissions(&key_file, std::fs::Permissions::from_mode(0o400)).unwrap();
+        let d = dir.display();
+        let status = Command::new("/usr/sbin/munged")
+            .arg("--force")
+            .arg(format!("--key-file={d}/munge.key"))
+            .arg(format!("--socket={d}/munge.sock"))
+            .arg(format!("--pid-file={d}/munged.pid"))
+            .arg(format!("--log-file={d}/munged.log"))
+            .arg(format!("--seed-file={d}/munged.seed"))
+            .status()
+            .unwrap();
+        assert!(status.success(), "munged did not start");
+        let host = String::from_utf8(Command::new("hostname").arg("-s").output().unwrap().stdout)
+            .unwrap()
+            .trim()
+            .to_string();
+        let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+        // Ports of their own, so that a cluster already on this machine is left alone.
+        let port = 20000 + std::process::id() % 20000;
+        let conf = format!(
+            "ClusterName=gaitlab\nSlurmctldHost={host}\nSlurmUser=root\nSlurmdUser=root\n\
+             AuthType=auth/munge\nAuthInfo=socket={d}/munge.sock\nCredType=cred/munge\n\
+             StateSaveLocation={d}/state\nSlurmdSpoolDir={d}/spool\n\
+             SlurmctldPidFile={d}/slurmctld.pid\nSlurmdPidFile={d}/slurmd.pid\n\
+             SlurmctldLogFile={d}/slurmctld.log\nSlurmdLogFile={d}/slurmd.log\n\
+             SlurmctldPort={port}\nSlurmdPort={}\n\
+             ProctrackType=proctrack/linuxproc\nTaskPlugin=task/none\n\
+             SelectType=select/cons_tres\nSelectTypeParameters=CR_Core\nReturnToService=2\n\
+             MpiDefault=none\nJobCompType=jobcomp/none\n\
+             NodeName={host} CPUs={cpus} State=UNKNOWN\n\
+             PartitionName=debug Nodes={host} Default=YES MaxTime=INFINITE State=UP\n",
+            port + 1
+        );
+        std::fs::write(dir.join("slurm.conf"), conf).unwrap();
+        for daemon in ["/usr/sbin/slurmctld", "/usr/sbin/slurmd"] {
+            let status = Command::new(daemon)
+                .arg("-f")
+                .arg(dir.join("slurm.conf"))
+                .status()
+                .unwrap();
+            assert!(status.success(), "{daemon} did not start; see {d}");
+        }
+        // The node reports idle within seconds.
+        let idle = (0..100).any(|_| {
+            std::thread::sleep(std::time::Duration::from_millis(200));
+            cluster
+                .client("sinfo")
+                .args(["-h", "-o", "%t"])
+                .output()
+                .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).contains("idle"))
+        });
+        assert!(idle, "the node never came up; see {d}/slurmd.log");
+        cluster
+    }
+
+    fn client(&self, tool: &str) -> std::process::Command {
+        let mut c = std::process::Command::new(tool);
+        c.env("SLURM_CONF", self.dir.join("slurm.conf"));
+        c
+    }
+}
+
+impl Drop for Cluster {
+    fn drop(&mut self) {
+        for daemon in ["slurmd", "slurmctld", "munged"] {
+            if let Ok(pid) = std::fs::read_to_string(self.dir.join(format!("{daemon}.pid"))) {
+                let _ = std::process::Command::new("kill").arg(pid.trim()).status();
+            }
+        }
+    }
+}
+
+#[test]
+fn a_slurm_job_array_of_shards_merges_to_the_single_process_sweep() {
+    let root = temp_dir("slurm");
+    let cluster = Cluster::start(root.join("cluster"));
+    let out = root.join("out");
+    let args = [
+        "--scenario",
+        "walk-in-place",
+        "--model",
+        "template",
+        "--directions",
+        "4",
+        "--phases",
+        "2",
+        "--max-impulse",
+        "1.5",
+        "--resolution",
+        "0.25",
+    ];
+    // The repository's job script, one shard per task of a 4-task array.
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/sweep.sbatch");
+    let status = cluster
+        .client("sbatch")
+        .arg("--wait")
+        .arg("--array=0-3")
+        .arg("--time=10")
+        .arg(format!("--output={}/task-%a.log", root.display()))
+        .arg(&script)
+        .arg(&out)
+        .arg("push")
+        .args(args)
+        .env("GAITLAB", env!("CARGO_BIN_EXE_gaitlab"))
+        .current_dir(&root)
+        .status()
+        .unwrap();
+    let logs: String = (0..4)
+        .map(|k| std::fs::read_to_string(root.join(format!("task-{k}.log"))).unwrap_or_default())
+        .collect();
+    assert!(status.success(), "the job array failed:\n{logs}");
+    let shards: Vec<PathBuf> = (0..4).map(|k| out.join(format!("shard-{k}"))).collect();
+    for (k, s) in shards.iter().enumerate() {
+        let cells = std::fs::read_dir(s.join("cells")).unwrap().count();
+        assert_eq!(cells, 2, "shard {k} ran cells {k} and {}", k + 4);
+    }
+    merge(&shards, &out).unwrap();
+
+    let single = root.join("single");
+    let spec = SweepSpec::Push(push_spec("walk-in-place", Model::Template, 4, 2));
+    run(&spec, &single, &options(2, Shard::default(), false)).unwrap();
+    assert_eq!(merged(&out), merged(&single));
+    drop(cluster);
+}
