@@ -2,10 +2,12 @@
 //! session at the chosen speed, then draws the scene and egui on top.
 
 use super::camera::OrbitCamera;
+use super::explorer::{Explorer, explorer_panel};
 use super::files::{FileAction, FileDialogs};
 use super::gpu::{Gpu, ViewerError};
 use super::panels::{self, BOLT_TORQUE_LIMIT, Controls, History, Sample, Status};
 use super::renderer::Renderer;
+use super::robustness::{Envelope, Robustness, RobustnessAction, robustness_panel};
 use super::scene::Scene;
 use super::session::{Command, Session};
 use crate::robot::Kinematics;
@@ -112,6 +114,8 @@ struct App {
     frames: usize,
     simulated: f64,
     files: FileDialogs,
+    robustness: Robustness,
+    explorer: Explorer,
 }
 
 impl App {
@@ -141,6 +145,8 @@ impl App {
             frames: 0,
             simulated: 0.0,
             files: FileDialogs::default(),
+            robustness: Robustness::default(),
+            explorer: Explorer::default(),
         })
     }
 
@@ -389,6 +395,16 @@ impl App {
         if let Some(action) = self.controls.file_request.take() {
             self.files.request(action, &self.session.scenario.name);
         }
+        self.robustness.poll();
+        self.explorer.poll();
+        let last_push = self.session.last_push_mark();
+        let torque_limit = self
+            .session
+            .runner()
+            .torque_limits()
+            .iter()
+            .copied()
+            .fold(0.0, f64::max);
         let Some(adapter) = self.gfx.as_ref().map(|g| g.gpu.describe()) else {
             return Ok(());
         };
@@ -422,6 +438,11 @@ impl App {
         let controls = &mut self.controls;
         let history = &self.history;
         let files = &mut self.files;
+        let robustness = &mut self.robustness;
+        let explorer = &mut self.explorer;
+        let mut robustness_action = None;
+        let mut picked_gait = None;
+        let mut chosen_file = None;
         let output = gfx.egui.run_ui(raw, |ui| {
             egui::Panel::left("controls")
                 .default_size(PANEL_WIDTH)
@@ -439,6 +460,13 @@ impl App {
                         egui::CollapsingHeader::new("Stepper").show(ui, |ui| {
                             commands.extend(panels::stepper_panel(ui, controls));
                         });
+                        egui::CollapsingHeader::new("Robustness: push envelope").show(ui, |ui| {
+                            robustness_action = robustness_panel(ui, robustness, last_push);
+                        });
+                        egui::CollapsingHeader::new("Gait explorer").show(ui, |ui| {
+                            picked_gait =
+                                explorer_panel(ui, explorer, &controls.gait, torque_limit);
+                        });
                         if let Some(r) = &controls.refused {
                             ui.colored_label(egui::Color32::from_rgb(220, 60, 60), r);
                         }
@@ -453,7 +481,7 @@ impl App {
                     panels::plots(ui, history);
                 });
             panels::help_window(ui.ctx(), &mut controls.help);
-            commands.extend(files.show(ui.ctx()));
+            chosen_file = files.show(ui.ctx());
             central = ui.available_rect_before_wrap();
         });
         let ppp = output.pixels_per_point;
@@ -549,6 +577,38 @@ impl App {
         queue.present(texture);
         for c in commands {
             self.command(c);
+        }
+        if let Some(g) = picked_gait {
+            self.controls.gait = g;
+            self.command(Command::SetGait(g));
+        }
+        match robustness_action {
+            Some(RobustnessAction::Compute) => match self.session.envelope_spec() {
+                Ok(spec) => self
+                    .robustness
+                    .compute(spec, "the current gait, computed here".into()),
+                Err(e) => self.robustness.error = Some(format!("{e:#}")),
+            },
+            Some(RobustnessAction::Load) => {
+                self.files
+                    .request(FileAction::LoadEnvelope, &self.session.scenario.name);
+            }
+            None => {}
+        }
+        match chosen_file {
+            Some((FileAction::LoadEnvelope, path)) => match Envelope::from_file(&path) {
+                Ok(env) => {
+                    self.robustness.envelope = Some(env);
+                    self.robustness.error = None;
+                }
+                Err(e) => self.robustness.error = Some(format!("{e:#}")),
+            },
+            Some((action, path)) => {
+                if let Some(c) = super::files::command(action, path) {
+                    self.command(c);
+                }
+            }
+            None => {}
         }
         Ok(())
     }

@@ -12,6 +12,8 @@ pub enum FileAction {
     SaveScenario,
     /// Open a scenario file.
     LoadScenario,
+    /// Open a push sweep's `sweep.json` for the robustness panel.
+    LoadEnvelope,
 }
 
 /// The file dialog, when one is open.
@@ -34,15 +36,22 @@ impl FileDialogs {
     /// Opens the dialog for `action`, in the working directory; a save proposes
     /// `<scenario>-tuned.toml`.
     pub fn request(&mut self, action: FileAction, scenario: &str) {
-        let toml_only: egui_file::Filter<PathBuf> =
-            Box::new(|p: &Path| p.extension().is_some_and(|e| e == "toml"));
+        let extension = if action == FileAction::LoadEnvelope {
+            "json"
+        } else {
+            "toml"
+        };
+        let only: egui_file::Filter<PathBuf> =
+            Box::new(move |p: &Path| p.extension().is_some_and(|e| e == extension));
         let mut dialog = match action {
             FileAction::SaveScenario => egui_file::FileDialog::save_file()
                 .title("Save the session as a scenario")
                 .default_filename(format!("{}-tuned.toml", stem(scenario))),
             FileAction::LoadScenario => egui_file::FileDialog::open_file().title("Load a scenario"),
+            FileAction::LoadEnvelope => egui_file::FileDialog::open_file()
+                .title("Load a push sweep (sweep.json of `gaitlab sweep push`)"),
         }
-        .show_files_filter(toml_only)
+        .show_files_filter(only)
         .initial_path(std::env::current_dir().unwrap_or_default());
         dialog.open();
         self.open = Some((action, dialog));
@@ -53,8 +62,8 @@ impl FileDialogs {
         self.open.is_some()
     }
 
-    /// Draws the open dialog; once the user confirms, its command.
-    pub fn show(&mut self, ctx: &egui::Context) -> Option<Command> {
+    /// Draws the open dialog; once the user confirms, what for and the file.
+    pub fn show(&mut self, ctx: &egui::Context) -> Option<(FileAction, PathBuf)> {
         let (action, dialog) = self.open.as_mut()?;
         let state = dialog.show(ctx).state();
         match state {
@@ -63,16 +72,22 @@ impl FileDialogs {
                 let path = dialog.path().map(Path::to_path_buf);
                 let action = *action;
                 self.open = None;
-                path.map(|p| match action {
-                    FileAction::SaveScenario => Command::SaveScenario(p),
-                    FileAction::LoadScenario => Command::Load(p.display().to_string()),
-                })
+                path.map(|p| (action, p))
             }
             egui_file::State::Cancelled | egui_file::State::Closed => {
                 self.open = None;
                 None
             }
         }
+    }
+}
+
+/// The session command of a confirmed dialog (the envelope is the window's, not the session's).
+pub fn command(action: FileAction, path: PathBuf) -> Option<Command> {
+    match action {
+        FileAction::SaveScenario => Some(Command::SaveScenario(path)),
+        FileAction::LoadScenario => Some(Command::Load(path.display().to_string())),
+        FileAction::LoadEnvelope => None,
     }
 }
 

@@ -8,13 +8,16 @@
 //! ([`offscreen`]) both draw a session.
 
 pub mod app;
+pub mod background;
 pub mod camera;
+pub mod explorer;
 pub mod files;
 pub mod gpu;
 pub mod mesh;
 pub mod offscreen;
 pub mod panels;
 pub mod renderer;
+pub mod robustness;
 pub mod scene;
 pub mod session;
 

@@ -166,6 +166,13 @@ pub fn gait_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
                 n.flight_time,
                 n.step_time
             ));
+            // While the slider moves, not only once it is let go: the bound that refuses it.
+            if let Err(e) = crate::stepper::check_nominal(&gait, &c.stepper) {
+                ui.colored_label(
+                    Color32::from_rgb(230, 150, 40),
+                    format!("the stepper will refuse this gait: {e}"),
+                );
+            }
         }
         Err(e) => {
             ui.colored_label(Color32::from_rgb(220, 60, 60), format!("{e}"));

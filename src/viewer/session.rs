@@ -107,6 +107,8 @@ pub struct Session {
     /// The spring of a drag in progress: when it began, and its peak force [N].
     drag: Option<(f64, f64)>,
     recording: Option<Recording>,
+    /// The impulse of the last click push [N·s].
+    last_push: Option<Vector3<f64>>,
 }
 
 /// A live recording: the file, and the simulated time it began [s].
@@ -198,7 +200,73 @@ impl Session {
             speed: SpeedWindow::new(SPEED_WINDOW),
             drag: None,
             recording: None,
+            last_push: None,
         })
+    }
+
+    /// The last click push as the robustness panel plots it: the CoM's horizontal Δv = J/m and
+    /// its direction from the heading.
+    pub fn last_push_mark(&self) -> Option<super::robustness::PushMark> {
+        let j = self.last_push?;
+        let mass = self.runner.robot().model.total_mass();
+        let heading = self
+            .frame
+            .as_ref()
+            .map_or(0.0, |f| f.state.world_T_base.rotation.euler_angles().2);
+        Some(super::robustness::PushMark {
+            dv: j.xy().norm() / mass,
+            direction_deg: (j.y.atan2(j.x) - heading).to_degrees().rem_euclid(360.0),
+        })
+    }
+
+    /// The push sweep of the current gait for the robustness panel: LIPM walking in place at
+    /// its CoM height for 1 s, then the gait, with the current stepper settings, torque limit
+    /// and terrain; pushed 2 s later in 8 directions at 2 phases, up to 2 N·s in steps of 0.25.
+    pub fn envelope_spec(&self) -> anyhow::Result<crate::sweep::SweepSpec> {
+        let gait = *self.runner.command();
+        let start = GaitParams {
+            omega: (gait.gravity / gait.com_height).sqrt(),
+            vx: 0.0,
+            vy: 0.0,
+            mode: None,
+            ..gait
+        };
+        let spec = |g: &GaitParams| GaitSpec::exact(g).context("no preset has this gravity");
+        let mut sim = self.start.sim;
+        sim.torque_limit = Some(
+            self.runner
+                .torque_limits()
+                .iter()
+                .copied()
+                .fold(0.0, f64::max),
+        );
+        let file = ScenarioFile {
+            description: format!("the viewer's gait: {}", self.scenario.name),
+            duration: 6.0,
+            gait: spec(&start)?,
+            sim,
+            stepper: self.runner.config().stepper,
+            wbc: self.start.wbc,
+            trim: self.start.trim,
+            events: vec![EventSpec::SetGait {
+                time: 1.0,
+                gait: spec(&gait)?,
+            }],
+            expect: self.scenario.file.expect,
+        };
+        Ok(crate::sweep::SweepSpec::Push(
+            crate::sweep::push::PushSpec {
+                scenario: format!("{} (viewer's gait)", self.scenario.name),
+                scenario_toml: toml::to_string(&file)?,
+                model: crate::sweep::push::Model::Robot,
+                directions: 8,
+                phases: 2,
+                max_impulse: 2.0,
+                resolution: 0.25,
+                after: Some(3.0),
+                window: 3.0,
+            },
+        ))
     }
 
     /// The recording in progress: its file and the simulated seconds it holds.
@@ -469,6 +537,7 @@ impl Session {
             } => {
                 let event = self.push_event(link, &point, &impulse)?;
                 self.apply_now(event)?;
+                self.last_push = Some(impulse);
                 self.pushes.push((
                     now,
                     PushMark {
@@ -564,6 +633,7 @@ impl Session {
         self.history.clear();
         self.speed = SpeedWindow::new(SPEED_WINDOW);
         self.drag = None;
+        self.last_push = None;
         self.runner = runner;
         self.schedule = EventSchedule::new(&self.scenario);
         self.footsteps.clear();

@@ -100,7 +100,10 @@ fn a_sweep_gives_the_same_cells_on_any_threads_and_shards_and_resumes() {
     let (a, b, out) = (temp_dir("shard-a"), temp_dir("shard-b"), temp_dir("merged"));
     let ra = run(&spec, &a, &options(1, "0/2".parse().unwrap(), false)).unwrap();
     assert!(!ra.complete && ra.ran == 3);
-    assert!(merge(std::slice::from_ref(&a), &out).is_err(), "cells are missing");
+    assert!(
+        merge(std::slice::from_ref(&a), &out).is_err(),
+        "cells are missing"
+    );
     run(&spec, &b, &options(1, "1/2".parse().unwrap(), false)).unwrap();
     merge(&[a.clone(), b.clone()], &out).unwrap();
     assert_eq!(merged(&out), merged(&one));
@@ -236,7 +239,10 @@ impl Cluster {
         use std::process::Command;
         for tool in ["munged", "slurmctld", "slurmd", "sbatch", "sinfo"] {
             let found = Command::new("sh")
-                .args(["-c", &format!("command -v {tool} || test -x /usr/sbin/{tool}")])
+                .args([
+                    "-c",
+                    &format!("command -v {tool} || test -x /usr/sbin/{tool}"),
+                ])
                 .output()
                 .is_ok_and(|o| o.status.success());
             assert!(

@@ -430,3 +430,113 @@ fn the_help_lists_every_shortcut_the_issue_names() {
         assert!(keys.contains(&k), "{k}");
     }
 }
+
+#[test]
+fn the_robustness_panel_computes_an_envelope_in_the_background_and_marks_the_last_push() {
+    use gaitlab::sweep::SweepSpec;
+    use gaitlab::viewer::robustness::{Envelope, Robustness};
+    let mut s = Session::new(Scenario::load("walk-in-place").unwrap()).unwrap();
+    s.run_until(0.5).unwrap();
+    // A push to the robot's left is marked at 90° with Δv = J/m.
+    let base = s.runner().link_poses()[0].translation.vector;
+    s.apply(Command::Push {
+        link: 0,
+        point: base,
+        impulse: Vector3::new(0.0, 0.2, 0.0),
+    })
+    .unwrap();
+    s.step().unwrap();
+    let mark = s.last_push_mark().unwrap();
+    assert!((mark.direction_deg - 90.0).abs() < 2.0, "{mark:?}");
+    assert!((mark.dv - 0.2 / 1.25387789).abs() < 1e-6, "{mark:?}");
+
+    // The current gait's sweep, made smaller for the test, computed on the background thread.
+    let SweepSpec::Push(mut spec) = s.envelope_spec().unwrap() else {
+        panic!("a push sweep")
+    };
+    spec.directions = 2;
+    spec.phases = 1;
+    spec.max_impulse = 0.5;
+    let mut r = Robustness::default();
+    r.compute(SweepSpec::Push(spec), "test".into());
+    let start = std::time::Instant::now();
+    while r.job.is_some() {
+        assert!(
+            start.elapsed().as_secs() < 300,
+            "the background sweep never ended"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        r.poll();
+    }
+    assert!(r.error.is_none(), "{:?}", r.error);
+    let env = r.envelope.as_ref().unwrap();
+    assert_eq!(env.cells.len(), 2);
+    // Walking in place recovers 0.5 N·s forward and to the left.
+    for c in &env.cells {
+        assert!((c.max_dv - 0.5 / 1.25387789).abs() < 1e-6, "{c:?}");
+    }
+    let at = env.at(45.0).unwrap();
+    assert!((at - env.cells[0].max_dv).abs() < 1e-9);
+
+    // A sweep file loads; a gait map is refused.
+    let dir = std::env::temp_dir().join(format!("gaitlab-envelope-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let template = gaitlab::sweep::push::PushSpec {
+        model: gaitlab::sweep::push::Model::Template,
+        directions: 4,
+        phases: 1,
+        max_impulse: 1.0,
+        resolution: 0.5,
+        ..match s.envelope_spec().unwrap() {
+            SweepSpec::Push(p) => p,
+            _ => unreachable!(),
+        }
+    };
+    let options = gaitlab::sweep::RunOptions {
+        threads: Some(2),
+        ..Default::default()
+    };
+    gaitlab::sweep::run(&SweepSpec::Push(template), &dir, &options).unwrap();
+    let loaded = Envelope::from_file(&dir.join("sweep.json")).unwrap();
+    assert_eq!(loaded.cells.len(), 4);
+    assert!(loaded.source.contains("Template"));
+    assert!(Envelope::from_file(&dir.join("sweep-spec.json")).is_err());
+}
+
+#[test]
+fn the_gait_explorer_shows_refusals_at_once_and_runs_the_accepted_gaits() {
+    use gaitlab::viewer::explorer::{Axis, Explorer};
+    let gait = GaitParams::bolt_lipm_walking();
+    let mut e = Explorer::default();
+    (e.rows, e.cols, e.n) = (Axis::Omega, Axis::Vx, 3);
+    e.compute(&gait, 2.7);
+    assert!(e.error.is_none(), "{:?}", e.error);
+    {
+        let (_, cells) = e.map.as_ref().unwrap();
+        assert_eq!(cells.len(), 9);
+        // vx 1.5 m/s is out of the stepper's reach at once.
+        let refused: Vec<_> = cells
+            .values()
+            .filter(|c| c["outcome"] == "refused")
+            .collect();
+        assert!(!refused.is_empty());
+        assert!(
+            refused
+                .iter()
+                .all(|c| c["refused"].as_str().unwrap().contains("bound")
+                    || c["refused"].as_str().unwrap().starts_with("gait"))
+        );
+    }
+    let start = std::time::Instant::now();
+    while e.progress().is_some() {
+        assert!(start.elapsed().as_secs() < 300, "the runs never ended");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        e.poll();
+    }
+    let (_, cells) = e.map.as_ref().unwrap();
+    for c in cells.values() {
+        let o = c["outcome"].as_str().unwrap();
+        assert!(["refused", "falls", "walks", "runs"].contains(&o), "{c}");
+    }
+    assert!(cells.values().any(|c| c["outcome"] != "refused"));
+}

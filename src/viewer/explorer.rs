@@ -1,0 +1,329 @@
+//! The gait explorer: a map over two of the gait sliders (say vx × ω) at the other sliders'
+//! current values. The stepper's verdict on every cell comes at once (refused, and by which
+//! bound); the accepted cells then run on the robot in the background, from LIPM walking, and
+//! turn into falls, walks or runs. Clicking a cell sets the sliders to it.
+
+use super::background::SweepJob;
+use crate::gait::GaitParams;
+use crate::sweep::gait::GaitSweepSpec;
+use crate::sweep::{Range, SweepSpec};
+use egui::{Color32, Sense, Ui};
+use serde_json::Value;
+
+/// A slider of the gait panel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Axis {
+    /// ω [rad/s].
+    Omega,
+    /// Ts [s].
+    StanceTime,
+    /// vx [m/s].
+    Vx,
+    /// vy [m/s].
+    Vy,
+}
+
+impl Axis {
+    /// Every axis.
+    pub const ALL: [Axis; 4] = [Axis::Omega, Axis::StanceTime, Axis::Vx, Axis::Vy];
+
+    /// Its label.
+    pub fn label(self) -> &'static str {
+        match self {
+            Axis::Omega => "ω [rad/s]",
+            Axis::StanceTime => "Ts [s]",
+            Axis::Vx => "vx [m/s]",
+            Axis::Vy => "vy [m/s]",
+        }
+    }
+
+    /// The gait panel's slider range.
+    pub fn range(self) -> (f64, f64) {
+        match self {
+            Axis::Omega => (3.0, 14.0),
+            Axis::StanceTime => (0.05, 0.5),
+            Axis::Vx => (-0.6, 1.5),
+            Axis::Vy => (-0.3, 0.3),
+        }
+    }
+
+    fn get(self, g: &GaitParams) -> f64 {
+        match self {
+            Axis::Omega => g.omega,
+            Axis::StanceTime => g.stance_time,
+            Axis::Vx => g.vx,
+            Axis::Vy => g.vy,
+        }
+    }
+
+    fn set(self, g: &mut GaitParams, v: f64) {
+        match self {
+            Axis::Omega => g.omega = v,
+            Axis::StanceTime => g.stance_time = v,
+            Axis::Vx => g.vx = v,
+            Axis::Vy => g.vy = v,
+        }
+    }
+}
+
+/// The explorer's state.
+pub struct Explorer {
+    /// The map's rows.
+    pub rows: Axis,
+    /// The map's columns.
+    pub cols: Axis,
+    /// Values per axis.
+    pub n: usize,
+    /// The map computed: its spec and its cells, by index.
+    pub map: Option<(GaitSweepSpec, std::collections::BTreeMap<usize, Value>)>,
+    job: Option<SweepJob>,
+    /// Why the last map failed.
+    pub error: Option<String>,
+}
+
+impl Default for Explorer {
+    fn default() -> Self {
+        Self {
+            rows: Axis::Omega,
+            cols: Axis::Vx,
+            n: 7,
+            map: None,
+            job: None,
+            error: None,
+        }
+    }
+}
+
+impl Explorer {
+    /// The map's spec around `gait`, at `torque_limit`.
+    pub fn spec(&self, gait: &GaitParams, torque_limit: f64, nominal_only: bool) -> GaitSweepSpec {
+        let range = |axis: Axis| {
+            if axis == self.rows || axis == self.cols {
+                let (a, b) = axis.range();
+                Range {
+                    from: a,
+                    to: b,
+                    count: self.n,
+                }
+            } else {
+                let v = axis.get(gait);
+                Range {
+                    from: v,
+                    to: v,
+                    count: 1,
+                }
+            }
+        };
+        GaitSweepSpec {
+            omega: range(Axis::Omega),
+            stance_time: range(Axis::StanceTime),
+            vx: range(Axis::Vx),
+            vy: range(Axis::Vy),
+            com_height: gait.com_height,
+            torque_limit,
+            switch_at: 1.0,
+            run_for: 4.0,
+            nominal_only,
+        }
+    }
+
+    /// Computes the stepper's verdict on every cell now, and starts the closed-loop runs of
+    /// the accepted ones in the background.
+    pub fn compute(&mut self, gait: &GaitParams, torque_limit: f64) {
+        self.error = None;
+        if self.rows == self.cols {
+            self.error = Some("choose two different axes".into());
+            return;
+        }
+        let nominal = self.spec(gait, torque_limit, true);
+        let cells = match SweepSpec::Gait(nominal.clone()).prepare() {
+            Ok(p) => (0..nominal.cell_count())
+                .map(|i| p.run_cell(i).map(|c| (i, c)))
+                .collect::<anyhow::Result<std::collections::BTreeMap<_, _>>>(),
+            Err(e) => Err(e),
+        };
+        let cells = match cells {
+            Ok(c) => c,
+            Err(e) => {
+                self.error = Some(format!("{e:#}"));
+                return;
+            }
+        };
+        let accepted: Vec<usize> = cells
+            .iter()
+            .filter(|(_, c)| c["outcome"] == "nominal")
+            .map(|(i, _)| *i)
+            .collect();
+        let run = self.spec(gait, torque_limit, false);
+        self.job = Some(SweepJob::spawn(SweepSpec::Gait(run.clone()), accepted));
+        self.map = Some((run, cells));
+    }
+
+    /// Takes the background runs' results into the map.
+    pub fn poll(&mut self) {
+        let Some(job) = &mut self.job else { return };
+        job.poll();
+        if let Some((_, cells)) = &mut self.map {
+            for (i, c) in std::mem::take(&mut job.cells) {
+                cells.insert(i, c);
+            }
+        }
+        if job.finished() {
+            self.error = job.error.take();
+            self.job = None;
+        }
+    }
+
+    /// Cells run and cells to run, while the runs go on.
+    pub fn progress(&self) -> Option<(usize, usize)> {
+        self.job.as_ref().map(SweepJob::progress)
+    }
+}
+
+/// The colour of an outcome.
+fn color(outcome: &str) -> Color32 {
+    match outcome {
+        "walks" => Color32::from_rgb(90, 170, 90),
+        "runs" => Color32::from_rgb(70, 120, 210),
+        "falls" => Color32::from_rgb(215, 70, 60),
+        "nominal" => Color32::from_rgb(120, 120, 90),
+        _ => Color32::from_rgb(90, 90, 90),
+    }
+}
+
+/// The explorer panel; a click on a cell returns its gait (the current gait with the two
+/// axes' values).
+pub fn explorer_panel(
+    ui: &mut Ui,
+    e: &mut Explorer,
+    gait: &GaitParams,
+    torque_limit: f64,
+) -> Option<GaitParams> {
+    ui.horizontal(|ui| {
+        for (id, axis) in [("rows", &mut e.rows), ("columns", &mut e.cols)] {
+            egui::ComboBox::from_id_salt(id)
+                .selected_text(axis.label())
+                .show_ui(ui, |ui| {
+                    for a in Axis::ALL {
+                        ui.selectable_value(axis, a, a.label());
+                    }
+                });
+        }
+    });
+    ui.horizontal(|ui| {
+        if e.job.is_some() {
+            if ui.button("Cancel").clicked()
+                && let Some(job) = &e.job
+            {
+                job.cancel();
+            }
+        } else if ui
+            .button("Map the gaits")
+            .on_hover_text("the stepper's verdict at once; then 5 s on the robot per accepted cell, on a spare core")
+            .clicked()
+        {
+            e.compute(gait, torque_limit);
+        }
+    });
+    if let Some((done, total)) = e.progress() {
+        ui.add(
+            egui::ProgressBar::new(done as f32 / total.max(1) as f32)
+                .text(format!("{done}/{total} runs")),
+        );
+    }
+    if let Some(err) = &e.error {
+        ui.colored_label(Color32::from_rgb(220, 60, 60), err);
+    }
+    let (spec, cells) = e.map.as_ref()?;
+    let ranges = [&spec.omega, &spec.stance_time, &spec.vx, &spec.vy];
+    let index = |a: Axis| Axis::ALL.iter().position(|x| *x == a).unwrap_or(0);
+    let (rows, cols) = (
+        ranges[index(e.rows)].values(),
+        ranges[index(e.cols)].values(),
+    );
+    let size = 26.0;
+    let (response, painter) = ui.allocate_painter(
+        egui::vec2(
+            size * cols.len() as f32 + 40.0,
+            size * rows.len() as f32 + 20.0,
+        ),
+        Sense::click(),
+    );
+    let origin = response.rect.min + egui::vec2(40.0, 0.0);
+    let mut picked = None;
+    let hover = response.hover_pos();
+    for (i, cell) in cells {
+        let (Some(r), Some(c)) = (
+            cell[match e.rows {
+                Axis::Omega => "omega",
+                Axis::StanceTime => "stance_time",
+                Axis::Vx => "vx",
+                Axis::Vy => "vy",
+            }]
+            .as_f64()
+            .and_then(|v| rows.iter().position(|x| (x - v).abs() < 1e-9)),
+            cell[match e.cols {
+                Axis::Omega => "omega",
+                Axis::StanceTime => "stance_time",
+                Axis::Vx => "vx",
+                Axis::Vy => "vy",
+            }]
+            .as_f64()
+            .and_then(|v| cols.iter().position(|x| (x - v).abs() < 1e-9)),
+        ) else {
+            continue;
+        };
+        // ω grows upwards, vx to the right.
+        let min = origin + egui::vec2(size * c as f32, size * (rows.len() - 1 - r) as f32);
+        let rect = egui::Rect::from_min_size(min, egui::vec2(size - 2.0, size - 2.0));
+        let outcome = cell["outcome"].as_str().unwrap_or("?");
+        painter.rect_filled(rect, 2.0, color(outcome));
+        if hover.is_some_and(|p| rect.contains(p)) {
+            let mut g = *gait;
+            e.rows.set(&mut g, rows[r]);
+            e.cols.set(&mut g, cols[c]);
+            let text = match cell["refused"].as_str() {
+                Some(why) => format!("refused: {why}"),
+                None => match cell.pointer("/run/speed_error").and_then(Value::as_f64) {
+                    Some(err) => format!("{outcome}, speed error {err:.3} m/s"),
+                    None => outcome.to_string(),
+                },
+            };
+            response.clone().on_hover_text(format!(
+                "{} {:.3}, {} {:.3}: {text} (cell {i})",
+                e.rows.label(),
+                rows[r],
+                e.cols.label(),
+                cols[c]
+            ));
+            if response.clicked() {
+                picked = Some(g);
+            }
+        }
+    }
+    let text = ui.visuals().text_color();
+    for (k, v) in [(0, rows[0]), (rows.len() - 1, rows[rows.len() - 1])] {
+        painter.text(
+            origin + egui::vec2(-4.0, size * (rows.len() - 1 - k) as f32 + size / 2.0),
+            egui::Align2::RIGHT_CENTER,
+            format!("{v:.2}"),
+            egui::FontId::proportional(11.0),
+            text,
+        );
+    }
+    for (k, v) in [(0, cols[0]), (cols.len() - 1, cols[cols.len() - 1])] {
+        painter.text(
+            origin + egui::vec2(size * k as f32 + size / 2.0, size * rows.len() as f32 + 2.0),
+            egui::Align2::CENTER_TOP,
+            format!("{v:.2}"),
+            egui::FontId::proportional(11.0),
+            text,
+        );
+    }
+    ui.small(format!(
+        "rows {}, columns {}; green walks, blue runs, red falls, grey refused (hover for the bound), olive accepted and not yet run",
+        e.rows.label(),
+        e.cols.label()
+    ));
+    picked
+}
