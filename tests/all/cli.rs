@@ -293,3 +293,126 @@ fn the_viewer_opens_runs_and_closes_on_a_virtual_display() {
     let (frames, simulated, wall) = (numbers[0], numbers[1], numbers[2]);
     assert!(frames >= 1.0 && simulated > 0.0 && wall >= 6.0, "{line}");
 }
+
+#[test]
+fn an_interrupted_sweep_keeps_its_finished_cells_and_resumes() {
+    let dir = std::env::temp_dir().join(format!("gaitlab-sweep-int-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let args = [
+        "sweep",
+        "push",
+        "--scenario",
+        "walk-in-place",
+        "--model",
+        "template",
+        "--directions",
+        "8",
+        "--phases",
+        "2",
+        "--max-impulse",
+        "1.5",
+        "--resolution",
+        "0.25",
+        "--threads",
+        "1",
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .args(args)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let cells = dir.join("cells");
+    let count = || {
+        std::fs::read_dir(&cells).map_or(0, |d| {
+            d.filter(|e| {
+                e.as_ref()
+                    .is_ok_and(|e| e.path().extension().is_some_and(|x| x == "json"))
+            })
+            .count()
+        })
+    };
+    let start = std::time::Instant::now();
+    while count() < 3 {
+        assert!(start.elapsed().as_secs() < 120, "no cell finished");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    // Ctrl-C.
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let exit = child.wait().unwrap();
+    assert!(!exit.success(), "the sweep was interrupted");
+    let kept = count();
+    assert!((3..16).contains(&kept), "{kept} cells kept");
+    for e in std::fs::read_dir(&cells).unwrap() {
+        let text = std::fs::read_to_string(e.unwrap().path()).unwrap();
+        let cell: serde_json::Value = serde_json::from_str(&text).expect("only whole cells");
+        assert!(cell["max_impulse"].is_number());
+    }
+    assert!(!dir.join("sweep.json").exists());
+    // Again without --resume: refused, and nothing lost.
+    let out = gaitlab(&args);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--resume"));
+    assert_eq!(count(), kept);
+    let mut resume = args.to_vec();
+    resume.push("--resume");
+    let out = gaitlab(&resume);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains(&format!("{} cells run ({kept} skipped)", 16 - kept)),
+        "{err}"
+    );
+    let merged: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("sweep.json")).unwrap()).unwrap();
+    assert_eq!(merged["cells"].as_array().unwrap().len(), 16);
+}
+
+#[test]
+fn bad_sweep_arguments_are_refused_with_a_clear_error() {
+    let dir = std::env::temp_dir().join(format!("gaitlab-sweep-bad-{}", std::process::id()));
+    let out_dir = dir.to_str().unwrap();
+    for (args, needle) in [
+        (
+            vec!["sweep", "push", "--scenario", "no-such", "--out", out_dir],
+            "no scenario",
+        ),
+        (
+            vec!["sweep", "push", "--directions", "0", "--out", out_dir],
+            "--directions",
+        ),
+        (
+            vec!["sweep", "push", "--max-impulse", "nan", "--out", out_dir],
+            "--max-impulse",
+        ),
+        (
+            vec![
+                "sweep",
+                "gait",
+                "--omega",
+                "5:6:0",
+                "--stance-time",
+                "0.2",
+                "--out",
+                out_dir,
+            ],
+            "empty",
+        ),
+        (
+            vec!["sweep", "push", "--shard", "3/2", "--out", out_dir],
+            "shard",
+        ),
+        (vec!["sweep", "merge", out_dir], "holds no sweep"),
+    ] {
+        let out = gaitlab(&args);
+        assert!(!out.status.success(), "{args:?} succeeded");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    assert!(!dir.exists(), "nothing written");
+}
