@@ -377,15 +377,8 @@ impl App {
         }
     }
 
-    fn redraw(&mut self) -> anyhow::Result<()> {
-        let now = Instant::now();
-        let wall = now.duration_since(self.last_frame).as_secs_f64();
-        self.last_frame = now;
-        self.frames += 1;
-        self.advance(wall)?;
-        if self.session.frame.is_none() {
-            self.session.step()?;
-        }
+    /// The panels follow the session: the gait in force, the recording, the background jobs.
+    fn sync_panels(&mut self) {
         // The scenario's own events change the gait too: the panel shows the one in force.
         self.controls.gait = *self.session.runner().command();
         self.controls.recording = self
@@ -397,14 +390,35 @@ impl App {
         }
         self.robustness.poll();
         self.explorer.poll();
-        let last_push = self.session.last_push_mark();
-        let torque_limit = self
-            .session
-            .runner()
-            .torque_limits()
-            .iter()
-            .copied()
-            .fold(0.0, f64::max);
+    }
+
+    /// A camera reset asked for, and the eased follow of the robot.
+    fn follow(&mut self, focus: nalgebra::Vector3<f32>, wall: f64) {
+        if self.controls.reset_view {
+            self.controls.reset_view = false;
+            self.camera = OrbitCamera {
+                follow: self.controls.follow,
+                ..OrbitCamera::default()
+            };
+        }
+        self.camera.follow = self.controls.follow;
+        if self.camera.follow {
+            // Eased over 0.2 s, so that the view does not bob with every step and flight.
+            let k = 1.0 - (-wall as f32 / 0.2).exp();
+            self.camera.target += k * (focus - self.camera.target);
+        }
+    }
+
+    fn redraw(&mut self) -> anyhow::Result<()> {
+        let now = Instant::now();
+        let wall = now.duration_since(self.last_frame).as_secs_f64();
+        self.last_frame = now;
+        self.frames += 1;
+        self.advance(wall)?;
+        if self.session.frame.is_none() {
+            self.session.step()?;
+        }
+        self.sync_panels();
         let Some(adapter) = self.gfx.as_ref().map(|g| g.gpu.describe()) else {
             return Ok(());
         };
@@ -417,71 +431,31 @@ impl App {
             &self.session.footsteps,
             &self.session.recent_pushes(),
         );
-        if self.controls.reset_view {
-            self.controls.reset_view = false;
-            self.camera = OrbitCamera {
-                follow: self.controls.follow,
-                ..OrbitCamera::default()
-            };
-        }
-        self.camera.follow = self.controls.follow;
-        if self.camera.follow {
-            // Eased over 0.2 s, so that the view does not bob with every step and flight.
-            let k = 1.0 - (-wall as f32 / 0.2).exp();
-            self.camera.target += k * (scene.focus - self.camera.target);
-        }
-
+        self.follow(scene.focus, wall);
+        let views = PanelViews {
+            status,
+            last_push: self.session.last_push_mark(),
+            torque_limit: self
+                .session
+                .runner()
+                .torque_limits()
+                .iter()
+                .copied()
+                .fold(0.0, f64::max),
+        };
         let gfx = self.gfx.as_mut().expect("checked above");
         let raw = gfx.egui_state.take_egui_input(&gfx.window);
-        let mut commands = Vec::new();
+        let mut requests = Requests::default();
         let mut central = egui::Rect::NOTHING;
-        let controls = &mut self.controls;
-        let history = &self.history;
-        let files = &mut self.files;
-        let robustness = &mut self.robustness;
-        let explorer = &mut self.explorer;
-        let mut robustness_action = None;
-        let mut picked_gait = None;
-        let mut chosen_file = None;
+        let mut state = PanelState {
+            controls: &mut self.controls,
+            history: &self.history,
+            files: &mut self.files,
+            robustness: &mut self.robustness,
+            explorer: &mut self.explorer,
+        };
         let output = gfx.egui.run_ui(raw, |ui| {
-            egui::Panel::left("controls")
-                .default_size(PANEL_WIDTH)
-                .resizable(true)
-                .show(ui, |ui| {
-                    egui::ScrollArea::vertical().show(ui, |ui| {
-                        commands.extend(panels::status_panel(ui, &status));
-                        ui.separator();
-                        commands.extend(panels::gait_panel(ui, controls));
-                        ui.separator();
-                        commands.extend(panels::simulation_panel(ui, controls));
-                        ui.separator();
-                        commands.extend(panels::push_panel(ui, controls));
-                        ui.separator();
-                        egui::CollapsingHeader::new("Stepper").show(ui, |ui| {
-                            commands.extend(panels::stepper_panel(ui, controls));
-                        });
-                        egui::CollapsingHeader::new("Robustness: push envelope").show(ui, |ui| {
-                            robustness_action = robustness_panel(ui, robustness, last_push);
-                        });
-                        egui::CollapsingHeader::new("Gait explorer").show(ui, |ui| {
-                            picked_gait =
-                                explorer_panel(ui, explorer, &controls.gait, torque_limit);
-                        });
-                        if let Some(r) = &controls.refused {
-                            ui.colored_label(egui::Color32::from_rgb(220, 60, 60), r);
-                        }
-                        ui.small("H: help");
-                    });
-                });
-            egui::Panel::right("plots")
-                .default_size(380.0)
-                .resizable(true)
-                .show(ui, |ui| {
-                    ui.heading("CoM / DCM / VRP (Fig. 2), step time (Fig. 3)");
-                    panels::plots(ui, history);
-                });
-            panels::help_window(ui.ctx(), &mut controls.help);
-            chosen_file = files.show(ui.ctx());
+            requests = draw_panels(ui, &mut state, &views);
             central = ui.available_rect_before_wrap();
         });
         let ppp = output.pixels_per_point;
@@ -494,95 +468,34 @@ impl App {
         gfx.egui_state
             .handle_platform_output(&gfx.window, output.platform_output);
         let paint = gfx.egui.tessellate(output.shapes, output.pixels_per_point);
-        // Textures are applied (and freed) whether or not this frame reaches the screen.
-        let mut textures = output.textures_delta;
-        for (id, deltas) in textures.set.drain() {
-            for delta in &deltas {
-                gfx.egui_renderer
-                    .update_texture(&gfx.gpu.device, &gfx.gpu.queue, id, delta);
-            }
-        }
-        let freed: Vec<egui::TextureId> = textures.free.drain().collect();
-        textures.clear();
-
-        let cpu_before_acquire = now.elapsed();
-        let texture = match gfx.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(t)
-            | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
-            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-                gfx.surface.configure(&gfx.gpu.device, &gfx.config);
-                freed
-                    .iter()
-                    .for_each(|id| gfx.egui_renderer.free_texture(id));
-                return Ok(());
-            }
-            _ => {
-                freed
-                    .iter()
-                    .for_each(|id| gfx.egui_renderer.free_texture(id));
-                return Ok(());
-            }
-        };
-        let acquired = Instant::now();
-        let view = texture.texture.create_view(&Default::default());
-        let device = &gfx.gpu.device;
-        let queue = &gfx.gpu.queue;
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("viewer frame"),
-        });
-        let size = [gfx.config.width, gfx.config.height];
-        gfx.renderer.render(
-            device,
-            queue,
-            &mut encoder,
-            &view,
-            size,
-            Some(self.viewport),
+        let drawn = present(
+            gfx,
+            output.textures_delta,
+            &paint,
+            output.pixels_per_point,
+            self.viewport,
             &scene,
             &self.camera,
         );
-        let screen = egui_wgpu::ScreenDescriptor {
-            size_in_pixels: size,
-            pixels_per_point: output.pixels_per_point,
-        };
-        let extra = gfx
-            .egui_renderer
-            .update_buffers(device, queue, &mut encoder, &paint, &screen);
-        {
-            let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("egui pass"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Load,
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            let mut pass = pass.forget_lifetime();
-            gfx.egui_renderer.render(&mut pass, &paint, &screen);
+        if let Some(cpu) = drawn {
+            let cpu = (now.elapsed() - cpu.gpu_wait).as_secs_f64() * 1e3;
+            self.cpu_ms = 0.9 * self.cpu_ms + 0.1 * cpu;
         }
-        for id in &freed {
-            gfx.egui_renderer.free_texture(id);
-        }
-        queue.submit(extra.into_iter().chain([encoder.finish()]));
-        let cpu = (cpu_before_acquire + acquired.elapsed()).as_secs_f64() * 1e3;
-        self.cpu_ms = 0.9 * self.cpu_ms + 0.1 * cpu;
-        queue.present(texture);
-        for c in commands {
+        // What the panels asked for, whether or not the frame reached the screen.
+        self.handle(requests);
+        Ok(())
+    }
+
+    /// Carries out what the panels asked for.
+    fn handle(&mut self, requests: Requests) {
+        for c in requests.commands {
             self.command(c);
         }
-        if let Some(g) = picked_gait {
+        if let Some(g) = requests.gait {
             self.controls.gait = g;
             self.command(Command::SetGait(g));
         }
-        match robustness_action {
+        match requests.robustness {
             Some(RobustnessAction::Compute) => match self.session.envelope_spec() {
                 Ok(spec) => self
                     .robustness
@@ -595,7 +508,7 @@ impl App {
             }
             None => {}
         }
-        match chosen_file {
+        match requests.file {
             Some((FileAction::LoadEnvelope, path)) => match Envelope::from_file(&path) {
                 Ok(env) => {
                     self.robustness.envelope = Some(env);
@@ -610,7 +523,6 @@ impl App {
             }
             None => {}
         }
-        Ok(())
     }
 
     /// The 3D viewport's size in physical pixels, and whether the cursor is over it (not over a
@@ -741,6 +653,168 @@ impl App {
             _ => {}
         }
     }
+}
+
+/// What the panels show besides the controls.
+struct PanelViews {
+    status: Status,
+    last_push: Option<super::robustness::PushMark>,
+    torque_limit: f64,
+}
+
+/// What the panels edit.
+struct PanelState<'a> {
+    controls: &'a mut Controls,
+    history: &'a History,
+    files: &'a mut FileDialogs,
+    robustness: &'a mut Robustness,
+    explorer: &'a mut Explorer,
+}
+
+/// What the panels ask of the window, once the frame is drawn.
+#[derive(Default)]
+struct Requests {
+    commands: Vec<Command>,
+    robustness: Option<RobustnessAction>,
+    gait: Option<crate::gait::GaitParams>,
+    file: Option<(FileAction, std::path::PathBuf)>,
+}
+
+/// The side panels, the help and the file dialog.
+fn draw_panels(ui: &mut egui::Ui, s: &mut PanelState, v: &PanelViews) -> Requests {
+    let mut r = Requests::default();
+    egui::Panel::left("controls")
+        .default_size(PANEL_WIDTH)
+        .resizable(true)
+        .show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                let c = &mut *s.controls;
+                r.commands.extend(panels::status_panel(ui, &v.status));
+                ui.separator();
+                r.commands.extend(panels::gait_panel(ui, c));
+                ui.separator();
+                r.commands.extend(panels::simulation_panel(ui, c));
+                ui.separator();
+                r.commands.extend(panels::push_panel(ui, c));
+                ui.separator();
+                egui::CollapsingHeader::new("Stepper").show(ui, |ui| {
+                    r.commands.extend(panels::stepper_panel(ui, c));
+                });
+                egui::CollapsingHeader::new("Robustness: push envelope").show(ui, |ui| {
+                    r.robustness = robustness_panel(ui, s.robustness, v.last_push);
+                });
+                egui::CollapsingHeader::new("Gait explorer").show(ui, |ui| {
+                    r.gait = explorer_panel(ui, s.explorer, &c.gait, v.torque_limit);
+                });
+                if let Some(refused) = &c.refused {
+                    ui.colored_label(egui::Color32::from_rgb(220, 60, 60), refused);
+                }
+                ui.small("H: help");
+            });
+        });
+    egui::Panel::right("plots")
+        .default_size(380.0)
+        .resizable(true)
+        .show(ui, |ui| {
+            ui.heading("CoM / DCM / VRP (Fig. 2), step time (Fig. 3)");
+            panels::plots(ui, s.history);
+        });
+    panels::help_window(ui.ctx(), &mut s.controls.help);
+    r.file = s.files.show(ui.ctx());
+    r
+}
+
+/// How long a presented frame waited for the surface.
+struct Presented {
+    gpu_wait: std::time::Duration,
+}
+
+/// Draws the scene and egui's shapes to the window; `None` when the surface gave no texture
+/// this frame (it is reconfigured when outdated). egui's textures are updated and freed either
+/// way.
+fn present(
+    gfx: &mut Gfx,
+    mut textures: egui::TexturesDelta,
+    paint: &[egui::ClippedPrimitive],
+    pixels_per_point: f32,
+    viewport: [f32; 4],
+    scene: &Scene,
+    camera: &OrbitCamera,
+) -> Option<Presented> {
+    for (id, deltas) in textures.set.drain() {
+        for delta in &deltas {
+            gfx.egui_renderer
+                .update_texture(&gfx.gpu.device, &gfx.gpu.queue, id, delta);
+        }
+    }
+    let freed: Vec<egui::TextureId> = textures.free.drain().collect();
+    let free = |gfx: &mut Gfx| {
+        for id in &freed {
+            gfx.egui_renderer.free_texture(id);
+        }
+    };
+    let waiting = Instant::now();
+    let texture = match gfx.surface.get_current_texture() {
+        wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+        wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+            gfx.surface.configure(&gfx.gpu.device, &gfx.config);
+            free(gfx);
+            return None;
+        }
+        _ => {
+            free(gfx);
+            return None;
+        }
+    };
+    let gpu_wait = waiting.elapsed();
+    let view = texture.texture.create_view(&Default::default());
+    let device = &gfx.gpu.device;
+    let queue = &gfx.gpu.queue;
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+        label: Some("viewer frame"),
+    });
+    let size = [gfx.config.width, gfx.config.height];
+    gfx.renderer.render(
+        device,
+        queue,
+        &mut encoder,
+        &view,
+        size,
+        Some(viewport),
+        scene,
+        camera,
+    );
+    let screen = egui_wgpu::ScreenDescriptor {
+        size_in_pixels: size,
+        pixels_per_point,
+    };
+    let extra = gfx
+        .egui_renderer
+        .update_buffers(device, queue, &mut encoder, paint, &screen);
+    {
+        let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("egui pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Load,
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        let mut pass = pass.forget_lifetime();
+        gfx.egui_renderer.render(&mut pass, paint, &screen);
+    }
+    queue.submit(extra.into_iter().chain([encoder.finish()]));
+    queue.present(texture);
+    free(gfx);
+    Some(Presented { gpu_wait })
 }
 
 impl App {
