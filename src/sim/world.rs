@@ -168,66 +168,7 @@ impl Sim {
         left_foot: &str,
         right_foot: &str,
     ) -> Result<Self, SimError> {
-        let check = |name, value: f64, range, ok: bool| {
-            if value.is_finite() && ok {
-                Ok(())
-            } else {
-                Err(SimError::Config { name, value, range })
-            }
-        };
-        check(
-            "dt",
-            config.dt,
-            "in (0, 0.01] s",
-            config.dt > 0.0 && config.dt <= 0.01,
-        )?;
-        check(
-            "gravity",
-            config.gravity,
-            "in [0, 100] m/s²",
-            (0.0..=100.0).contains(&config.gravity),
-        )?;
-        check(
-            "friction",
-            config.friction,
-            "in [0, 10]",
-            (0.0..=10.0).contains(&config.friction),
-        )?;
-        check(
-            "armature",
-            config.armature,
-            "non-negative",
-            config.armature >= 0.0,
-        )?;
-        check(
-            "joint_damping",
-            config.joint_damping,
-            "non-negative",
-            config.joint_damping >= 0.0,
-        )?;
-        if let Some(t) = config.torque_limit {
-            check("torque_limit", t, "positive", t > 0.0)?;
-        }
-        if let Some(t) = &config.terrain {
-            check(
-                "terrain.amplitude",
-                t.amplitude,
-                "in [0, 0.2] m",
-                (0.0..=0.2).contains(&t.amplitude),
-            )?;
-            check(
-                "terrain.feature",
-                t.feature,
-                "in [0.05, 5] m",
-                (0.05..=5.0).contains(&t.feature),
-            )?;
-            check(
-                "terrain.size",
-                t.size,
-                "in [1, 50] m",
-                (1.0..=50.0).contains(&t.size),
-            )?;
-        }
+        config.validate()?;
         let model = &robot.model;
         let missing_foot = |link: &str| SimError::MissingFoot {
             source_name: robot.source.clone(),
@@ -247,99 +188,10 @@ impl Sim {
         world.integration_parameters.dt = config.dt as f32;
         world.integration_parameters.num_solver_iterations = config.solver_iterations.clamp(1, 64);
 
-        let options = UrdfLoaderOptions {
-            shift: to_pose(&initial.world_T_base),
-            collider_blueprint: ColliderBuilder::default()
-                .density(0.0)
-                .friction(config.friction as f32),
-            rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
-            ..Default::default()
-        };
-        let urdf_robot = UrdfRobot::from_robot(&robot.urdf, options, Path::new("."));
-        let link_index: Vec<usize> = urdf_robot.links.iter().map(|l| l.urdf_link_index).collect();
-        let handles = urdf_robot.insert_using_multibody_joints(
-            &mut world.bodies,
-            &mut world.colliders,
-            &mut world.multibody_joints,
-            UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
-        );
-        let mut bodies: Vec<Option<RigidBodyHandle>> = vec![None; model.links().len()];
-        let mut link_of_collider = HashMap::new();
-        for (k, h) in handles.links.iter().enumerate() {
-            bodies[link_index[k]] = Some(h.body);
-            for c in &h.colliders {
-                link_of_collider.insert(c.handle, link_index[k]);
-            }
-        }
-        let bodies: Vec<RigidBodyHandle> = bodies
-            .into_iter()
-            .enumerate()
-            .map(|(i, b)| {
-                b.ok_or_else(|| SimError::MissingLink {
-                    source_name: robot.source.clone(),
-                    link: model.links()[i].name.clone(),
-                })
-            })
-            .collect::<Result<_, _>>()?;
-
-        // Joint armature, damping and the initial joint angles, in the multibody's coordinates.
-        let root_link = world
-            .multibody_joints
-            .rigid_body_link(bodies[model.root()])
-            .copied();
-        if let Some(root) = root_link {
-            let mut assembly = Vec::with_capacity(model.dof_count());
-            if let Some(mb) = world.multibody_joints.get_multibody(root.multibody) {
-                for dof in 0..model.dof_count() {
-                    let body = bodies[model.dof_joint(dof).child];
-                    let id = world.multibody_joints.rigid_body_link(body).map(|l| l.id);
-                    assembly.push(id.and_then(|id| mb.link(id)).map(|l| l.assembly_id()));
-                }
-            }
-            if let Some(mb) = world.multibody_joints.get_multibody_mut(root.multibody) {
-                let n = mb.ndofs();
-                let mut disp = vec![0.0f32; n];
-                for k in 0..n.min(6) {
-                    mb.damping_mut()[k] = 0.0;
-                }
-                for (dof, a) in assembly.iter().enumerate() {
-                    if let Some(a) = *a {
-                        mb.armature_mut()[a] = config.armature as f32;
-                        mb.damping_mut()[a] = config.joint_damping as f32;
-                        disp[a] = initial.q[dof] as f32;
-                    }
-                }
-                mb.apply_displacements(&disp);
-                mb.forward_kinematics(&world.bodies, true);
-                mb.update_rigid_bodies(&mut world.bodies, true);
-            }
-        }
-
+        let (bodies, link_of_collider) = insert_robot(&mut world, robot, &config, initial)?;
+        set_joints(&mut world, model, &bodies, &config, initial);
         let terrain = config.terrain.map(|t| Terrain::generate(&t, 0.02));
-        let ground_body = world.bodies.insert(RigidBodyBuilder::fixed());
-        let ground_collider = match &terrain {
-            None => ColliderBuilder::cuboid(50.0, 50.0, 0.5).translation(Vec3::new(0.0, 0.0, -0.5)),
-            Some(t) => {
-                // parry's heightfield lies in its x–z plane, rows along z: rotated by +90° about
-                // x, local z is world −y.
-                let n = t.samples;
-                let mut data = vec![0.0f32; n * n];
-                for r in 0..n {
-                    for j in 0..n {
-                        data[r + j * n] = t.heights[(n - 1 - r) * n + j] as f32;
-                    }
-                }
-                let heights = rapier3d::parry::utils::Array2::new(n, n, data);
-                ColliderBuilder::heightfield(heights, Vec3::new(t.size as f32, 1.0, t.size as f32))
-                    .rotation(Vec3::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
-            }
-        }
-        .friction(config.friction as f32);
-        let ground =
-            world
-                .colliders
-                .insert_with_parent(ground_collider, ground_body, &mut world.bodies);
-
+        let ground = insert_ground(&mut world, terrain.as_ref(), config.friction);
         let torque_limits = (0..model.dof_count())
             .map(|d| match (config.torque_limit, model.dof_joint(d).kind) {
                 (Some(t), _) => t,
@@ -650,4 +502,191 @@ impl Sim {
             keep
         });
     }
+}
+
+impl SimConfig {
+    /// Refuses settings out of range, naming the field and its range.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let check = |name, value: f64, range, ok: bool| {
+            if value.is_finite() && ok {
+                Ok(())
+            } else {
+                Err(SimError::Config { name, value, range })
+            }
+        };
+        check(
+            "dt",
+            self.dt,
+            "in (0, 0.01] s",
+            self.dt > 0.0 && self.dt <= 0.01,
+        )?;
+        check(
+            "gravity",
+            self.gravity,
+            "in [0, 100] m/s²",
+            (0.0..=100.0).contains(&self.gravity),
+        )?;
+        check(
+            "friction",
+            self.friction,
+            "in [0, 10]",
+            (0.0..=10.0).contains(&self.friction),
+        )?;
+        check(
+            "armature",
+            self.armature,
+            "non-negative",
+            self.armature >= 0.0,
+        )?;
+        check(
+            "joint_damping",
+            self.joint_damping,
+            "non-negative",
+            self.joint_damping >= 0.0,
+        )?;
+        if let Some(t) = self.torque_limit {
+            check("torque_limit", t, "positive", t > 0.0)?;
+        }
+        if let Some(t) = &self.terrain {
+            check(
+                "terrain.amplitude",
+                t.amplitude,
+                "in [0, 0.2] m",
+                (0.0..=0.2).contains(&t.amplitude),
+            )?;
+            check(
+                "terrain.feature",
+                t.feature,
+                "in [0.05, 5] m",
+                (0.05..=5.0).contains(&t.feature),
+            )?;
+            check(
+                "terrain.size",
+                t.size,
+                "in [1, 50] m",
+                (1.0..=50.0).contains(&t.size),
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// Inserts `robot` as a multibody at `initial`'s base pose: the body of each model link, and
+/// the model link of each collider.
+fn insert_robot(
+    world: &mut PhysicsWorld,
+    robot: &RobotDescription,
+    config: &SimConfig,
+    initial: &RobotState,
+) -> Result<(Vec<RigidBodyHandle>, HashMap<ColliderHandle, usize>), SimError> {
+    let model = &robot.model;
+    let options = UrdfLoaderOptions {
+        shift: to_pose(&initial.world_T_base),
+        collider_blueprint: ColliderBuilder::default()
+            .density(0.0)
+            .friction(config.friction as f32),
+        rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
+        ..Default::default()
+    };
+    let urdf_robot = UrdfRobot::from_robot(&robot.urdf, options, Path::new("."));
+    let link_index: Vec<usize> = urdf_robot.links.iter().map(|l| l.urdf_link_index).collect();
+    let handles = urdf_robot.insert_using_multibody_joints(
+        &mut world.bodies,
+        &mut world.colliders,
+        &mut world.multibody_joints,
+        UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
+    );
+    let mut bodies: Vec<Option<RigidBodyHandle>> = vec![None; model.links().len()];
+    let mut link_of_collider = HashMap::new();
+    for (k, h) in handles.links.iter().enumerate() {
+        bodies[link_index[k]] = Some(h.body);
+        for c in &h.colliders {
+            link_of_collider.insert(c.handle, link_index[k]);
+        }
+    }
+    let bodies: Vec<RigidBodyHandle> = bodies
+        .into_iter()
+        .enumerate()
+        .map(|(i, b)| {
+            b.ok_or_else(|| SimError::MissingLink {
+                source_name: robot.source.clone(),
+                link: model.links()[i].name.clone(),
+            })
+        })
+        .collect::<Result<_, _>>()?;
+
+    Ok((bodies, link_of_collider))
+}
+
+/// Sets the joints' armature and damping, frees the floating base of rapier's default damping,
+/// and puts the joints at `initial`'s angles, all in the multibody's coordinates.
+fn set_joints(
+    world: &mut PhysicsWorld,
+    model: &crate::robot::RobotModel,
+    bodies: &[RigidBodyHandle],
+    config: &SimConfig,
+    initial: &RobotState,
+) {
+    // Joint armature, damping and the initial joint angles, in the multibody's coordinates.
+    let root_link = world
+        .multibody_joints
+        .rigid_body_link(bodies[model.root()])
+        .copied();
+    if let Some(root) = root_link {
+        let mut assembly = Vec::with_capacity(model.dof_count());
+        if let Some(mb) = world.multibody_joints.get_multibody(root.multibody) {
+            for dof in 0..model.dof_count() {
+                let body = bodies[model.dof_joint(dof).child];
+                let id = world.multibody_joints.rigid_body_link(body).map(|l| l.id);
+                assembly.push(id.and_then(|id| mb.link(id)).map(|l| l.assembly_id()));
+            }
+        }
+        if let Some(mb) = world.multibody_joints.get_multibody_mut(root.multibody) {
+            let n = mb.ndofs();
+            let mut disp = vec![0.0f32; n];
+            for k in 0..n.min(6) {
+                mb.damping_mut()[k] = 0.0;
+            }
+            for (dof, a) in assembly.iter().enumerate() {
+                if let Some(a) = *a {
+                    mb.armature_mut()[a] = config.armature as f32;
+                    mb.damping_mut()[a] = config.joint_damping as f32;
+                    disp[a] = initial.q[dof] as f32;
+                }
+            }
+            mb.apply_displacements(&disp);
+            mb.forward_kinematics(&world.bodies, true);
+            mb.update_rigid_bodies(&mut world.bodies, true);
+        }
+    }
+}
+
+/// Inserts the ground: a large box top at z = 0, or the terrain's heightfield.
+fn insert_ground(
+    world: &mut PhysicsWorld,
+    terrain: Option<&Terrain>,
+    friction: f64,
+) -> ColliderHandle {
+    let ground_body = world.bodies.insert(RigidBodyBuilder::fixed());
+    let ground_collider = match terrain {
+        None => ColliderBuilder::cuboid(50.0, 50.0, 0.5).translation(Vec3::new(0.0, 0.0, -0.5)),
+        Some(t) => {
+            // parry's heightfield lies in its x–z plane, rows along z: rotated by +90° about
+            // x, local z is world −y.
+            let n = t.samples;
+            let mut data = vec![0.0f32; n * n];
+            for r in 0..n {
+                for j in 0..n {
+                    data[r + j * n] = t.heights[(n - 1 - r) * n + j] as f32;
+                }
+            }
+            let heights = rapier3d::parry::utils::Array2::new(n, n, data);
+            ColliderBuilder::heightfield(heights, Vec3::new(t.size as f32, 1.0, t.size as f32))
+                .rotation(Vec3::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
+        }
+    }
+    .friction(friction as f32);
+    world
+        .colliders
+        .insert_with_parent(ground_collider, ground_body, &mut world.bodies)
 }
