@@ -107,83 +107,11 @@ impl RobotModel {
                 Some((m.name.as_str(), c.map(|v| v as f32)))
             })
             .collect();
-        let mut links = Vec::with_capacity(robot.links.len());
-        for l in &robot.links {
-            let element = format!("link \"{}\"", l.name);
-            let i = &l.inertial;
-            let inertia = Matrix3::new(
-                i.inertia.ixx,
-                i.inertia.ixy,
-                i.inertia.ixz,
-                i.inertia.ixy,
-                i.inertia.iyy,
-                i.inertia.iyz,
-                i.inertia.ixz,
-                i.inertia.iyz,
-                i.inertia.izz,
-            );
-            if !finite(&[i.mass.value]) || i.mass.value < 0.0 {
-                return Err(err(
-                    element,
-                    format!("mass {} is not a non-negative number", i.mass.value),
-                ));
-            }
-            if !finite(inertia.as_slice()) || !finite(&i.origin.xyz.0) || !finite(&i.origin.rpy.0) {
-                return Err(err(element, "<inertial> has a non-finite value".into()));
-            }
-            let frame = pose(&i.origin);
-            let mut visuals = Vec::new();
-            for v in &l.visual {
-                let shape = match &v.geometry {
-                    urdf_rs::Geometry::Box { size } => Shape::Box {
-                        half_extents: Vector3::from(size.0) * 0.5,
-                    },
-                    urdf_rs::Geometry::Cylinder { radius, length } => Shape::Cylinder {
-                        radius: *radius,
-                        length: *length,
-                    },
-                    urdf_rs::Geometry::Capsule { radius, length } => Shape::Capsule {
-                        radius: *radius,
-                        length: *length,
-                    },
-                    urdf_rs::Geometry::Sphere { radius } => Shape::Sphere { radius: *radius },
-                    urdf_rs::Geometry::Mesh { filename, .. } => {
-                        return Err(err(
-                            element,
-                            format!(
-                                "mesh `{filename}` is not supported: use boxes, cylinders, capsules or spheres"
-                            ),
-                        ));
-                    }
-                };
-                let rgba = v
-                    .material
-                    .as_ref()
-                    .and_then(|m| {
-                        m.color
-                            .as_ref()
-                            .map(|c| c.rgba.0.map(|x| x as f32))
-                            .or_else(|| colors.get(m.name.as_str()).copied())
-                    })
-                    .unwrap_or([0.7, 0.7, 0.7, 1.0]);
-                visuals.push(Visual {
-                    shape,
-                    origin: pose(&v.origin),
-                    rgba,
-                });
-            }
-            links.push(LinkModel {
-                name: l.name.clone(),
-                mass: i.mass.value,
-                com: frame.translation.vector,
-                // Inertia about the CoM, in link axes.
-                inertia: frame.rotation.to_rotation_matrix()
-                    * inertia
-                    * frame.rotation.to_rotation_matrix().transpose(),
-                parent_joint: None,
-                visuals,
-            });
-        }
+        let mut links = robot
+            .links
+            .iter()
+            .map(|l| link_model(l, &colors, file))
+            .collect::<Result<Vec<_>, _>>()?;
         let mut joints = Vec::with_capacity(robot.joints.len());
         for j in &robot.joints {
             let element = format!("joint \"{}\"", j.name);
@@ -208,37 +136,7 @@ impl RobotModel {
             if !finite(&j.origin.xyz.0) || !finite(&j.origin.rpy.0) {
                 return Err(err(element, "<origin> has a non-finite value".into()));
             }
-            let kind = match j.joint_type {
-                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
-                    let axis = Vector3::from(j.axis.xyz.0);
-                    if !finite(axis.as_slice()) || axis.norm() < 1e-9 {
-                        return Err(err(element, "<axis> must be a non-zero vector".into()));
-                    }
-                    let limited = j.joint_type == urdf_rs::JointType::Revolute;
-                    JointKind::Revolute {
-                        axis: axis.normalize(),
-                        effort_limit: if limited && j.limit.effort > 0.0 {
-                            j.limit.effort
-                        } else {
-                            f64::INFINITY
-                        },
-                        range: if limited {
-                            [j.limit.lower, j.limit.upper]
-                        } else {
-                            [f64::NEG_INFINITY, f64::INFINITY]
-                        },
-                    }
-                }
-                urdf_rs::JointType::Fixed => JointKind::Fixed,
-                ref other => {
-                    return Err(err(
-                        element,
-                        format!(
-                            "type {other:?} is not supported: use revolute, continuous or fixed"
-                        ),
-                    ));
-                }
-            };
+            let kind = joint_kind(j).map_err(|message| err(element, message))?;
             links[child].parent_joint = Some(joints.len());
             joints.push(JointModel {
                 name: j.name.clone(),
@@ -265,4 +163,127 @@ impl RobotModel {
         RobotModel::assemble(robot.name.clone(), links, joints, roots[0])
             .map_err(|(element, message)| err(element, message))
     }
+}
+
+/// The model of one `<link>`: mass, CoM, inertia about the CoM in link axes, and its visuals.
+fn link_model(
+    l: &urdf_rs::Link,
+    colors: &HashMap<&str, [f32; 4]>,
+    file: &str,
+) -> Result<LinkModel, RobotError> {
+    let element = format!("link \"{}\"", l.name);
+    let err = |message: String| RobotError::Element {
+        file: file.into(),
+        element: element.clone(),
+        message,
+    };
+    let i = &l.inertial;
+    let inertia = Matrix3::new(
+        i.inertia.ixx,
+        i.inertia.ixy,
+        i.inertia.ixz,
+        i.inertia.ixy,
+        i.inertia.iyy,
+        i.inertia.iyz,
+        i.inertia.ixz,
+        i.inertia.iyz,
+        i.inertia.izz,
+    );
+    if !finite(&[i.mass.value]) || i.mass.value < 0.0 {
+        return Err(err(format!(
+            "mass {} is not a non-negative number",
+            i.mass.value
+        )));
+    }
+    if !finite(inertia.as_slice()) || !finite(&i.origin.xyz.0) || !finite(&i.origin.rpy.0) {
+        return Err(err("<inertial> has a non-finite value".into()));
+    }
+    let frame = pose(&i.origin);
+    let visuals = l
+        .visual
+        .iter()
+        .map(|v| visual(v, colors).map_err(err))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(LinkModel {
+        name: l.name.clone(),
+        mass: i.mass.value,
+        com: frame.translation.vector,
+        // Inertia about the CoM, in link axes.
+        inertia: frame.rotation.to_rotation_matrix()
+            * inertia
+            * frame.rotation.to_rotation_matrix().transpose(),
+        parent_joint: None,
+        visuals,
+    })
+}
+
+/// One `<visual>`: its shape, pose and colour (its own, its named material's, or grey).
+fn visual(v: &urdf_rs::Visual, colors: &HashMap<&str, [f32; 4]>) -> Result<Visual, String> {
+    let shape = match &v.geometry {
+        urdf_rs::Geometry::Box { size } => Shape::Box {
+            half_extents: Vector3::from(size.0) * 0.5,
+        },
+        urdf_rs::Geometry::Cylinder { radius, length } => Shape::Cylinder {
+            radius: *radius,
+            length: *length,
+        },
+        urdf_rs::Geometry::Capsule { radius, length } => Shape::Capsule {
+            radius: *radius,
+            length: *length,
+        },
+        urdf_rs::Geometry::Sphere { radius } => Shape::Sphere { radius: *radius },
+        urdf_rs::Geometry::Mesh { filename, .. } => {
+            return Err(format!(
+                "mesh `{filename}` is not supported: use boxes, cylinders, capsules or spheres"
+            ));
+        }
+    };
+    let rgba = v
+        .material
+        .as_ref()
+        .and_then(|m| {
+            m.color
+                .as_ref()
+                .map(|c| c.rgba.0.map(|x| x as f32))
+                .or_else(|| colors.get(m.name.as_str()).copied())
+        })
+        .unwrap_or([0.7, 0.7, 0.7, 1.0]);
+    Ok(Visual {
+        shape,
+        origin: pose(&v.origin),
+        rgba,
+    })
+}
+
+/// A `<joint>`'s kind: revolute (with its effort limit and range) or continuous, or fixed.
+fn joint_kind(j: &urdf_rs::Joint) -> Result<JointKind, String> {
+    let kind = match j.joint_type {
+        urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+            let axis = Vector3::from(j.axis.xyz.0);
+            if !finite(axis.as_slice()) || axis.norm() < 1e-9 {
+                return Err("<axis> must be a non-zero vector".into());
+            }
+            let limited = j.joint_type == urdf_rs::JointType::Revolute;
+            JointKind::Revolute {
+                axis: axis.normalize(),
+                effort_limit: if limited && j.limit.effort > 0.0 {
+                    j.limit.effort
+                } else {
+                    f64::INFINITY
+                },
+                range: if limited {
+                    [j.limit.lower, j.limit.upper]
+                } else {
+                    [f64::NEG_INFINITY, f64::INFINITY]
+                },
+            }
+        }
+        urdf_rs::JointType::Fixed => JointKind::Fixed,
+        ref other => {
+            return Err(format!(
+                "type {other:?} is not supported: use revolute, continuous or fixed"
+            ));
+        }
+    };
+    Ok(kind)
 }
