@@ -529,34 +529,21 @@ impl QpData {
         pr: &Prediction,
         bounds: &StepBounds,
     ) -> Result<(), QpError> {
+        check_inputs(pr, bounds)?;
+        self.fill_constraints(pr, bounds);
+        self.fill_cost(nominal, pr, bounds);
+        for (k, &(r, c)) in self.order.iter().enumerate() {
+            self.nz[k] = self.a[r][c];
+        }
+        Ok(())
+    }
+
+    /// The rows of A and b: the DCM dynamics (30b), reach (26), Γ and T_f boxes, the soft DCM
+    /// offset bounds (30f) and their slacks.
+    fn fill_constraints(&mut self, pr: &Prediction, bounds: &StepBounds) {
         use row::*;
         use var::*;
-        let finite = |xs: &[f64]| xs.iter().all(|v| v.is_finite());
-        if !finite(&[
-            pr.dcm_const.x,
-            pr.dcm_const.y,
-            pr.dcm_per_gamma.x,
-            pr.dcm_per_gamma.y,
-        ]) || !finite(pr.takeoff_velocity.as_slice())
-            || !finite(&[pr.flight_time_target])
-        {
-            return Err(QpError::NonFiniteInput("prediction"));
-        }
         let b_ = bounds;
-        let all_bounds = [
-            b_.gamma,
-            b_.flight_time,
-            b_.step_x,
-            b_.step_y,
-            b_.dcm_offset_x,
-            b_.dcm_offset_y,
-        ];
-        if !all_bounds
-            .iter()
-            .all(|i| i.lo.is_finite() && i.hi.is_finite())
-        {
-            return Err(QpError::NonFiniteInput("bound"));
-        }
         let a = &mut self.a;
         let b = &mut self.b;
         *a = [[0.0; N]; M];
@@ -630,8 +617,13 @@ impl QpData {
             a[SLACKS + k][s] = -1.0;
             b[SLACKS + k] = 0.0;
         }
+    }
 
-        // Cost targets: ½xᵀPx + qᵀx with P = diag(2α), q = −2α·target.
+    /// The cost's linear term: ½xᵀPx + qᵀx with P = diag(2α), q = −2α·target.
+    fn fill_cost(&mut self, nominal: &NominalStep, pr: &Prediction, bounds: &StepBounds) {
+        use var::*;
+        let b_ = bounds;
+        let (gamma_pin, tf_pin) = (b_.gamma.is_pinned(), b_.flight_time.is_pinned());
         let gamma_target = if gamma_pin {
             b_.gamma.lo
         } else {
@@ -656,9 +648,36 @@ impl QpData {
         for s in [SBX_LO, SBX_HI, SBY_LO, SBY_HI] {
             self.q[s] = self.weights.slack_linear;
         }
-        for (k, &(r, c)) in self.order.iter().enumerate() {
-            self.nz[k] = self.a[r][c];
-        }
-        Ok(())
     }
+}
+
+/// Refuses a prediction or bounds with non-finite values before they reach the solver.
+fn check_inputs(pr: &Prediction, bounds: &StepBounds) -> Result<(), QpError> {
+    let finite = |xs: &[f64]| xs.iter().all(|v| v.is_finite());
+    if !finite(&[
+        pr.dcm_const.x,
+        pr.dcm_const.y,
+        pr.dcm_per_gamma.x,
+        pr.dcm_per_gamma.y,
+    ]) || !finite(pr.takeoff_velocity.as_slice())
+        || !finite(&[pr.flight_time_target])
+    {
+        return Err(QpError::NonFiniteInput("prediction"));
+    }
+    let b_ = bounds;
+    let all_bounds = [
+        b_.gamma,
+        b_.flight_time,
+        b_.step_x,
+        b_.step_y,
+        b_.dcm_offset_x,
+        b_.dcm_offset_y,
+    ];
+    if !all_bounds
+        .iter()
+        .all(|i| i.lo.is_finite() && i.hi.is_finite())
+    {
+        return Err(QpError::NonFiniteInput("bound"));
+    }
+    Ok(())
 }
