@@ -126,16 +126,16 @@ struct PushSweepArgs {
 #[derive(clap::Args)]
 struct GaitSweepArgs {
     /// ω [rad/s]: a:b:n (n values from a to b) or one value.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     omega: gaitlab::sweep::Range,
     /// Ts [s]: a:b:n or one value.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     stance_time: gaitlab::sweep::Range,
     /// vx [m/s]: a:b:n or one value.
-    #[arg(long, allow_negative_numbers = true, default_value = "0")]
+    #[arg(long, allow_hyphen_values = true, default_value = "0")]
     vx: gaitlab::sweep::Range,
     /// vy [m/s]: a:b:n or one value.
-    #[arg(long, allow_negative_numbers = true, default_value = "0")]
+    #[arg(long, allow_hyphen_values = true, default_value = "0")]
     vy: gaitlab::sweep::Range,
     /// z0 [m].
     #[arg(long, default_value_t = 0.3)]

@@ -536,13 +536,15 @@ impl std::str::FromStr for Range {
 }
 
 impl Range {
-    /// The values, from `from` to `to`.
+    /// The values, from `from` to `to`, evenly spaced.
     pub fn values(&self) -> Vec<f64> {
         if self.count == 1 {
             return vec![self.from];
         }
+        // Rounded to 1e-12, so that -0.3:0.9:4 gives 0.1 and not 0.09999999999999998.
         (0..self.count)
             .map(|k| self.from + (self.to - self.from) * k as f64 / (self.count - 1) as f64)
+            .map(|v| (v * 1e12).round() / 1e12)
             .collect()
     }
 }

@@ -416,3 +416,33 @@ fn bad_sweep_arguments_are_refused_with_a_clear_error() {
     }
     assert!(!dir.exists(), "nothing written");
 }
+
+#[test]
+fn a_nominal_gait_map_takes_negative_ranges_and_writes_its_outputs() {
+    let dir = std::env::temp_dir().join(format!("gaitlab-gait-map-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = gaitlab(&[
+        "sweep",
+        "gait",
+        "--omega",
+        "5.718",
+        "--stance-time",
+        "0.2",
+        "--vx",
+        "-0.3:1.5:4",
+        "--vy",
+        "-0.1",
+        "--nominal-only",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 5, "{csv}");
+    assert!(csv.contains("-0.3") && csv.contains("\"refused\""), "{csv}");
+    assert!(dir.join("gait-map-0.png").exists());
+}
