@@ -43,6 +43,20 @@ enum SweepCommand {
     /// Merge the cells of one sweep from the shards' folders into sweep.json, sweep.csv and
     /// pictures, as a single run writes them.
     Merge(MergeArgs),
+    /// Two push sweeps of the same cells side by side (say `--model robot` and `--model
+    /// template`): one polar plot, the second's minimum over the phases on the first.
+    Compare(CompareArgs),
+}
+
+#[derive(clap::Args)]
+struct CompareArgs {
+    /// The first sweep's folder (drawn in full).
+    first: std::path::PathBuf,
+    /// The second sweep's folder (its minimum over the phases).
+    second: std::path::PathBuf,
+    /// The picture to write (.png; an .svg is written beside it).
+    #[arg(long)]
+    out: std::path::PathBuf,
 }
 
 /// How a sweep runs.
@@ -345,6 +359,21 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 nominal_only: args.nominal_only,
             });
             args.run.run(&spec)?;
+        }
+        Command::Sweep(SweepCommand::Compare(args)) => {
+            let read = |dir: &std::path::Path| -> anyhow::Result<gaitlab::sweep::Merged> {
+                let path = dir.join("sweep.json");
+                let text = std::fs::read_to_string(&path)
+                    .with_context(|| format!("cannot read {}", path.display()))?;
+                serde_json::from_str(&text)
+                    .with_context(|| format!("{} is not a merged sweep", path.display()))
+            };
+            let svg = gaitlab::sweep::plot::compare(&read(&args.first)?, &read(&args.second)?)?;
+            std::fs::write(args.out.with_extension("svg"), &svg)
+                .with_context(|| format!("cannot write {}", args.out.display()))?;
+            std::fs::write(&args.out, gaitlab::sweep::plot::rasterise(&svg)?)
+                .with_context(|| format!("cannot write {}", args.out.display()))?;
+            eprintln!("wrote {}", args.out.display());
         }
         Command::Sweep(SweepCommand::Merge(args)) => {
             let out = args.out.clone().unwrap_or_else(|| args.dirs[0].clone());

@@ -21,7 +21,7 @@ pub fn pictures(merged: &Merged, out: &Path) -> anyhow::Result<()> {
                 "Push recovery: {} ({:?}), largest Δv of the CoM [m/s]",
                 spec.scenario, spec.model
             );
-            let svg = push_envelope(&merged.cells, spec.phases, &title)?;
+            let svg = push_envelope(&merged.cells, spec.phases, &title, None)?;
             write(&svg, &out.join("push-envelope"))
         }
         SweepSpec::Gait(spec) => {
@@ -89,12 +89,49 @@ fn polar(r: f64, deg: f64) -> (f64, f64) {
     (-r * a.sin(), r * a.cos())
 }
 
-/// The polar plot of a push sweep.
-pub fn push_envelope(cells: &[Value], phases: usize, title: &str) -> anyhow::Result<String> {
+/// The minimum over the phases of a push sweep's Δv, per direction, in direction order.
+pub fn envelope_minimum(cells: &[Value]) -> Vec<(f64, f64)> {
+    let mut by = std::collections::BTreeMap::<i64, f64>::new();
+    for c in cells {
+        let e = by
+            .entry((num(c, "direction_deg") * 1e6).round() as i64)
+            .or_insert(f64::INFINITY);
+        *e = e.min(num(c, "max_dv"));
+    }
+    by.into_iter().map(|(d, r)| (d as f64 * 1e-6, r)).collect()
+}
+
+/// Two push sweeps of the same cells side by side (say the robot's and the template's): the
+/// first drawn in full, the second's minimum over the phases on top.
+pub fn compare(first: &Merged, second: &Merged) -> anyhow::Result<String> {
+    let (SweepSpec::Push(a), SweepSpec::Push(b)) = (&first.spec, &second.spec) else {
+        anyhow::bail!("both sweeps must be push sweeps");
+    };
+    let title = format!(
+        "Push recovery: {} ({:?}) against {:?}, largest Δv [m/s]",
+        a.scenario, a.model, b.model
+    );
+    let label = format!("{:?}: minimum over the phases", b.model);
+    push_envelope(
+        &first.cells,
+        a.phases,
+        &title,
+        Some((&label, envelope_minimum(&second.cells))),
+    )
+}
+
+/// The polar plot of a push sweep, with a reference curve (direction [°], Δv) when given.
+pub fn push_envelope(
+    cells: &[Value],
+    phases: usize,
+    title: &str,
+    reference: Option<(&str, Vec<(f64, f64)>)>,
+) -> anyhow::Result<String> {
     let err = |e: &dyn std::fmt::Display| anyhow!("cannot draw the envelope: {e}");
     let rmax = cells
         .iter()
         .map(|c| num(c, "max_dv"))
+        .chain(reference.iter().flat_map(|(_, r)| r.iter().map(|p| p.1)))
         .filter(|v| v.is_finite())
         .fold(0.1, f64::max)
         * 1.15;
@@ -157,7 +194,6 @@ pub fn push_envelope(cells: &[Value], phases: usize, title: &str) -> anyhow::Res
             }
             v
         };
-        let mut by_direction = std::collections::BTreeMap::<i64, f64>::new();
         for k in 0..phases {
             let mut values: Vec<(f64, f64)> = cells
                 .iter()
@@ -165,12 +201,6 @@ pub fn push_envelope(cells: &[Value], phases: usize, title: &str) -> anyhow::Res
                 .map(|c| (num(c, "direction_deg"), num(c, "max_dv")))
                 .collect();
             values.sort_by(|a, b| a.0.total_cmp(&b.0));
-            for &(d, r) in &values {
-                let e = by_direction
-                    .entry((d * 1e6) as i64)
-                    .or_insert(f64::INFINITY);
-                *e = e.min(r);
-            }
             let color = Palette99::pick(k).to_rgba();
             let phase = values
                 .first()
@@ -191,15 +221,22 @@ pub fn push_envelope(cells: &[Value], phases: usize, title: &str) -> anyhow::Res
                     PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2))
                 });
         }
-        let min: Vec<(f64, f64)> = by_direction
-            .iter()
-            .map(|(d, r)| (*d as f64 * 1e-6, *r))
-            .collect();
+        let min = envelope_minimum(cells);
         chart
             .draw_series(LineSeries::new(curve(&min), BLACK.stroke_width(4)))
             .map_err(|e| err(&e))?
             .label("minimum over the phases")
             .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.stroke_width(4)));
+        if let Some((label, values)) = &reference {
+            let color = RGBColor(60, 150, 230);
+            chart
+                .draw_series(LineSeries::new(curve(values), color.stroke_width(3)))
+                .map_err(|e| err(&e))?
+                .label(*label)
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 20, y)], color.stroke_width(3))
+                });
+        }
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::LowerRight)

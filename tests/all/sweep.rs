@@ -84,6 +84,23 @@ fn the_robot_recovers_small_pushes_and_falls_past_its_envelope() {
     assert_eq!((reader.info().width, reader.info().height), (900, 900));
     let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 4);
+    // Side by side with the template model's sweep of the same cells.
+    let read = |d: &Path| -> gaitlab::sweep::Merged {
+        serde_json::from_str(&std::fs::read_to_string(d.join("sweep.json")).unwrap()).unwrap()
+    };
+    let mut template = push_spec("walk-in-place", Model::Template, 4, 1);
+    template.max_impulse = 1.2;
+    template.resolution = 0.3;
+    let tdir = temp_dir("robot-template");
+    run(
+        &SweepSpec::Push(template),
+        &tdir,
+        &options(2, Shard::default(), false),
+    )
+    .unwrap();
+    let svg = gaitlab::sweep::plot::compare(&read(&dir), &read(&tdir)).unwrap();
+    assert!(svg.contains("Template: minimum over the phases"));
+    assert!(!gaitlab::sweep::plot::rasterise(&svg).unwrap().is_empty());
     assert!(csv.starts_with("index,direction_deg,phase,part,push_time,max_impulse,max_dv"));
 }
 
