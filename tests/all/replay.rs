@@ -126,6 +126,10 @@ fn a_saved_session_replays_headless_to_the_same_trajectory() {
         .zip(&replay.0)
         .map(|(a, b)| (a - b).norm())
         .fold(0.0, f64::max);
+    eprintln!(
+        "replay: worst CoM difference {worst:e} m over {} ticks",
+        viewer.0.len()
+    );
     assert!(worst <= 1e-9, "the replay is {worst:e} m off the session");
     assert!(summary.passed(), "{:?}", summary.failures);
     assert_eq!(summary.mean_speed, expected_speed);
