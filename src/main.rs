@@ -54,7 +54,7 @@ struct CompareArgs {
     first: std::path::PathBuf,
     /// The second sweep's folder (its minimum over the phases).
     second: std::path::PathBuf,
-    /// The picture to write (.png; an .svg is written beside it).
+    /// The picture to write: FILE.png and FILE.svg, whatever extension is given.
     #[arg(long)]
     out: std::path::PathBuf,
 }
@@ -353,6 +353,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 vx: args.vx,
                 vy: args.vy,
                 com_height: args.com_height,
+                pelvis_width: gaitlab::gait::Preset::LipmWalking.gait().pelvis_width,
+                mode: None,
+                stepper: Default::default(),
                 torque_limit: args.torque_limit,
                 switch_at: 1.0,
                 run_for: 4.0,
@@ -369,11 +372,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     .with_context(|| format!("{} is not a merged sweep", path.display()))
             };
             let svg = gaitlab::sweep::plot::compare(&read(&args.first)?, &read(&args.second)?)?;
-            std::fs::write(args.out.with_extension("svg"), &svg)
-                .with_context(|| format!("cannot write {}", args.out.display()))?;
-            std::fs::write(&args.out, gaitlab::sweep::plot::rasterise(&svg)?)
-                .with_context(|| format!("cannot write {}", args.out.display()))?;
-            eprintln!("wrote {}", args.out.display());
+            gaitlab::sweep::plot::write(&svg, &args.out.with_extension(""))?;
+            eprintln!(
+                "wrote {} and {}",
+                args.out.with_extension("png").display(),
+                args.out.with_extension("svg").display()
+            );
         }
         Command::Sweep(SweepCommand::Merge(args)) => {
             let out = args.out.clone().unwrap_or_else(|| args.dirs[0].clone());

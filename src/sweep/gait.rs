@@ -30,6 +30,15 @@ pub struct GaitSweepSpec {
     pub vy: Range,
     /// z0 [m].
     pub com_height: f64,
+    /// l_p [m] (default: Bolt's, as the LIPM walking preset has it).
+    #[serde(default = "pelvis_width")]
+    pub pelvis_width: f64,
+    /// The mode asked for (sneaking must be); `None` lets ω decide (default).
+    #[serde(default)]
+    pub mode: Option<crate::gait::Mode>,
+    /// The stepper's weights and bounds, which judge and run every cell (default: Bolt's).
+    #[serde(default)]
+    pub stepper: StepperConfig,
     /// The torque limit of every joint [N·m].
     pub torque_limit: f64,
     /// When the run switches from LIPM walking to the cell's gait [s].
@@ -38,6 +47,10 @@ pub struct GaitSweepSpec {
     pub run_for: f64,
     /// Without a closed-loop run: only the nominal gait and the stepper's verdict.
     pub nominal_only: bool,
+}
+
+fn pelvis_width() -> f64 {
+    Preset::LipmWalking.gait().pelvis_width
 }
 
 /// The CSV's columns, as JSON pointers into a cell.
@@ -75,8 +88,12 @@ impl GaitSweepSpec {
         if !positive(self.switch_at) || !positive(self.run_for) {
             bail!("the switch time and the run length must be positive");
         }
-        if self.cell_count() > 100_000 {
-            bail!("{} cells: at most 100 000", self.cell_count());
+        if !positive(self.pelvis_width) {
+            bail!("the pelvis width must be positive");
+        }
+        self.stepper.validate()?;
+        if self.cell_count() > super::MAX_CELLS {
+            bail!("more than {} cells", super::MAX_CELLS);
         }
         Ok(())
     }
@@ -87,7 +104,10 @@ impl GaitSweepSpec {
 
     /// The product of the ranges' counts.
     pub fn cell_count(&self) -> usize {
-        self.ranges().iter().map(|r| r.count).product()
+        self.ranges()
+            .iter()
+            .try_fold(1usize, |n, r| n.checked_mul(r.count))
+            .unwrap_or(usize::MAX)
     }
 
     /// Cell `index`'s (ω, Ts, vx, vy).
@@ -177,7 +197,8 @@ impl Prepared {
             vx,
             vy,
             com_height: self.spec.com_height,
-            mode: None,
+            pelvis_width: self.spec.pelvis_width,
+            mode: self.spec.mode,
             ..Preset::LipmWalking.gait()
         }
     }
@@ -190,6 +211,7 @@ impl Prepared {
             omega: (params.gravity / z0).sqrt(),
             vx: 0.0,
             vy: 0.0,
+            pelvis_width: params.pelvis_width,
             ..Preset::LipmWalking.gait()
         };
         let spec = |p: &GaitParams| GaitSpec::exact(p).context("no preset has this gravity");
@@ -204,7 +226,7 @@ impl Prepared {
                 torque_limit: Some(self.spec.torque_limit),
                 ..SimConfig::default()
             },
-            stepper: StepperConfig::default(),
+            stepper: self.spec.stepper,
             wbc: Default::default(),
             trim: Default::default(),
             events: vec![EventSpec::SetGait {
@@ -247,7 +269,7 @@ impl Prepared {
             step_length: n.step.x,
             step_width: n.step.y,
         });
-        if let Err(e) = check_nominal(&gait, &StepperConfig::default()) {
+        if let Err(e) = check_nominal(&gait, &self.spec.stepper) {
             cell.refused = Some(format!("stepper: {e}"));
             return Ok(cell);
         }

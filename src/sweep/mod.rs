@@ -32,6 +32,9 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
+/// The most cells a sweep may have.
+pub const MAX_CELLS: usize = 100_000;
+
 /// What a sweep computes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
@@ -64,7 +67,7 @@ impl SweepSpec {
         self.validate()?;
         Ok(match self {
             SweepSpec::Push(s) => Prepared::Push(Box::new(s.prepare()?)),
-            SweepSpec::Gait(s) => Prepared::Gait(s.prepare()?),
+            SweepSpec::Gait(s) => Prepared::Gait(Box::new(s.prepare()?)),
         })
     }
 }
@@ -74,7 +77,7 @@ pub enum Prepared {
     /// A push sweep after its first run.
     Push(Box<push::Prepared>),
     /// A gait map.
-    Gait(gait::Prepared),
+    Gait(Box<gait::Prepared>),
 }
 
 impl Prepared {
@@ -159,7 +162,8 @@ impl std::str::FromStr for Shard {
 
 impl Shard {
     /// The shard of a Slurm job-array task, from `SLURM_ARRAY_TASK_ID`, `SLURM_ARRAY_TASK_MIN`
-    /// (0 when unset) and `SLURM_ARRAY_TASK_COUNT`; `None` outside a job array.
+    /// (0 when unset), `SLURM_ARRAY_TASK_STEP` (1 when unset) and `SLURM_ARRAY_TASK_COUNT`;
+    /// `None` outside a job array.
     pub fn from_slurm_env() -> anyhow::Result<Option<Self>> {
         let var = |name: &str| std::env::var(name).ok();
         let (Some(id), Some(count)) = (var("SLURM_ARRAY_TASK_ID"), var("SLURM_ARRAY_TASK_COUNT"))
@@ -177,8 +181,14 @@ impl Shard {
             None => 0,
         };
         let count = num("SLURM_ARRAY_TASK_COUNT", &count)?;
+        let step = match var("SLURM_ARRAY_TASK_STEP") {
+            Some(s) => num("SLURM_ARRAY_TASK_STEP", &s)?.max(1),
+            None => 1,
+        };
         let index = id
             .checked_sub(min)
+            .filter(|k| k % step == 0)
+            .map(|k| k / step)
             .filter(|k| *k < count)
             .with_context(|| {
                 format!("array task {id} is outside {min}..{min}+{count}: use a contiguous --array")
@@ -225,12 +235,37 @@ fn cell_path(dir: &Path, i: usize) -> PathBuf {
     dir.join(CELLS_DIR).join(format!("cell-{i:05}.json"))
 }
 
-/// Writes `text` to `path` through a temporary file and a rename, so that a reader (or an
-/// interrupted run) never sees half a file.
-fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
-    let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
-    std::fs::write(&tmp, text).with_context(|| format!("cannot write {}", tmp.display()))?;
+/// Writes `bytes` to `path` through a temporary file, synced, and a rename, so that a reader
+/// (or an interrupted run) never sees half a file. The temporary name carries the host, the
+/// process and the thread, which shards sharing a folder on a cluster's file system never share.
+fn write_atomic(path: &Path, bytes: impl AsRef<[u8]>) -> anyhow::Result<()> {
+    use std::io::Write as _;
+    let host = std::env::var("HOSTNAME")
+        .ok()
+        .or_else(|| std::fs::read_to_string("/etc/hostname").ok())
+        .unwrap_or_default();
+    let thread = format!("{:?}", std::thread::current().id());
+    let tag: String = format!("{}-{}-{thread}", host.trim(), std::process::id())
+        .chars()
+        .filter(|c| c.is_ascii_alphanumeric() || *c == '-')
+        .collect();
+    let tmp = path.with_extension(format!("tmp-{tag}"));
+    let write = || -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes.as_ref())?;
+        f.sync_all()
+    };
+    write().with_context(|| format!("cannot write {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Whether `path` holds a whole cell (a JSON object): a file cut short by a crash does not
+/// count, so that `--resume` runs the cell again.
+fn is_cell(path: &Path) -> bool {
+    std::fs::read_to_string(path)
+        .ok()
+        .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+        .is_some_and(|v| v.is_object())
 }
 
 fn read_spec(dir: &Path) -> anyhow::Result<Option<SweepSpec>> {
@@ -245,38 +280,76 @@ fn read_spec(dir: &Path) -> anyhow::Result<Option<SweepSpec>> {
         .with_context(|| format!("{} is not a sweep spec", path.display()))
 }
 
-/// Makes `dir` the folder of `spec`: new, or already this sweep's. Returns the indices of the
-/// finished cells.
+/// Makes `dir` the folder of `spec`: new, or already this sweep's. Several shards may start
+/// in one folder together: the first writes the spec, the others find it. Returns the indices
+/// of the finished cells.
 fn prepare_dir(dir: &Path, spec: &SweepSpec, resume: bool) -> anyhow::Result<Vec<usize>> {
+    let spec_path = dir.join(SPEC_FILE);
+    let check = |existing: SweepSpec| -> anyhow::Result<()> {
+        if existing != *spec {
+            bail!(
+                "{} holds another sweep ({}): give a new --out folder",
+                dir.display(),
+                spec_path.display()
+            );
+        }
+        Ok(())
+    };
     match read_spec(dir)? {
-        Some(existing) if existing != *spec => bail!(
-            "{} holds another sweep ({}): give a new --out folder",
-            dir.display(),
-            dir.join(SPEC_FILE).display()
-        ),
-        Some(_) => {}
+        Some(existing) => check(existing)?,
         None => {
-            if dir.exists()
-                && std::fs::read_dir(dir)
-                    .with_context(|| format!("cannot read {}", dir.display()))?
-                    .next()
-                    .is_some()
-            {
+            // Only what a shard starting beside us may have made so far.
+            let foreign = std::fs::read_dir(dir).ok().is_some_and(|entries| {
+                entries.flatten().any(|e| {
+                    let name = e.file_name().to_string_lossy().to_string();
+                    name != CELLS_DIR && !name.starts_with(SPEC_FILE)
+                })
+            });
+            if foreign {
                 bail!(
                     "{} is not empty and holds no sweep: give a new --out folder",
                     dir.display()
                 );
             }
-            std::fs::create_dir_all(dir.join(CELLS_DIR))
+            std::fs::create_dir_all(dir)
                 .with_context(|| format!("cannot create {}", dir.display()))?;
             let text = serde_json::to_string_pretty(spec)?;
-            write_atomic(&dir.join(SPEC_FILE), &text)?;
+            let created = std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&spec_path);
+            match created {
+                Ok(mut f) => {
+                    use std::io::Write as _;
+                    f.write_all(text.as_bytes())
+                        .and_then(|()| f.sync_all())
+                        .with_context(|| format!("cannot write {}", spec_path.display()))?;
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    // Another shard is writing it: wait for the whole file.
+                    let mut existing = None;
+                    for _ in 0..100 {
+                        existing = read_spec(dir).ok().flatten();
+                        if existing.is_some() {
+                            break;
+                        }
+                        std::thread::sleep(std::time::Duration::from_millis(20));
+                    }
+                    check(
+                        existing
+                            .with_context(|| format!("{} stays unreadable", spec_path.display()))?,
+                    )?;
+                }
+                Err(e) => {
+                    return Err(e).with_context(|| format!("cannot write {}", spec_path.display()));
+                }
+            }
         }
     }
     std::fs::create_dir_all(dir.join(CELLS_DIR))
         .with_context(|| format!("cannot create {}", dir.join(CELLS_DIR).display()))?;
     let done: Vec<usize> = (0..spec.cell_count())
-        .filter(|&i| cell_path(dir, i).exists())
+        .filter(|&i| is_cell(&cell_path(dir, i)))
         .collect();
     if !done.is_empty() && !resume {
         bail!(
@@ -350,7 +423,7 @@ pub fn run(spec: &SweepSpec, dir: &Path, options: &RunOptions) -> anyhow::Result
             eprintln!();
         }
     }
-    let complete = (0..spec.cell_count()).all(|i| cell_path(dir, i).exists());
+    let complete = (0..spec.cell_count()).all(|i| is_cell(&cell_path(dir, i)));
     if complete {
         merge(&[dir.to_path_buf()], dir)?;
     }
@@ -394,7 +467,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> anyhow::Result<Merged> {
     let mut cells = Vec::with_capacity(spec.cell_count());
     let mut missing = Vec::new();
     for i in 0..spec.cell_count() {
-        match dirs.iter().map(|d| cell_path(d, i)).find(|p| p.exists()) {
+        match dirs.iter().map(|d| cell_path(d, i)).find(|p| is_cell(p)) {
             Some(path) => {
                 let text = std::fs::read_to_string(&path)
                     .with_context(|| format!("cannot read {}", path.display()))?;
@@ -415,6 +488,14 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> anyhow::Result<Merged> {
         );
     }
     let merged = Merged { spec, cells };
+    if let Some(existing) = read_spec(out)?
+        && existing != merged.spec
+    {
+        bail!(
+            "{} holds another sweep: merge into a new folder",
+            out.display()
+        );
+    }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     if out != first.as_path() && read_spec(out)?.is_none() {
         write_atomic(
@@ -426,7 +507,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> anyhow::Result<Merged> {
         &out.join("sweep.json"),
         &serde_json::to_string_pretty(&merged)?,
     )?;
-    write_atomic(&out.join("sweep.csv"), &csv(&merged))?;
+    write_atomic(&out.join("sweep.csv"), csv(&merged))?;
     plot::pictures(&merged, out)?;
     Ok(merged)
 }

@@ -33,14 +33,10 @@ pub fn pictures(merged: &Merged, out: &Path) -> anyhow::Result<()> {
     }
 }
 
-/// Writes `svg` to `stem.svg` and its rasterisation to `stem.png`.
-fn write(svg: &str, stem: &Path) -> anyhow::Result<()> {
-    let svg_path = stem.with_extension("svg");
-    std::fs::write(&svg_path, svg)
-        .with_context(|| format!("cannot write {}", svg_path.display()))?;
-    let png = rasterise(svg)?;
-    let png_path = stem.with_extension("png");
-    std::fs::write(&png_path, png).with_context(|| format!("cannot write {}", png_path.display()))
+/// Writes `svg` to `stem.svg` and its rasterisation to `stem.png`, each atomically.
+pub fn write(svg: &str, stem: &Path) -> anyhow::Result<()> {
+    super::write_atomic(&stem.with_extension("svg"), svg)?;
+    super::write_atomic(&stem.with_extension("png"), rasterise(svg)?)
 }
 
 /// An SVG as PNG bytes, its text in egui's Ubuntu Light.
@@ -107,6 +103,15 @@ pub fn compare(first: &Merged, second: &Merged) -> anyhow::Result<String> {
     let (SweepSpec::Push(a), SweepSpec::Push(b)) = (&first.spec, &second.spec) else {
         anyhow::bail!("both sweeps must be push sweeps");
     };
+    if (a.directions, a.phases) != (b.directions, b.phases) {
+        anyhow::bail!(
+            "the sweeps cover different cells: {}×{} and {}×{} directions × phases",
+            a.directions,
+            a.phases,
+            b.directions,
+            b.phases
+        );
+    }
     let title = format!(
         "Push recovery: {} ({:?}) against {:?}, largest Δv [m/s]",
         a.scenario, a.model, b.model

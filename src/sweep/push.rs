@@ -16,8 +16,10 @@
 //!   scenario's tolerance of the command (a fraction `speed_tolerance`, at least 0.03 m/s).
 //! - The impulses are the multiples of `resolution` up to `max_impulse`. The search bisects
 //!   between 0 (which must be recovered: the sweep refuses a scenario that is not) and the
-//!   largest, then checks every smaller multiple: a **hole** is one that is not recovered
-//!   below the largest that is.
+//!   largest, to a boundary: an impulse recovered next to one that is not. `max_impulse` is that
+//!   boundary; larger impulses between it and the range's end are not all tried, so a recovery
+//!   beyond a failure can be missed. Then every smaller multiple is run: a **hole** is one that
+//!   is not recovered below the boundary.
 //! - Each result is given as the impulse [N·s] and as the Δv = J/m of the CoM [m/s], m being
 //!   Bolt's mass. On the template model, a push is that Δv added to the CoM velocity.
 
@@ -92,6 +94,14 @@ impl PushSpec {
         if self.phases == 0 {
             bail!("--phases must be at least 1");
         }
+        if self.cell_count() > super::MAX_CELLS {
+            bail!(
+                "{} directions × {} phases: at most {} cells",
+                self.directions,
+                self.phases,
+                super::MAX_CELLS
+            );
+        }
         let positive = |v: f64| v.is_finite() && v > 0.0;
         if !positive(self.max_impulse) || !positive(self.resolution) {
             bail!(
@@ -116,13 +126,25 @@ impl PushSpec {
         if !positive(self.window) {
             bail!("the recovery window must be positive");
         }
-        Scenario::parse(&self.scenario_toml, &self.scenario)?;
+        let scenario = Scenario::parse(&self.scenario_toml, &self.scenario)?;
+        if self.model == Model::Template
+            && scenario
+                .file
+                .events
+                .iter()
+                .any(|e| matches!(e, EventSpec::SetStepper { .. }))
+        {
+            bail!(
+                "`{}` changes the stepper's settings, which the template model cannot: push the robot",
+                self.scenario
+            );
+        }
         Ok(())
     }
 
     /// Directions × phases.
     pub fn cell_count(&self) -> usize {
-        self.directions * self.phases
+        self.directions.saturating_mul(self.phases)
     }
 
     /// The scenario without its pushes and balls, the first run, and the checks that make the
@@ -208,7 +230,7 @@ pub struct PushCell {
     pub part: String,
     /// When the push happened [s].
     pub push_time: f64,
-    /// The largest impulse recovered [N·s].
+    /// The bisection's boundary: the largest impulse recovered next to one that is not [N·s].
     pub max_impulse: f64,
     /// The same as the CoM's change of velocity [m/s].
     pub max_dv: f64,
@@ -432,7 +454,8 @@ impl Prepared {
             .context("the template model refuses the scenario's gait")
     }
 
-    /// Applies the scenario's due gait and stepper changes to the template model.
+    /// Applies the scenario's due gait changes to the template model (it has no torques, and
+    /// a scenario that changes the stepper's settings is refused for it).
     fn template_events(
         &self,
         sim: &mut TemplateSim,

@@ -704,7 +704,7 @@ fn draw_panels(ui: &mut egui::Ui, s: &mut PanelState, v: &PanelViews) -> Request
                     r.robustness = robustness_panel(ui, s.robustness, v.last_push);
                 });
                 egui::CollapsingHeader::new("Gait explorer").show(ui, |ui| {
-                    r.gait = explorer_panel(ui, s.explorer, &c.gait, v.torque_limit);
+                    r.gait = explorer_panel(ui, s.explorer, &c.gait, &c.stepper, v.torque_limit);
                 });
                 if let Some(refused) = &c.refused {
                     ui.colored_label(egui::Color32::from_rgb(220, 60, 60), refused);

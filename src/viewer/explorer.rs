@@ -66,6 +66,18 @@ impl Axis {
     }
 }
 
+/// A map as computed: the axes it was computed on stay with it when the boxes change.
+pub struct Map {
+    /// Its spec.
+    pub spec: GaitSweepSpec,
+    /// Its rows.
+    pub rows: Axis,
+    /// Its columns.
+    pub cols: Axis,
+    /// Its cells, by index.
+    pub cells: std::collections::BTreeMap<usize, Value>,
+}
+
 /// The explorer's state.
 pub struct Explorer {
     /// The map's rows.
@@ -74,8 +86,8 @@ pub struct Explorer {
     pub cols: Axis,
     /// Values per axis.
     pub n: usize,
-    /// The map computed: its spec and its cells, by index.
-    pub map: Option<(GaitSweepSpec, std::collections::BTreeMap<usize, Value>)>,
+    /// The map computed: its spec, its rows and columns, and its cells, by index.
+    pub map: Option<Map>,
     job: Option<SweepJob>,
     /// Why the last map failed.
     pub error: Option<String>,
@@ -95,8 +107,14 @@ impl Default for Explorer {
 }
 
 impl Explorer {
-    /// The map's spec around `gait`, at `torque_limit`.
-    pub fn spec(&self, gait: &GaitParams, torque_limit: f64, nominal_only: bool) -> GaitSweepSpec {
+    /// The map's spec around `gait`, judged by `stepper`, at `torque_limit`.
+    pub fn spec(
+        &self,
+        gait: &GaitParams,
+        stepper: &crate::stepper::StepperConfig,
+        torque_limit: f64,
+        nominal_only: bool,
+    ) -> GaitSweepSpec {
         let range = |axis: Axis| {
             if axis == self.rows || axis == self.cols {
                 let (a, b) = axis.range();
@@ -120,6 +138,9 @@ impl Explorer {
             vx: range(Axis::Vx),
             vy: range(Axis::Vy),
             com_height: gait.com_height,
+            pelvis_width: gait.pelvis_width,
+            mode: gait.mode.filter(|m| *m == crate::gait::Mode::Sneaking),
+            stepper: *stepper,
             torque_limit,
             switch_at: 1.0,
             run_for: 4.0,
@@ -129,13 +150,18 @@ impl Explorer {
 
     /// Computes the stepper's verdict on every cell now, and starts the closed-loop runs of
     /// the accepted ones in the background.
-    pub fn compute(&mut self, gait: &GaitParams, torque_limit: f64) {
+    pub fn compute(
+        &mut self,
+        gait: &GaitParams,
+        stepper: &crate::stepper::StepperConfig,
+        torque_limit: f64,
+    ) {
         self.error = None;
         if self.rows == self.cols {
             self.error = Some("choose two different axes".into());
             return;
         }
-        let nominal = self.spec(gait, torque_limit, true);
+        let nominal = self.spec(gait, stepper, torque_limit, true);
         let cells = match SweepSpec::Gait(nominal.clone()).prepare() {
             Ok(p) => (0..nominal.cell_count())
                 .map(|i| p.run_cell(i).map(|c| (i, c)))
@@ -154,18 +180,23 @@ impl Explorer {
             .filter(|(_, c)| c["outcome"] == "nominal")
             .map(|(i, _)| *i)
             .collect();
-        let run = self.spec(gait, torque_limit, false);
+        let run = self.spec(gait, stepper, torque_limit, false);
         self.job = Some(SweepJob::spawn(SweepSpec::Gait(run.clone()), accepted));
-        self.map = Some((run, cells));
+        self.map = Some(Map {
+            spec: run,
+            rows: self.rows,
+            cols: self.cols,
+            cells,
+        });
     }
 
     /// Takes the background runs' results into the map.
     pub fn poll(&mut self) {
         let Some(job) = &mut self.job else { return };
         job.poll();
-        if let Some((_, cells)) = &mut self.map {
+        if let Some(map) = &mut self.map {
             for (i, c) in std::mem::take(&mut job.cells) {
-                cells.insert(i, c);
+                map.cells.insert(i, c);
             }
         }
         if job.finished() {
@@ -197,6 +228,7 @@ pub fn explorer_panel(
     ui: &mut Ui,
     e: &mut Explorer,
     gait: &GaitParams,
+    stepper: &crate::stepper::StepperConfig,
     torque_limit: f64,
 ) -> Option<GaitParams> {
     ui.horizontal(|ui| {
@@ -222,7 +254,7 @@ pub fn explorer_panel(
             .on_hover_text("the stepper's verdict at once; then 5 s on the robot per accepted cell, on a spare core")
             .clicked()
         {
-            e.compute(gait, torque_limit);
+            e.compute(gait, stepper, torque_limit);
         }
     });
     if let Some((done, total)) = e.progress() {
@@ -234,12 +266,13 @@ pub fn explorer_panel(
     if let Some(err) = &e.error {
         ui.colored_label(Color32::from_rgb(220, 60, 60), err);
     }
-    let (spec, cells) = e.map.as_ref()?;
+    let map = e.map.as_ref()?;
+    let (spec, cells, row_axis, col_axis) = (&map.spec, &map.cells, map.rows, map.cols);
     let ranges = [&spec.omega, &spec.stance_time, &spec.vx, &spec.vy];
     let index = |a: Axis| Axis::ALL.iter().position(|x| *x == a).unwrap_or(0);
     let (rows, cols) = (
-        ranges[index(e.rows)].values(),
-        ranges[index(e.cols)].values(),
+        ranges[index(row_axis)].values(),
+        ranges[index(col_axis)].values(),
     );
     let size = 26.0;
     let (response, painter) = ui.allocate_painter(
@@ -254,7 +287,7 @@ pub fn explorer_panel(
     let hover = response.hover_pos();
     for (i, cell) in cells {
         let (Some(r), Some(c)) = (
-            cell[match e.rows {
+            cell[match row_axis {
                 Axis::Omega => "omega",
                 Axis::StanceTime => "stance_time",
                 Axis::Vx => "vx",
@@ -262,7 +295,7 @@ pub fn explorer_panel(
             }]
             .as_f64()
             .and_then(|v| rows.iter().position(|x| (x - v).abs() < 1e-9)),
-            cell[match e.cols {
+            cell[match col_axis {
                 Axis::Omega => "omega",
                 Axis::StanceTime => "stance_time",
                 Axis::Vx => "vx",
@@ -280,8 +313,8 @@ pub fn explorer_panel(
         painter.rect_filled(rect, 2.0, color(outcome));
         if hover.is_some_and(|p| rect.contains(p)) {
             let mut g = *gait;
-            e.rows.set(&mut g, rows[r]);
-            e.cols.set(&mut g, cols[c]);
+            row_axis.set(&mut g, rows[r]);
+            col_axis.set(&mut g, cols[c]);
             let text = match cell["refused"].as_str() {
                 Some(why) => format!("refused: {why}"),
                 None => match cell.pointer("/run/speed_error").and_then(Value::as_f64) {
@@ -291,9 +324,9 @@ pub fn explorer_panel(
             };
             response.clone().on_hover_text(format!(
                 "{} {:.3}, {} {:.3}: {text} (cell {i})",
-                e.rows.label(),
+                row_axis.label(),
                 rows[r],
-                e.cols.label(),
+                col_axis.label(),
                 cols[c]
             ));
             if response.clicked() {
@@ -322,8 +355,8 @@ pub fn explorer_panel(
     }
     ui.small(format!(
         "rows {}, columns {}; green walks, blue runs, red falls, grey refused (hover for the bound), olive accepted and not yet run",
-        e.rows.label(),
-        e.cols.label()
+        row_axis.label(),
+        col_axis.label()
     ));
     picked
 }

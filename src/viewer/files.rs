@@ -91,10 +91,18 @@ pub fn command(action: FileAction, path: PathBuf) -> Option<Command> {
     }
 }
 
-/// A new recording's file: `gaitlab-<scenario>-<unix seconds>.rrd` in the working directory.
+/// A new recording's file: `gaitlab-<scenario>-<unix milliseconds>.rrd` in the working
+/// directory, with a suffix when that exists (Ctrl+R twice in a millisecond).
 pub fn recording_path(scenario: &str) -> PathBuf {
-    let secs = std::time::SystemTime::now()
+    let ms = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    PathBuf::from(format!("gaitlab-{}-{secs}.rrd", stem(scenario)))
+        .map_or(0, |d| d.as_millis());
+    let base = format!("gaitlab-{}-{ms}", stem(scenario));
+    (0..)
+        .map(|k| match k {
+            0 => PathBuf::from(format!("{base}.rrd")),
+            k => PathBuf::from(format!("{base}-{k}.rrd")),
+        })
+        .find(|p| !p.exists())
+        .unwrap_or_else(|| PathBuf::from(format!("{base}.rrd")))
 }

@@ -156,8 +156,17 @@ impl Robustness {
             return;
         };
         if job.poll() || job.finished() {
+            let (done, total) = job.progress();
             let cells: Vec<Value> = job.cells.values().cloned().collect();
-            self.envelope = Some(Envelope::from_cells(source.clone(), *phases, &cells));
+            // A failed preparation leaves the envelope shown before.
+            if !cells.is_empty() {
+                let label = if done < total {
+                    format!("{source}: {done} of {total} cells, incomplete")
+                } else {
+                    source.clone()
+                };
+                self.envelope = Some(Envelope::from_cells(label, *phases, &cells));
+            }
         }
         if job.finished() {
             self.error = job.error.take();

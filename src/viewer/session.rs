@@ -372,7 +372,10 @@ impl Session {
         if let Some(r) = &mut self.recording
             && let Err(e) = r.recorder.event(now, &what)
         {
-            self.recording = None;
+            // The file keeps what was written; the session runs on.
+            if let Some(r) = self.recording.take() {
+                let _ = r.recorder.finish();
+            }
             self.log.push((now, format!("recording stopped: {e:#}")));
         }
         self.log.push((now, what));
@@ -441,12 +444,12 @@ impl Session {
             } = &event
                 && let Some(l) = self.runner.robot().model.link_index(link)
             {
-                let pose = self.runner.link_poses()[l];
-                let point = pose * nalgebra::Point3::from(Vector3::from(*offset));
+                // The offset is in world axes from the link's origin, as apply_event reads it.
+                let point = self.runner.link_poses()[l].translation.vector + Vector3::from(*offset);
                 self.pushes.push((
                     now,
                     PushMark {
-                        point: point.coords,
+                        point,
                         vector: Vector3::from(*impulse),
                     },
                 ));
@@ -518,8 +521,10 @@ impl Session {
                 self.note("gait set; applies at the next touchdown".into());
             }
             Command::SetStepper(stepper) => {
-                self.apply_now(EventSpec::SetStepper { time: now, stepper })
+                let what = self
+                    .apply_now(EventSpec::SetStepper { time: now, stepper })
                     .context("the viewer's stepper settings are refused")?;
+                self.note(what);
             }
             Command::SetTerrain(amplitude) => {
                 self.terrain = Some(amplitude);

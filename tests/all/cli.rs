@@ -349,7 +349,12 @@ fn an_interrupted_sweep_keeps_its_finished_cells_and_resumes() {
     let kept = count();
     assert!((3..16).contains(&kept), "{kept} cells kept");
     for e in std::fs::read_dir(&cells).unwrap() {
-        let text = std::fs::read_to_string(e.unwrap().path()).unwrap();
+        let path = e.unwrap().path();
+        if path.extension().is_none_or(|x| x != "json") {
+            // A temporary file the interrupted write left; it is never read as a cell.
+            continue;
+        }
+        let text = std::fs::read_to_string(path).unwrap();
         let cell: serde_json::Value = serde_json::from_str(&text).expect("only whole cells");
         assert!(cell["max_impulse"].is_number());
     }

@@ -105,6 +105,18 @@ fn the_robot_recovers_small_pushes_and_falls_past_its_envelope() {
 }
 
 #[test]
+fn robot_cells_are_the_same_on_one_and_two_threads() {
+    let mut spec = push_spec("walk-in-place", Model::Robot, 2, 1);
+    spec.max_impulse = 0.6;
+    spec.resolution = 0.3;
+    let spec = SweepSpec::Push(spec);
+    let (one, two) = (temp_dir("robot-1"), temp_dir("robot-2"));
+    run(&spec, &one, &options(1, Shard::default(), false)).unwrap();
+    run(&spec, &two, &options(2, Shard::default(), false)).unwrap();
+    assert_eq!(merged(&one), merged(&two));
+}
+
+#[test]
 fn a_sweep_gives_the_same_cells_on_any_threads_and_shards_and_resumes() {
     let spec = SweepSpec::Push(push_spec("walk-in-place", Model::Template, 3, 2));
     let one = temp_dir("one-thread");
@@ -117,26 +129,34 @@ fn a_sweep_gives_the_same_cells_on_any_threads_and_shards_and_resumes() {
     let (a, b, out) = (temp_dir("shard-a"), temp_dir("shard-b"), temp_dir("merged"));
     let ra = run(&spec, &a, &options(1, "0/2".parse().unwrap(), false)).unwrap();
     assert!(!ra.complete && ra.ran == 3);
-    assert!(
-        merge(std::slice::from_ref(&a), &out).is_err(),
-        "cells are missing"
-    );
+    let err = merge(std::slice::from_ref(&a), &out).unwrap_err();
+    assert!(format!("{err:#}").contains("cells are missing"), "{err:#}");
     run(&spec, &b, &options(1, "1/2".parse().unwrap(), false)).unwrap();
     merge(&[a.clone(), b.clone()], &out).unwrap();
     assert_eq!(merged(&out), merged(&one));
     assert!(out.join("push-envelope.png").exists() && out.join("sweep.csv").exists());
 
-    // The same folder again: refused without --resume, then only the missing cells run.
-    assert!(run(&spec, &a, &options(1, Shard::default(), false)).is_err());
+    // The same folder again: refused without --resume, then only the missing cells run; a cell
+    // file cut short by a crash counts as missing.
+    let err = run(&spec, &a, &options(1, Shard::default(), false)).unwrap_err();
+    assert!(format!("{err:#}").contains("--resume"), "{err:#}");
+    let cut = a.join("cells/cell-00000.json");
+    let text = std::fs::read_to_string(&cut).unwrap();
+    std::fs::write(&cut, &text[..text.len() / 2]).unwrap();
     let resumed = run(&spec, &a, &options(2, Shard::default(), true)).unwrap();
-    assert_eq!((resumed.ran, resumed.skipped), (3, 3));
+    assert_eq!((resumed.ran, resumed.skipped), (4, 2));
     assert!(resumed.complete);
     assert_eq!(merged(&a), merged(&one));
     // A folder that holds another sweep is refused, and keeps what it holds.
-    let other = SweepSpec::Push(push_spec("walk-in-place", Model::Template, 2, 2));
+    let other = SweepSpec::Push(push_spec("walk-in-place", Model::Template, 2, 1));
     let err = run(&other, &a, &options(1, Shard::default(), true)).unwrap_err();
     assert!(format!("{err:#}").contains("another sweep"), "{err:#}");
     assert_eq!(merged(&a), merged(&one));
+    // So is merging into one.
+    let other_dir = temp_dir("other");
+    run(&other, &other_dir, &options(2, Shard::default(), false)).unwrap();
+    let err = merge(&[a.clone(), b.clone()], &other_dir).unwrap_err();
+    assert!(format!("{err:#}").contains("another sweep"), "{err:#}");
 }
 
 #[test]
@@ -192,6 +212,9 @@ fn the_gait_map_names_the_refusing_bound_and_runs_the_accepted_gaits() {
         vx: range("0:1.5:4"),
         vy: range("0"),
         com_height: 0.3,
+        pelvis_width: gaitlab::gait::Preset::LipmWalking.gait().pelvis_width,
+        mode: None,
+        stepper: Default::default(),
         torque_limit: 2.7,
         switch_at: 1.0,
         run_for: 4.0,

@@ -509,10 +509,18 @@ fn the_gait_explorer_shows_refusals_at_once_and_runs_the_accepted_gaits() {
     let gait = GaitParams::bolt_lipm_walking();
     let mut e = Explorer::default();
     (e.rows, e.cols, e.n) = (Axis::Omega, Axis::Vx, 3);
-    e.compute(&gait, 2.7);
+    // Judged by the stepper settings the panel has, not the defaults: a tighter reach refuses
+    // more.
+    let tight = gaitlab::stepper::StepperConfig {
+        step_length: [-0.1, 0.1],
+        ..Default::default()
+    };
+    e.compute(&gait, &tight, 2.7);
     assert!(e.error.is_none(), "{:?}", e.error);
     {
-        let (_, cells) = e.map.as_ref().unwrap();
+        let map = e.map.as_ref().unwrap();
+        let cells = &map.cells;
+        assert_eq!(map.spec.stepper, tight);
         assert_eq!(cells.len(), 9);
         // vx 1.5 m/s is out of the stepper's reach at once.
         let refused: Vec<_> = cells
@@ -533,7 +541,11 @@ fn the_gait_explorer_shows_refusals_at_once_and_runs_the_accepted_gaits() {
         std::thread::sleep(std::time::Duration::from_millis(20));
         e.poll();
     }
-    let (_, cells) = e.map.as_ref().unwrap();
+    // Changing the boxes after the map is computed does not redraw it on other axes.
+    e.rows = Axis::StanceTime;
+    let map = e.map.as_ref().unwrap();
+    assert_eq!((map.rows, map.cols), (Axis::Omega, Axis::Vx));
+    let cells = &map.cells;
     for c in cells.values() {
         let o = c["outcome"].as_str().unwrap();
         assert!(["refused", "falls", "walks", "runs"].contains(&o), "{c}");
