@@ -724,7 +724,7 @@ fn draw_panels(ui: &mut egui::Ui, s: &mut PanelState, v: &PanelViews) -> Request
     r
 }
 
-/// How long a presented frame waited for the surface.
+/// How long a presented frame waited for the surface and for its presentation.
 struct Presented {
     gpu_wait: std::time::Duration,
 }
@@ -812,7 +812,10 @@ fn present(
         gfx.egui_renderer.render(&mut pass, paint, &screen);
     }
     queue.submit(extra.into_iter().chain([encoder.finish()]));
+    // Presenting waits for the GPU (on a software rasteriser, for the drawing itself).
+    let presenting = Instant::now();
     queue.present(texture);
+    let gpu_wait = gpu_wait + presenting.elapsed();
     free(gfx);
     Some(Presented { gpu_wait })
 }
