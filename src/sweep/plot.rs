@@ -1,8 +1,9 @@
 //! The sweeps' pictures, drawn with plotters as SVG and rasterised to PNG by resvg with egui's
 //! bundled font (plotters' bitmap backend would need the system's fonts):
 //! - a push sweep: `push-envelope.png` (and `.svg`), a polar plot of the largest recovered Δv
-//!   per direction, one curve per phase and the minimum over the phases in bold; seen from
-//!   above with the robot facing up, its left to the left;
+//!   per direction, one curve per phase and the minimum over the phases in bold, circles where
+//!   the largest impulse tried was recovered; seen from above with the robot facing up, its
+//!   left to the left;
 //! - a gait map: `gait-map-K.png` (and `.svg`), one heat map per 2-D slice: the first two axes
 //!   of (ω, Ts, vx, vy) that vary, ω down and vx across in the usual case, at each combination
 //!   of the other axes' values; each cell coloured by its outcome.
@@ -225,6 +226,23 @@ pub fn push_envelope(
                 .legend(move |(x, y)| {
                     PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2))
                 });
+        }
+        // Cells recovered at the largest impulse tried: the envelope lies beyond them.
+        let beyond: Vec<(f64, f64)> = cells
+            .iter()
+            .filter(|c| c.get("beyond_range").and_then(Value::as_bool) == Some(true))
+            .map(|c| polar(num(c, "max_dv"), num(c, "direction_deg")))
+            .collect();
+        if !beyond.is_empty() {
+            chart
+                .draw_series(
+                    beyond
+                        .into_iter()
+                        .map(|p| Circle::new(p, 7, BLACK.stroke_width(2))),
+                )
+                .map_err(|e| err(&e))?
+                .label("recovered at the largest impulse tried: at least this")
+                .legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.stroke_width(2)));
         }
         let min = envelope_minimum(cells);
         chart
