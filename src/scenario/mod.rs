@@ -318,6 +318,45 @@ pub struct ScenarioFile {
     pub expect: Expectations,
 }
 
+impl ScenarioFile {
+    /// A run that starts as the scenarios do, in LIPM walking in place from rest at `gait`'s
+    /// CoM height and pelvis width (ω = √(g/z0)), and switches to `gait` at `switch_at` [s];
+    /// `duration` [s] in all, expecting `gait`'s velocity, with default settings otherwise.
+    /// `None` when no preset has `gait`'s gravity.
+    pub fn switching_to(
+        gait: &GaitParams,
+        switch_at: f64,
+        duration: f64,
+        description: String,
+    ) -> Option<Self> {
+        let start = GaitParams {
+            omega: (gait.gravity / gait.com_height).sqrt(),
+            vx: 0.0,
+            vy: 0.0,
+            com_height: gait.com_height,
+            pelvis_width: gait.pelvis_width,
+            ..Preset::LipmWalking.gait()
+        };
+        Some(Self {
+            description,
+            duration,
+            gait: GaitSpec::exact(&start)?,
+            sim: SimConfig::default(),
+            stepper: StepperConfig::default(),
+            wbc: WbcConfig::default(),
+            trim: Default::default(),
+            events: vec![EventSpec::SetGait {
+                time: switch_at,
+                gait: GaitSpec::exact(gait)?,
+            }],
+            expect: Expectations {
+                speed: Some([gait.vx, gait.vy]),
+                ..Expectations::default()
+            },
+        })
+    }
+}
+
 /// A scenario that failed to parse or validate.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ScenarioError {

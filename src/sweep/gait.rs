@@ -10,8 +10,7 @@
 use super::Range;
 use crate::gait::{Foot, Gait, GaitParams, Preset};
 use crate::headless::{NoSink, run_scenario};
-use crate::scenario::{EventSpec, Expectations, GaitSpec, Scenario, ScenarioFile, Summary};
-use crate::sim::SimConfig;
+use crate::scenario::{Scenario, ScenarioFile, Summary};
 use crate::stepper::{StepperConfig, check_nominal};
 use anyhow::{Context, bail};
 use serde::{Deserialize, Serialize};
@@ -205,39 +204,18 @@ impl Prepared {
 
     /// The closed-loop scenario of a cell.
     fn scenario(&self, params: &GaitParams) -> anyhow::Result<Scenario> {
-        let z0 = self.spec.com_height;
-        let start = GaitParams {
-            com_height: z0,
-            omega: (params.gravity / z0).sqrt(),
-            vx: 0.0,
-            vy: 0.0,
-            pelvis_width: params.pelvis_width,
-            ..Preset::LipmWalking.gait()
-        };
-        let spec = |p: &GaitParams| GaitSpec::exact(p).context("no preset has this gravity");
-        let file = ScenarioFile {
-            description: format!(
+        let mut file = ScenarioFile::switching_to(
+            params,
+            self.spec.switch_at,
+            self.spec.switch_at + self.spec.run_for,
+            format!(
                 "gait map cell: ω {:.3}, Ts {:.3}, v [{:+.2}, {:+.2}]",
                 params.omega, params.stance_time, params.vx, params.vy
             ),
-            duration: self.spec.switch_at + self.spec.run_for,
-            gait: spec(&start)?,
-            sim: SimConfig {
-                torque_limit: Some(self.spec.torque_limit),
-                ..SimConfig::default()
-            },
-            stepper: self.spec.stepper,
-            wbc: Default::default(),
-            trim: Default::default(),
-            events: vec![EventSpec::SetGait {
-                time: self.spec.switch_at,
-                gait: spec(params)?,
-            }],
-            expect: Expectations {
-                speed: Some([params.vx, params.vy]),
-                ..Expectations::default()
-            },
-        };
+        )
+        .context("no preset has this gravity")?;
+        file.sim.torque_limit = Some(self.spec.torque_limit);
+        file.stepper = self.spec.stepper;
         let text = toml::to_string(&file)?;
         Ok(Scenario::parse(&text, "gait map cell")?)
     }

@@ -81,19 +81,26 @@ fn num(cell: &Value, key: &str) -> f64 {
 }
 
 /// Plot coordinates of a Δv `r` at `deg` from forward: forward up, left to the left.
-fn polar(r: f64, deg: f64) -> (f64, f64) {
+pub fn polar(r: f64, deg: f64) -> (f64, f64) {
     let a = deg.to_radians();
     (-r * a.sin(), r * a.cos())
 }
 
 /// The minimum over the phases of a push sweep's Δv, per direction, in direction order.
 pub fn envelope_minimum(cells: &[Value]) -> Vec<(f64, f64)> {
+    minimum_by_direction(
+        cells
+            .iter()
+            .map(|c| (num(c, "direction_deg"), num(c, "max_dv"))),
+    )
+}
+
+/// The smallest Δv per direction of (direction [°], Δv) pairs, in direction order.
+pub fn minimum_by_direction(points: impl Iterator<Item = (f64, f64)>) -> Vec<(f64, f64)> {
     let mut by = std::collections::BTreeMap::<i64, f64>::new();
-    for c in cells {
-        let e = by
-            .entry((num(c, "direction_deg") * 1e6).round() as i64)
-            .or_insert(f64::INFINITY);
-        *e = e.min(num(c, "max_dv"));
+    for (d, r) in points {
+        let e = by.entry((d * 1e6).round() as i64).or_insert(f64::INFINITY);
+        *e = e.min(r);
     }
     by.into_iter().map(|(d, r)| (d as f64 * 1e-6, r)).collect()
 }
@@ -285,13 +292,8 @@ const AXIS_LABELS: [&str; 4] = ["ω [rad/s]", "Ts [s]", "vx [m/s]", "vy [m/s]"];
 
 /// The colour of a gait-map outcome.
 fn outcome_color(outcome: &str) -> RGBColor {
-    match outcome {
-        "walks" => RGBColor(90, 170, 90),
-        "runs" => RGBColor(70, 120, 210),
-        "falls" => RGBColor(215, 70, 60),
-        "nominal" => RGBColor(200, 200, 120),
-        _ => RGBColor(185, 185, 185),
-    }
+    let [r, g, b] = crate::style::outcome_color(outcome);
+    RGBColor(r, g, b)
 }
 
 /// The heat maps of a gait sweep, one per 2-D slice.

@@ -211,15 +211,10 @@ impl Explorer {
     }
 }
 
-/// The colour of an outcome.
+/// The colour of an outcome, as the sweep's heat maps have it.
 fn color(outcome: &str) -> Color32 {
-    match outcome {
-        "walks" => Color32::from_rgb(90, 170, 90),
-        "runs" => Color32::from_rgb(70, 120, 210),
-        "falls" => Color32::from_rgb(215, 70, 60),
-        "nominal" => Color32::from_rgb(120, 120, 90),
-        _ => Color32::from_rgb(90, 90, 90),
-    }
+    let [r, g, b] = crate::style::outcome_color(outcome);
+    Color32::from_rgb(r, g, b)
 }
 
 /// The explorer panel; a click on a cell returns its gait (the current gait with the two
@@ -354,7 +349,7 @@ pub fn explorer_panel(
         );
     }
     ui.small(format!(
-        "rows {}, columns {}; green walks, blue runs, red falls, grey refused (hover for the bound), olive accepted and not yet run",
+        "rows {}, columns {}; green walks, blue runs, red falls, grey refused (hover for the bound), pale yellow accepted and not yet run",
         row_axis.label(),
         col_axis.label()
     ));

@@ -69,14 +69,9 @@ impl Envelope {
 
     /// The minimum over the phases per direction, in direction order.
     pub fn minimum(&self) -> Vec<(f64, f64)> {
-        let mut by = std::collections::BTreeMap::<i64, f64>::new();
-        for c in &self.cells {
-            let e = by
-                .entry((c.direction_deg * 1e6).round() as i64)
-                .or_insert(f64::INFINITY);
-            *e = e.min(c.max_dv);
-        }
-        by.into_iter().map(|(d, v)| (d as f64 * 1e-6, v)).collect()
+        crate::sweep::plot::minimum_by_direction(
+            self.cells.iter().map(|c| (c.direction_deg, c.max_dv)),
+        )
     }
 
     /// The minimum envelope at `direction_deg`, interpolated between the directions swept.
@@ -175,10 +170,10 @@ impl Robustness {
     }
 }
 
-/// Plot coordinates of a Δv at `deg` from forward: forward up, left to the left.
+/// Plot coordinates of a Δv at `deg` from forward, as the sweep's pictures draw them.
 fn polar(r: f64, deg: f64) -> [f64; 2] {
-    let a = deg.to_radians();
-    [-r * a.sin(), r * a.cos()]
+    let (x, y) = crate::sweep::plot::polar(r, deg);
+    [x, y]
 }
 
 /// The panel; returns what the window must do.

@@ -224,35 +224,27 @@ impl Session {
     /// and terrain; pushed 2 s later in 8 directions at 2 phases, up to 2 N·s in steps of 0.25.
     pub fn envelope_spec(&self) -> anyhow::Result<crate::sweep::SweepSpec> {
         let gait = *self.runner.command();
-        let start = GaitParams {
-            omega: (gait.gravity / gait.com_height).sqrt(),
-            vx: 0.0,
-            vy: 0.0,
-            mode: None,
-            ..gait
-        };
-        let spec = |g: &GaitParams| GaitSpec::exact(g).context("no preset has this gravity");
-        let mut sim = self.start.sim;
-        sim.torque_limit = Some(
+        let mut file = ScenarioFile::switching_to(
+            &gait,
+            1.0,
+            6.0,
+            format!("the viewer's gait: {}", self.scenario.name),
+        )
+        .context("no preset has this gravity")?;
+        file.sim = self.start.sim;
+        file.sim.torque_limit = Some(
             self.runner
                 .torque_limits()
                 .iter()
                 .copied()
                 .fold(0.0, f64::max),
         );
-        let file = ScenarioFile {
-            description: format!("the viewer's gait: {}", self.scenario.name),
-            duration: 6.0,
-            gait: spec(&start)?,
-            sim,
-            stepper: self.runner.config().stepper,
-            wbc: self.start.wbc,
-            trim: self.start.trim,
-            events: vec![EventSpec::SetGait {
-                time: 1.0,
-                gait: spec(&gait)?,
-            }],
-            expect: self.scenario.file.expect,
+        file.stepper = self.runner.config().stepper;
+        file.wbc = self.start.wbc;
+        file.trim = self.start.trim;
+        file.expect = Expectations {
+            speed: file.expect.speed,
+            ..self.scenario.file.expect
         };
         Ok(crate::sweep::SweepSpec::Push(
             crate::sweep::push::PushSpec {
