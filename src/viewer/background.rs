@@ -109,14 +109,6 @@ impl SweepJob {
     pub fn finished(&self) -> bool {
         self.finished
     }
-
-    /// Waits until the thread stops, polling (for tests and scripts).
-    pub fn wait(&mut self) {
-        while !self.finished {
-            self.poll();
-            std::thread::sleep(std::time::Duration::from_millis(5));
-        }
-    }
 }
 
 impl Drop for SweepJob {

@@ -57,11 +57,6 @@ impl FileDialogs {
         self.open = Some((action, dialog));
     }
 
-    /// Whether a dialog is open.
-    pub fn is_open(&self) -> bool {
-        self.open.is_some()
-    }
-
     /// Draws the open dialog; once the user confirms, what for and the file.
     pub fn show(&mut self, ctx: &egui::Context) -> Option<(FileAction, PathBuf)> {
         let (action, dialog) = self.open.as_mut()?;
