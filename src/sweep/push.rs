@@ -10,7 +10,8 @@
 //!   stance or the flight.
 //! - Direction j of M is the angle 360°·j/M in the horizontal plane from the robot's heading
 //!   (0° forward, 90° to the left), the heading being the base's yaw at the pushed touchdown.
-//! - **Recovered** means no fall within `window` (3 s) of the push, and at the end of it
+//! - **Recovered** means no fall within `window` (3 s) of the push (on the template model, which
+//!   cannot fall: no tick on which the stepper's QP fell back), and at the end of it
 //!   either the DCM offset at a touchdown of the last second within 1 cm of nominal (ξ − r_vrp
 //!   against the nominal b, horizontal) or the mean speed over the last second within the
 //!   scenario's tolerance of the command (a fraction `speed_tolerance`, at least 0.03 m/s).
@@ -258,6 +259,9 @@ struct Probe {
     offset_errors: Vec<f64>,
     command: [f64; 2],
     diverged: bool,
+    /// Ticks after the push on which the stepper's QP was not used, and the first reason.
+    fallbacks: usize,
+    first_fallback: Option<String>,
 }
 
 impl Probe {
@@ -269,9 +273,12 @@ impl Probe {
             offset_errors: Vec::new(),
             command: [0.0; 2],
             diverged: false,
+            fallbacks: 0,
+            first_fallback: None,
         }
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn add(
         &mut self,
         time: f64,
@@ -280,7 +287,15 @@ impl Probe {
         nominal: &NominalStep,
         stance: &Vector3<f64>,
         command: [f64; 2],
+        fallback: Option<&crate::stepper::Fallback>,
     ) {
+        if let Some(f) = fallback
+            && time >= self.push_time
+        {
+            self.fallbacks += 1;
+            self.first_fallback
+                .get_or_insert_with(|| format!("{} ({:?} plan)", f.reason, f.plan));
+        }
         let touchdown = event == Some(StepEvent::Touchdown);
         self.speed.add_sample(time, com.com, touchdown);
         if time >= self.push_time {
@@ -298,17 +313,29 @@ impl Probe {
         }
     }
 
-    fn verdict(&self, fell: Option<String>, tolerance: f64) -> Trial {
+    /// The outcome; with `strict`, a tick on which the stepper's QP fell back fails it (the
+    /// template model's criterion, which cannot fall).
+    fn verdict(&self, fell: Option<String>, tolerance: f64, strict: bool) -> Trial {
+        let qp = match &self.first_fallback {
+            Some(why) => format!(
+                "; the QP fell back on {} ticks, first: {why}",
+                self.fallbacks
+            ),
+            None => String::new(),
+        };
         if let Some(f) = fell {
-            return Trial::no(format!("fell: {f}"));
+            return Trial::no(format!("fell: {f}{qp}"));
         }
         if self.diverged {
-            return Trial::no("the DCM left the stance foot by more than 1 m".into());
+            return Trial::no(format!("the DCM left the stance foot by more than 1 m{qp}"));
+        }
+        if strict && self.fallbacks > 0 {
+            return Trial::no(format!("not solved{qp}"));
         }
         if let Some(e) = self.offset_errors.iter().copied().reduce(f64::min)
             && e < 0.01
         {
-            return Trial::yes(format!("DCM offset back within {:.1} mm", 1e3 * e));
+            return Trial::yes(format!("DCM offset back within {:.1} mm{qp}", 1e3 * e));
         }
         let Some(v) = self.speed.speed() else {
             return Trial::no("the run ended before a whole second after the push".into());
@@ -317,15 +344,17 @@ impl Probe {
         let tol = (tolerance * c[0].hypot(c[1])).max(0.03);
         let err = (v[0] - c[0]).hypot(v[1] - c[1]);
         if err <= tol {
-            Trial::yes(format!("speed back within {err:.3} m/s"))
+            Trial::yes(format!("speed back within {err:.3} m/s{qp}"))
         } else {
-            Trial::no(format!(
-                "speed {err:.3} m/s off the command (tolerance {tol:.3}), DCM offset {}",
-                self.offset_errors.iter().copied().reduce(f64::min).map_or(
-                    "never at a touchdown".into(),
-                    |e| format!("{:.1} mm off", 1e3 * e)
-                )
-            ))
+            Trial::no(
+                format!(
+                    "speed {err:.3} m/s off the command (tolerance {tol:.3}), DCM offset {}",
+                    self.offset_errors.iter().copied().reduce(f64::min).map_or(
+                        "never at a touchdown".into(),
+                        |e| format!("{:.1} mm off", 1e3 * e)
+                    )
+                ) + &qp,
+            )
         }
     }
 }
@@ -340,6 +369,7 @@ impl FrameSink for Probe {
             &s.nominal,
             &s.stance_position,
             [f.command.vx, f.command.vy],
+            s.fallback.as_ref(),
         );
         Ok(())
     }
@@ -492,7 +522,7 @@ impl Prepared {
                     });
                 }
                 let summary = run_scenario(&run, None, &mut probe, false)?;
-                Ok(probe.verdict(summary.fall, self.speed_tolerance))
+                Ok(probe.verdict(summary.fall, self.speed_tolerance, false))
             }
             Model::Template => {
                 let mut sim = self.template()?;
@@ -516,12 +546,13 @@ impl Prepared {
                         &o.nominal,
                         &o.stance_position,
                         [gait.vx, gait.vy],
+                        o.fallback.as_ref(),
                     );
                     if probe.diverged {
                         break;
                     }
                 }
-                Ok(probe.verdict(None, self.speed_tolerance))
+                Ok(probe.verdict(None, self.speed_tolerance, true))
             }
         }
     }

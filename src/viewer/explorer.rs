@@ -312,10 +312,26 @@ pub fn explorer_panel(
             col_axis.set(&mut g, cols[c]);
             let text = match cell["refused"].as_str() {
                 Some(why) => format!("refused: {why}"),
-                None => match cell.pointer("/run/speed_error").and_then(Value::as_f64) {
-                    Some(err) => format!("{outcome}, speed error {err:.3} m/s"),
-                    None => outcome.to_string(),
-                },
+                None => {
+                    let num = |k: &str| cell.pointer(k).and_then(Value::as_f64);
+                    let nominal = format!(
+                        "nominal {}, flight {:.3} s, step {:.3} m",
+                        cell.pointer("/nominal/mode")
+                            .and_then(Value::as_str)
+                            .unwrap_or("?"),
+                        num("/nominal/flight_time").unwrap_or(f64::NAN),
+                        num("/nominal/step_length").unwrap_or(f64::NAN)
+                    );
+                    match num("/run/speed_error") {
+                        Some(err) => format!(
+                            "{outcome}: speed error {err:.3} m/s, flight {:.3} s, peak torque {:.2}/{:.2} N·m; {nominal}",
+                            num("/run/flight_time").unwrap_or(f64::NAN),
+                            num("/run/peak_torque").unwrap_or(f64::NAN),
+                            num("/run/torque_limit").unwrap_or(f64::NAN)
+                        ),
+                        None => format!("{outcome}; {nominal}"),
+                    }
+                }
             };
             response.clone().on_hover_text(format!(
                 "{} {:.3}, {} {:.3}: {text} (cell {i})",
@@ -328,6 +344,23 @@ pub fn explorer_panel(
                 picked = Some(g);
             }
         }
+    }
+    // The current setting: the nearest cell on the map's axes, outlined.
+    let nearest = |values: &[f64], v: f64| {
+        (0..values.len()).min_by(|&a, &b| (values[a] - v).abs().total_cmp(&(values[b] - v).abs()))
+    };
+    if let (Some(r), Some(c)) = (
+        nearest(&rows, row_axis.get(gait)),
+        nearest(&cols, col_axis.get(gait)),
+    ) {
+        let min = origin + egui::vec2(size * c as f32, size * (rows.len() - 1 - r) as f32);
+        let rect = egui::Rect::from_min_size(min, egui::vec2(size - 2.0, size - 2.0));
+        painter.rect_stroke(
+            rect,
+            2.0,
+            egui::Stroke::new(2.5, Color32::WHITE),
+            egui::StrokeKind::Inside,
+        );
     }
     let text = ui.visuals().text_color();
     for (k, v) in [(0, rows[0]), (rows.len() - 1, rows[rows.len() - 1])] {
@@ -349,9 +382,13 @@ pub fn explorer_panel(
         );
     }
     ui.small(format!(
-        "rows {}, columns {}; green walks, blue runs, red falls, grey refused (hover for the bound), pale yellow accepted and not yet run",
+        "rows {}, columns {}; the white outline is the current setting ({} {:.3}, {} {:.3}); green walks, blue runs, red falls, grey refused (hover for the bound), pale yellow accepted and not yet run",
         row_axis.label(),
-        col_axis.label()
+        col_axis.label(),
+        row_axis.label(),
+        row_axis.get(gait),
+        col_axis.label(),
+        col_axis.get(gait)
     ));
     picked
 }
