@@ -9,7 +9,8 @@
 //!   k/N of the way from that touchdown to the next; `part` says whether it falls in the
 //!   stance or the flight.
 //! - Direction j of M is the angle 360°·j/M in the horizontal plane from the robot's heading
-//!   (0° forward, 90° to the left), the heading being the base's yaw at the pushed touchdown.
+//!   (0° forward, 90° to the left), the heading being the base's yaw at the start, which the
+//!   controller keeps (the yaw at any instant swings by ±10° with the gait).
 //! - **Recovered** means no fall within `window` (3 s) of the push (on the template model, which
 //!   cannot fall: no tick on which the stepper's QP fell back), and at the end of it
 //!   either the DCM offset at a touchdown of the last second within 1 cm of nominal (ξ − r_vrp
@@ -399,21 +400,25 @@ impl Trial {
 /// The stepper events and the base yaw of a run without pushes.
 #[derive(Default)]
 struct Events {
-    events: Vec<(f64, StepEvent, f64)>,
+    events: Vec<(f64, StepEvent)>,
+    /// The base's yaw at the start: the heading the controller keeps.
+    heading: Option<f64>,
 }
 
 impl FrameSink for Events {
     fn frame(&mut self, _: &Runner, f: &Frame) -> anyhow::Result<()> {
+        self.heading
+            .get_or_insert_with(|| f.state.world_T_base.rotation.euler_angles().2);
         if let Some(e) = f.stepper.event {
-            let r = f.state.world_T_base.rotation;
-            self.events.push((f.time, e, r.euler_angles().2));
+            self.events.push((f.time, e));
         }
         Ok(())
     }
 }
 
 impl Prepared {
-    /// The step to push, and the heading at its touchdown.
+    /// The step to push, and the heading: the base's yaw at the start, which the controller
+    /// keeps (the yaw at an instant swings with the gait).
     fn first_run(&self, after: f64) -> anyhow::Result<(StepTimes, f64)> {
         let mut events = Events::default();
         match self.spec.model {
@@ -432,15 +437,15 @@ impl Prepared {
                     self.template_events(&mut sim, &mut schedule)?;
                     let tick = sim.tick();
                     if let Some(e) = tick.output.event {
-                        events.events.push((tick.time, e, 0.0));
+                        events.events.push((tick.time, e));
                     }
                 }
             }
         }
-        let touchdowns: Vec<&(f64, StepEvent, f64)> = events
+        let touchdowns: Vec<&(f64, StepEvent)> = events
             .events
             .iter()
-            .filter(|(t, e, _)| *e == StepEvent::Touchdown && *t >= after)
+            .filter(|(t, e)| *e == StepEvent::Touchdown && *t >= after)
             .collect();
         let (Some(first), Some(next)) = (touchdowns.first(), touchdowns.get(1)) else {
             bail!(
@@ -452,15 +457,15 @@ impl Prepared {
         let takeoff = events
             .events
             .iter()
-            .find(|(t, e, _)| *e == StepEvent::TakeOff && *t > first.0 && *t < next.0)
-            .map(|(t, _, _)| *t);
+            .find(|(t, e)| *e == StepEvent::TakeOff && *t > first.0 && *t < next.0)
+            .map(|(t, _)| *t);
         Ok((
             StepTimes {
                 touchdown: first.0,
                 takeoff,
                 next_touchdown: next.0,
             },
-            first.2,
+            events.heading.unwrap_or(0.0),
         ))
     }
 
