@@ -134,6 +134,16 @@ impl NominalStep {
         Vector3::new(0.0, 0.0, self.vrp_height)
     }
 
+    /// How far the DCM of `com` is from where this step wants it at its touchdown, horizontally
+    /// [m]: ξ − r_vrp against the nominal offset b, the VRP above the stance CoP `stance`
+    /// (world frame). What "the DCM offset back within 1 cm" measures (Fig. 3, push sweeps).
+    pub fn dcm_offset_error(&self, com: &CentroidalState, stance: &Vector3<f64>) -> f64 {
+        let vrp = stance + Vector3::new(0.0, 0.0, self.vrp_height);
+        (com.dcm(self.omega) - vrp - self.initial_dcm_offset)
+            .xy()
+            .norm()
+    }
+
     /// The CoM state at touchdown, relative to the stance foot's CoP: ξ_0 = r_vrp + b_n′ with the
     /// touchdown velocity.
     pub fn touchdown_state(&self) -> CentroidalState {

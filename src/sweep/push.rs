@@ -303,10 +303,8 @@ impl Probe {
             self.command = command;
         }
         if touchdown && time >= self.end - 1.0 {
-            let vrp = stance + Vector3::new(0.0, 0.0, nominal.vrp_height);
-            let offset = com.dcm(nominal.omega) - vrp;
             self.offset_errors
-                .push((offset - nominal.initial_dcm_offset).xy().norm());
+                .push(nominal.dcm_offset_error(com, stance));
         }
         let dcm = com.dcm(nominal.omega);
         if !dcm.iter().all(|v| v.is_finite()) || (dcm - stance).xy().norm() > 1.0 {

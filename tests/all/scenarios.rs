@@ -258,9 +258,7 @@ impl FrameSink for Figure3 {
         let s = &f.stepper;
         if s.event == Some(StepEvent::Touchdown) {
             let n = &s.nominal;
-            let vrp = s.stance_position + nalgebra::Vector3::new(0.0, 0.0, n.vrp_height);
-            let offset = f.com.dcm(n.omega) - vrp;
-            let error = (offset - n.initial_dcm_offset).xy().norm();
+            let error = n.dcm_offset_error(&f.com, &s.stance_position);
             self.steps.push((f.time, n.step_time, error));
         }
         if !f.contacts.ball_hits.is_empty() && self.hits.last().is_none_or(|t| f.time - t > 0.3) {
