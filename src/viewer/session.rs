@@ -358,17 +358,23 @@ impl Session {
         Ok(())
     }
 
+    /// Ends a recording that failed to write: the file keeps what was written, the session runs
+    /// on, and the log says why.
+    fn abandon_recording(&mut self, error: anyhow::Error) {
+        if let Some(r) = self.recording.take() {
+            let _ = r.recorder.finish();
+        }
+        self.log
+            .push((self.time(), format!("recording stopped: {error:#}")));
+    }
+
     /// A line for the log, and for the recording's events.
     fn note(&mut self, what: String) {
         let now = self.time();
         if let Some(r) = &mut self.recording
             && let Err(e) = r.recorder.event(now, &what)
         {
-            // The file keeps what was written; the session runs on.
-            if let Some(r) = self.recording.take() {
-                let _ = r.recorder.finish();
-            }
-            self.log.push((now, format!("recording stopped: {e:#}")));
+            self.abandon_recording(e);
         }
         self.log.push((now, what));
     }
@@ -466,10 +472,7 @@ impl Session {
         if let Some(r) = &mut self.recording
             && let Err(e) = r.recorder.frame(&self.runner, &frame)
         {
-            // The file keeps what was written; the session runs on.
-            let r = self.recording.take().expect("checked above");
-            let _ = r.recorder.finish();
-            self.log.push((now, format!("recording stopped: {e:#}")));
+            self.abandon_recording(e);
         }
         if frame.stepper.event == Some(StepEvent::Touchdown) || self.footsteps.is_empty() {
             self.footsteps.push(frame.stepper.stance_position);
