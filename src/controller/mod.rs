@@ -20,8 +20,8 @@ use serde::{Deserialize, Serialize};
 /// The velocity trim: an integrator on the velocity error over the last two steps adjusts the
 /// velocity the nominal gait is computed for. It absorbed what the Jacobian-transpose controller
 /// lost against the template model (the legs' inertia, the attitude moment). Off by default: on
-/// the inverse-dynamics controller every scenario but sneaking meets its speed without it, and
-/// with it paper-fig2 falls after its second ball.
+/// the inverse-dynamics controller every scenario meets its speed without it, and with it
+/// paper-fig2 falls after its second ball.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrimConfig {

@@ -13,8 +13,11 @@ pub enum Mode {
     /// ω < ω0: the CoM vaults over the stance foot; no flight, the vertical velocity reverses in a
     /// short double support between steps.
     Walking,
-    /// ω > ω0 without flight: the CoM dips then rises; the vertical velocity reverses in a short
-    /// double support between steps. Only when asked for explicitly.
+    /// ω > ω0 without flight: the CoM dips then rises, and its vertical velocity reverses between
+    /// steps (Appendix A puts a double support there). The reversal turns a rising CoM into a
+    /// falling one, which a ground that can only push does by gravity alone: a ballistic phase of
+    /// the T_f of (17), on a foot that stays on the ground unloaded. Only when asked for
+    /// explicitly.
     Sneaking,
     /// ω > ω0 with the flight time of (17).
     Running,
@@ -49,9 +52,15 @@ impl Mode {
         }
     }
 
-    /// True for the modes with a flight phase.
+    /// True for the modes with a flight phase: both feet leave the ground.
     pub fn has_flight(self) -> bool {
         self == Mode::Running
+    }
+
+    /// True for the modes whose step ends in a ballistic phase of T_f (17), with no ground force:
+    /// running's flight, and sneaking's unloaded double support.
+    pub fn is_ballistic(self) -> bool {
+        matches!(self, Mode::Running | Mode::Sneaking)
     }
 }
 

@@ -4,7 +4,7 @@
 //! s = (−1)^n = −1 for right stance, +1 for left stance (n′ is the other foot).
 //!
 //! ```text
-//! Tf     = 2ω(Γ−1)/(g(Γ+1))·h        running; 0 in the other modes             (17)
+//! Tf     = 2ω(Γ−1)/(g(Γ+1))·h        running and sneaking; 0 when walking      (17)
 //! Δu     = [v_x·T, v_y·T − s·l_p]                                               (18)
 //! ẋ_Ts   = v_x·T / (Tf + 2(Γ−1)/(ω(Γ+1)))                                       (20a)
 //! ẏ_Ts,n = v_y·T / (Tf + 2(Γ−1)/(ω(Γ+1))) − s·l_p / (Tf + 2(Γ+1)/(ω(Γ−1)))      (20b, corrected)
@@ -19,9 +19,16 @@
 //! from the recurrence b_k = Γ·b_{k−1} − (Δu_k − ẏ_k·Tf) over two steps.
 //!
 //! b is the DCM offset at the *end* of the step, ξ_T − r_vrp,T, relative to the next foot's VRP;
-//! the step with stance foot n therefore starts from the offset b_n′ of the step before. In walking
-//! and sneaking (no flight) the vertical CoM velocity reverses in a short double support between
-//! steps (Appendix A), and b_z is the offset after that reversal.
+//! the step with stance foot n therefore starts from the offset b_n′ of the step before.
+//!
+//! Without a flight the vertical CoM velocity must reverse between steps, in the double support
+//! of Appendix A, and b_z is the offset after that reversal. Walking (ω < ω0) lands falling and
+//! leaves rising: the ground pushes the CoM up, as briefly as the feet allow. Sneaking (ω > ω0)
+//! leaves *rising* at ż_Ts and must land *falling* at −ż_Ts. A ground that only pushes cannot
+//! pull the CoM down faster than gravity, so that reversal takes at least 2ż_Ts/g, which is the
+//! Tf of (17): sneaking's reversal is the ballistic phase of running, spent with the stance foot
+//! left on the ground, unloaded. The paper's sneaking without it (T = Ts) asks for a downward
+//! ground impulse of 2m·ż_Ts at every touchdown.
 
 use super::{Foot, Gait, Mode};
 use crate::centroidal::CentroidalState;
@@ -45,7 +52,8 @@ pub struct NominalStep {
     pub gamma: f64,
     /// Stance time Ts [s].
     pub stance_time: f64,
-    /// Flight time Tf [s] (17), 0 without flight.
+    /// Time of the ballistic phase Tf [s] (17): running's flight, sneaking's reversal on an
+    /// unloaded foot; 0 when walking.
     pub flight_time: f64,
     /// Step time T = Ts + Tf [s].
     pub step_time: f64,
@@ -79,7 +87,7 @@ impl NominalStep {
         let gamma = (omega * p.stance_time).exp();
         let vrp_height = gait.vrp_height();
         let h = p.com_height - vrp_height;
-        let flight_time = if mode.has_flight() {
+        let flight_time = if mode.is_ballistic() {
             2.0 * omega * (gamma - 1.0) / (g * (gamma + 1.0)) * h
         } else {
             0.0

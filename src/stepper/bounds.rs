@@ -167,7 +167,7 @@ pub fn predict_and_bound(
     let g = nominal.gravity;
     let vrp = nominal.vrp();
     let mut relaxed = Relaxations::default();
-    let flight = nominal.mode.has_flight();
+    let flight = nominal.mode.is_ballistic();
     let (prediction, gamma, tau) = match clock {
         PhaseClock::Stance { t } => {
             let decay = (-omega * t).exp();

@@ -1,10 +1,12 @@
 //! The stepper: the stance/flight state machine around the QP.
 //!
 //! - Stance, t seconds after touchdown: Γ is free; the plan's stance time is ln(Γ)/ω. When t
-//!   reaches it the robot takes off, or, without flight, the next foot lands at once.
+//!   reaches it the robot takes off, or, when walking, the next foot lands at once.
 //! - Flight, τ seconds after take-off: the measured state is projected back to take-off (22)–(23),
 //!   Γ is pinned to the stance that ended, and T_f steers the touchdown height. The foot lands
-//!   when τ reaches the planned T_f: touchdown is time-based, as in the authors' code.
+//!   when τ reaches the planned T_f: touchdown is time-based, as in the authors' code. Sneaking
+//!   has the same ballistic phase: its "take-off" unloads the stance foot, which stays on the
+//!   ground, and its touchdown is the swing foot's, as in a flight.
 //! - At touchdown the stance foot alternates, and a gait set with [`Stepper::set_gait`] (new ω,
 //!   Ts, z0 or velocity) takes effect: modes switch by changing ω at touchdown (Appendix A).
 //!
@@ -25,7 +27,8 @@ use std::time::Instant;
 pub enum Phase {
     /// One foot on the ground.
     Stance,
-    /// Both feet in the air (running only).
+    /// The ballistic phase T_f, without ground force: both feet in the air (running), or the
+    /// stance foot resting on the ground unloaded (sneaking, see [`crate::gait::Mode`]).
     Flight,
 }
 
@@ -197,7 +200,7 @@ pub fn check_nominal(gait: &Gait, config: &StepperConfig) -> Result<(), StepperE
             );
             return Err(fail("the stance-time bounds (24), (25), (28)", detail));
         }
-        if n.mode.has_flight() && !b.flight_time.contains(n.flight_time, tol) {
+        if n.mode.is_ballistic() && !b.flight_time.contains(n.flight_time, tol) {
             let detail = format!(
                 "Tf = {:.4} s outside [{:.4}, {:.4}] s",
                 n.flight_time, b.flight_time.lo, b.flight_time.hi
@@ -332,7 +335,7 @@ impl Stepper {
         match self.phase {
             Phase::Stance if self.phase_time >= self.plan.stance_time - half => {
                 self.takeoff_gamma = (self.nominal.omega * self.phase_time).exp();
-                if self.nominal.mode.has_flight() && self.plan.flight_time > half {
+                if self.nominal.mode.is_ballistic() && self.plan.flight_time > half {
                     self.phase = Phase::Flight;
                     self.phase_time = 0.0;
                     self.plan.stance_time = self.phase_time_at_takeoff();

@@ -507,7 +507,7 @@ impl QpData {
         let mut p = [0.0; N];
         p[UX] = 2.0 * w.step;
         p[UY] = 2.0 * w.step;
-        let stance_time = if nominal.mode.has_flight() {
+        let stance_time = if nominal.mode.is_ballistic() {
             w.stance_time_flight
         } else {
             w.stance_time

@@ -239,7 +239,7 @@ impl TemplateSim {
             let vrp = out.stance_position + Vector3::new(0.0, 0.0, step.nominal.vrp_height);
             step.dcm_offset = Some(self.state.dcm(omega) - vrp);
         }
-        if !out.nominal.mode.has_flight() {
+        if !out.nominal.mode.is_ballistic() {
             self.state.com_vel.z = out.nominal.touchdown_velocity.z;
         }
         self.steps.push(StepRecord {

@@ -1010,6 +1010,20 @@ impl WholeBodyController {
                 };
                 (Some(targets), None)
             }
+            Phase::Flight if !n.mode.has_flight() => {
+                // Sneaking's ballistic phase: the foot that carried the stance stays a contact,
+                // asked for no force (the QP's minimum normal force), while the CoM rises and
+                // falls under gravity. It is trusted as a contact though its load reads zero.
+                let targets = StanceTargets {
+                    since_touchdown: 0.0,
+                    cop: self.foot_contact(kin, stance),
+                    com,
+                    com_vel,
+                    force: Vector3::zeros(),
+                    running: false,
+                };
+                (Some(targets), None)
+            }
             Phase::Flight => {
                 // The leg that took off holds its foot under the base, a little raised.
                 let base = state.world_T_base.translation.vector;

@@ -23,7 +23,8 @@
 //! - `jacobian-transpose`: f_vc tilted by a 3×3 least squares to hold base roll, pitch and yaw,
 //!   put in the friction cone, mapped by τ = −Jᵀf on the stance leg; Cartesian impedances on
 //!   the others with their weight compensated. It ignores the legs' inertia, the swing leg's
-//!   reaction and the torque limits, and stays for `sneaking`.
+//!   reaction and the torque limits, and stays as the baseline the benchmarks and the ablations
+//!   compare with.
 
 mod controller;
 pub mod inverse_dynamics;

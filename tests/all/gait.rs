@@ -32,7 +32,7 @@ fn one_step(
     let vrp = foot_cop + Vector3::new(0.0, 0.0, n.gravity / (n.omega * n.omega));
     let takeoff = stance(start, &vrp, n.omega, n.stance_time);
     let mut landing = flight(&takeoff, n.gravity, n.flight_time);
-    if !n.mode.has_flight() {
+    if !n.mode.is_ballistic() {
         landing.com_vel.z = -landing.com_vel.z;
     }
     let next_cop = foot_cop + Vector3::new(n.step.x, n.step.y, 0.0);
@@ -219,8 +219,62 @@ fn walking_vaults_and_sneaking_dips() {
     })
     .unwrap();
     let n = sneak.nominal(Foot::Right);
-    assert_eq!(n.flight_time, 0.0);
     assert!(n.stance_state_at(n.stance_time / 2.0).com.z < n.com_height);
+}
+
+/// Between steps without a flight the vertical CoM velocity reverses. Walking's reversal is
+/// upward, which a ground that pushes can do at once; sneaking's is downward, which only gravity
+/// can do, in at least 2ż_Ts/g: its nominal step has exactly that ballistic phase, the T_f of (17).
+#[test]
+fn sneakings_reversal_is_ballistic_and_walkings_is_a_push() {
+    let base = GaitParams {
+        vx: 0.2,
+        mode: None,
+        ..GaitParams::bolt_lipm_walking()
+    };
+    let exact_takeoff = |n: &NominalStep| {
+        let s = n.touchdown_state();
+        stance(&s, &n.vrp(), n.omega, n.stance_time)
+    };
+    let walk = Gait::try_from(GaitParams { omega: 5.0, ..base }).unwrap();
+    let n = walk.nominal(Foot::Right);
+    let takeoff = exact_takeoff(&n);
+    assert_eq!(n.flight_time, 0.0);
+    assert!(takeoff.com_vel.z < 0.0 && n.touchdown_velocity.z > 0.0);
+
+    let sneak = Gait::try_from(GaitParams {
+        omega: 6.5,
+        mode: Some(Mode::Sneaking),
+        ..base
+    })
+    .unwrap();
+    let n = sneak.nominal(Foot::Right);
+    let takeoff = exact_takeoff(&n);
+    // It leaves rising and must land falling as fast.
+    assert!(takeoff.com_vel.z > 0.1);
+    assert!((n.touchdown_velocity.z + takeoff.com_vel.z).abs() < 1e-9);
+    let free_fall = 2.0 * takeoff.com_vel.z / n.gravity;
+    assert!(
+        (n.flight_time - free_fall).abs() < 1e-9,
+        "{} vs {free_fall}",
+        n.flight_time
+    );
+    // Free fall over that time lands it at its touchdown height with its touchdown velocity.
+    let landing = flight(&takeoff, n.gravity, n.flight_time);
+    assert!((landing.com.z - n.com_height).abs() < 1e-9);
+    assert!((landing.com_vel.z - n.touchdown_velocity.z).abs() < 1e-9);
+    // The same ω, Ts and z0 as a run: the same orbit, the feet only stay down.
+    let run = Gait::try_from(GaitParams {
+        omega: 6.5,
+        mode: Some(Mode::Running),
+        ..base
+    })
+    .unwrap()
+    .nominal(Foot::Right);
+    assert_eq!(
+        (run.flight_time, run.step, run.dcm_offset),
+        (n.flight_time, n.step, n.dcm_offset)
+    );
 }
 
 #[test]

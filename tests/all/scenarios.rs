@@ -2,10 +2,12 @@
 //! and lengths near the nominal gait, a flight in every running step. Scenario files are
 //! validated.
 
+use gaitlab::gait::{Foot, Mode};
 use gaitlab::headless::{FrameSink, NoSink, run_scenario};
 use gaitlab::runner::{Frame, Runner};
 use gaitlab::scenario::{BUILT_IN, Scenario, ScenarioError};
-use gaitlab::stepper::StepEvent;
+use gaitlab::sim::FootContact;
+use gaitlab::stepper::{Phase, StepEvent};
 use gaitlab::wbc::WbcMethod;
 
 fn passes(name: &str) {
@@ -120,6 +122,84 @@ fn walking_below_omega0() {
 #[test]
 fn sneaking_above_omega0_without_flight() {
     passes("sneaking");
+}
+
+/// Sneaking's velocity reversal, from the simulator: during the ballistic phase the foot that
+/// carried the stance stays on the ground with (almost) no load, the CoM falls at about g, and
+/// no tick of sneaking has both feet in the air.
+#[test]
+fn sneaking_reverses_the_com_ballistically_on_an_unloaded_foot() {
+    #[derive(Default)]
+    struct Reversal {
+        sneaking: usize,
+        airborne: usize,
+        ballistic: usize,
+        resting: usize,
+        loads: Vec<f64>,
+        fall: Vec<f64>,
+        weight: f64,
+        last_vz: Option<f64>,
+    }
+    impl FrameSink for Reversal {
+        fn frame(&mut self, runner: &Runner, f: &Frame) -> anyhow::Result<()> {
+            let vz = f.com.com_vel.z;
+            let last_vz = self.last_vz.replace(vz);
+            if f.stepper.nominal.mode != Mode::Sneaking {
+                return Ok(());
+            }
+            self.weight = runner.robot().model.total_mass() * f.stepper.nominal.gravity;
+            self.sneaking += 1;
+            let (l, r) = (f.contacts.left, f.contacts.right);
+            self.airborne += usize::from(l.is_none() && r.is_none());
+            // The first and last 5 ms of the phase are the hand-overs.
+            if f.stepper.phase == Phase::Flight
+                && f.stepper.phase_time > 0.005
+                && f.stepper.phase_time < f.stepper.plan.flight_time - 0.005
+            {
+                self.ballistic += 1;
+                let resting = match f.stepper.stance_foot {
+                    Foot::Left => l,
+                    Foot::Right => r,
+                };
+                self.resting += usize::from(resting.is_some());
+                let load = |c: Option<FootContact>| c.map_or(0.0, |c| c.force.z);
+                self.loads.push((load(l) + load(r)) / self.weight);
+                if let Some(v) = last_vz {
+                    self.fall.push((vz - v) / runner.config().sim.dt);
+                }
+            }
+            Ok(())
+        }
+    }
+    let scenario = Scenario::load("sneaking").unwrap();
+    let mut rev = Reversal::default();
+    run_scenario(&scenario, None, &mut rev, false).unwrap();
+    assert!(
+        rev.sneaking > 6000 && rev.ballistic > 800,
+        "{} {}",
+        rev.sneaking,
+        rev.ballistic
+    );
+    assert_eq!(
+        rev.airborne, 0,
+        "ticks of sneaking with no foot on the ground"
+    );
+    assert!(
+        rev.resting as f64 > 0.95 * rev.ballistic as f64,
+        "the stance foot rests on the ground on {} of {} ballistic ticks",
+        rev.resting,
+        rev.ballistic
+    );
+    // Measured: a load of 4 % of the weight (the whole-body QP's minimum normal force of 0.5 N)
+    // on every ballistic tick, and a fall at 0.91 g.
+    rev.loads.sort_by(f64::total_cmp);
+    let median = rev.loads[rev.loads.len() / 2];
+    let p90 = rev.loads[rev.loads.len() * 9 / 10];
+    let fall = -rev.fall.iter().sum::<f64>() / rev.fall.len() as f64 / 9.81;
+    assert!(
+        median < 0.06 && p90 < 0.1 && fall > 0.85,
+        "ground load {median:.3} (median), {p90:.3} (p90) of the weight; CoM falls at {fall:.3} g"
+    );
 }
 
 #[test]

@@ -121,7 +121,7 @@ fn without_disturbance_the_qp_returns_the_nominal_step() {
                     &format!("{name}, {foot} stance, t = {t:.3}"),
                 );
             }
-            if n.mode.has_flight() {
+            if n.mode.is_ballistic() {
                 let takeoff = nominal_world(&n, &origin, n.stance_time);
                 for k in 0..(n.flight_time / dt) as usize {
                     let tau = k as f64 * dt;
@@ -222,7 +222,7 @@ fn solutions_meet_their_kkt_conditions_and_every_constraint() {
             for k in 0..60 {
                 // Large pushes (up to 1.5 m/s) drive the QP onto its bounds.
                 let size = if k % 3 == 0 { 3.0 } else { 1.0 };
-                let in_flight = n.mode.has_flight() && k % 2 == 1;
+                let in_flight = n.mode.is_ballistic() && k % 2 == 1;
                 let (clock, state) = if in_flight {
                     let tau = rng.uniform(0.0, n.flight_time);
                     let takeoff = n.stance_state_at(n.stance_time);
@@ -253,8 +253,8 @@ fn solutions_meet_their_kkt_conditions_and_every_constraint() {
                     "{what}: {kkt:?}"
                 );
                 assert_constraints_hold(&sol, &pr, &b, &what);
-                if !n.mode.has_flight() {
-                    assert_eq!(sol.flight_time, 0.0, "{what}: walking modes never fly");
+                if !n.mode.is_ballistic() {
+                    assert_eq!(sol.flight_time, 0.0, "{what}: walking has no ballistic phase");
                 }
                 solved += 1;
             }
