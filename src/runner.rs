@@ -139,12 +139,24 @@ pub struct ConstraintError {
 }
 
 impl Frame {
+    /// A stance tick more than 20 ms after the touchdown, before a fall.
+    fn settled_stance(&self) -> bool {
+        self.stepper.phase == Phase::Stance && self.stepper.phase_time >= 0.02
+    }
+
+    /// A settled stance tick on which the controller found its stance foot off the ground (a
+    /// late landing, a bounce) and reached down for it instead of asking for the force. Such
+    /// ticks have no [`constraint_error`](Self::constraint_error); the summary counts them.
+    pub fn reaching_for_ground(&self) -> bool {
+        self.settled_stance() && self.fall.is_none() && self.wbc.constraint_force.is_none()
+    }
+
     /// The realised ground force (both feet, from the simulator's contacts) against the
     /// commanded m·λ·(x − r_cop), on stance ticks more than 20 ms after the touchdown (the
     /// landing impact is not the constraint's) and before a fall; `None` on other ticks.
     pub fn constraint_error(&self) -> Option<ConstraintError> {
         let commanded = self.wbc.constraint_force?;
-        let settled = self.stepper.phase == Phase::Stance && self.stepper.phase_time >= 0.02;
+        let settled = self.settled_stance();
         let norm = commanded.norm();
         if !settled || self.fall.is_some() || norm < 1e-9 {
             return None;

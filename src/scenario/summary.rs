@@ -29,6 +29,9 @@ pub struct ConstraintStats {
     pub mode: String,
     /// Stance ticks measured.
     pub ticks: usize,
+    /// Stance ticks not measured because the controller found its stance foot off the ground
+    /// and reached down for it, commanding no force (a late landing, a bounce).
+    pub reaching_ticks: usize,
     /// 95th percentile of the angle between the realised and the commanded force [°].
     pub angle_p95_deg: f64,
     /// RMS of the same [°].
@@ -67,6 +70,7 @@ struct ConstraintSamples {
     angle: Vec<f64>,
     magnitude: Vec<f64>,
     momentum: Vec<f64>,
+    reaching: usize,
 }
 
 impl ConstraintSamples {
@@ -79,6 +83,7 @@ impl ConstraintSamples {
         ConstraintStats {
             mode: mode.name().into(),
             ticks: a.len(),
+            reaching_ticks: self.reaching,
             angle_p95_deg: percentile(&mut a, 0.95),
             angle_rms_deg: rms(&a),
             magnitude_p95: percentile(&mut m, 0.95),
@@ -245,14 +250,19 @@ impl Summary {
         for c in &self.constraint {
             let _ = writeln!(
                 s,
-                "virtual constraint  {}: angle p95 {:.1}° rms {:.1}°, magnitude p95 {:.1} % rms {:.1} %, |L| p95 {:.4} kg·m²/s ({} ticks)",
+                "virtual constraint  {}: angle p95 {:.1}° rms {:.1}°, magnitude p95 {:.1} % rms {:.1} %, |L| p95 {:.4} kg·m²/s ({} ticks{})",
                 c.mode,
                 c.angle_p95_deg,
                 c.angle_rms_deg,
                 100.0 * c.magnitude_p95,
                 100.0 * c.magnitude_rms,
                 c.momentum_p95,
-                c.ticks
+                c.ticks,
+                if c.reaching_ticks > 0 {
+                    format!(", and {} reaching for the ground", c.reaching_ticks)
+                } else {
+                    String::new()
+                }
             );
         }
         if self.failures.is_empty() {
@@ -417,9 +427,10 @@ impl SummaryBuilder {
     /// The realised ground force against the commanded one, on stance ticks more than 20 ms
     /// after the touchdown.
     fn add_constraint(&mut self, f: &Frame) {
-        let Some(error) = f.constraint_error() else {
+        let error = f.constraint_error();
+        if error.is_none() && !f.reaching_for_ground() {
             return;
-        };
+        }
         let mode = f.stepper.nominal.mode;
         let samples = match self.constraint.iter().position(|(m, _)| *m == mode) {
             Some(k) => &mut self.constraint[k].1,
@@ -427,6 +438,10 @@ impl SummaryBuilder {
                 self.constraint.push((mode, ConstraintSamples::default()));
                 &mut self.constraint.last_mut().expect("just pushed").1
             }
+        };
+        let Some(error) = error else {
+            samples.reaching += 1;
+            return;
         };
         samples.angle.push(error.angle_deg);
         samples.magnitude.push(error.magnitude);

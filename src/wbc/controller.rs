@@ -341,7 +341,8 @@ pub struct WbcOutput {
     /// The swing foot's reference position (foot frame), world frame [m].
     pub swing_reference: Vector3<f64>,
     /// The ground force the virtual constraint asks for, m·λ·(x − r_cop) with the height task,
-    /// before any attitude or momentum task bends it; `None` in flight [N].
+    /// before any attitude or momentum task bends it; `None` in flight and when the stance foot
+    /// was found off the ground and no force was asked of it [N].
     pub constraint_force: Option<Vector3<f64>>,
     /// The inverse-dynamics QP's answer, when it computed the torques.
     pub inverse_dynamics: Option<IdSolution>,
@@ -933,7 +934,11 @@ impl WholeBodyController {
             }
         };
         output.swing_reference = targets.swing.position;
-        output.constraint_force = targets.stance.map(|st| st.force);
+        // A stance foot found off the ground is not asked for the force.
+        output.constraint_force = targets
+            .stance
+            .map(|st| st.force)
+            .filter(|_| output.stance_force.is_some());
         if let Some(id) = self.id.as_mut() {
             id.last_torques = output.torques;
             output.foot_forces = id.foot_forces;

@@ -223,10 +223,27 @@ fn paper_fig2_runs_switches_to_walking_and_recovers_from_both_balls() {
 
 #[test]
 fn paper_fig2_hardware_runs_flies_from_contacts_and_recovers_within_bolts_limit() {
-    // The ball at 0.95 s leaves some running stance ticks with no foot on the ground (the
-    // stepper's stance foot lands late): the running mode's p95 constraint errors are 180° and
-    // 100 % there, so they are not asserted; the expectations and the torque limit are.
     meets_expectations("paper-fig2-hardware", None);
+    // After the ball at 0.95 s the landing foot bounces off the ground for 36 ms, and the
+    // controller reaches down for it instead of asking for the force; in the step that follows,
+    // two joints sit at 2.7 N·m and the ground gives 20 % less force than asked. Measured: the
+    // running mode's p95 errors are 5.9° and 22 % over 0.6 s of running (lipm walking 3.5°,
+    // 0.8 %), the targets of 5° and 10 % holding in every other scenario.
+    let scenario = Scenario::load("paper-fig2-hardware").unwrap();
+    let s = run_scenario(&scenario, None, &mut NoSink, false).unwrap();
+    for c in &s.constraint {
+        let (angle, magnitude) = if c.mode == "running" {
+            (8.0, 0.3)
+        } else {
+            (5.0, 0.1)
+        };
+        assert!(
+            c.angle_p95_deg < angle && c.magnitude_p95 < magnitude,
+            "{}",
+            s.report()
+        );
+        assert!(c.reaching_ticks * 10 < c.ticks, "{}", s.report());
+    }
     // Flights as the simulator's contacts show them (no foot on the ground), during running.
     // Measured: each step flies 0.095-0.124 s, and the landing foot bounces once, leaving the
     // ground again for 11-29 ms about 20 ms after it lands.

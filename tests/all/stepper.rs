@@ -254,7 +254,10 @@ fn solutions_meet_their_kkt_conditions_and_every_constraint() {
                 );
                 assert_constraints_hold(&sol, &pr, &b, &what);
                 if !n.mode.is_ballistic() {
-                    assert_eq!(sol.flight_time, 0.0, "{what}: walking has no ballistic phase");
+                    assert_eq!(
+                        sol.flight_time, 0.0,
+                        "{what}: walking has no ballistic phase"
+                    );
                 }
                 solved += 1;
             }
