@@ -4,16 +4,17 @@
 // Matrix rows and columns read best by index.
 #![allow(clippy::needless_range_loop)]
 
+use gaitlab::gait::Foot;
 use gaitlab::robot::{
     BASE_DOFS, Dynamics, JointVector, Kinematics, RobotDescription, RobotModel, RobotState,
 };
 use gaitlab::runner::{Frame, Runner};
 use gaitlab::scenario::Scenario;
-use gaitlab::wbc::WbcMethod;
 use gaitlab::wbc::inverse_dynamics::{
     ContactState, IdDynamics, IdError, IdLayout, IdLimits, IdMethod, IdSolution, IdTasks,
     InverseDynamicsQp,
 };
+use gaitlab::wbc::{BipedLayout, WbcMethod};
 use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion, Vector3};
 
 const LIMIT: f64 = 2.7;
@@ -208,19 +209,15 @@ fn non_finite_input_is_an_error_not_an_answer() {
     assert!(qp.solve(&p.data, &p.limits, &p.tasks).is_ok());
 }
 
-#[test]
-fn rapier_realises_the_accelerations_the_qp_plans() {
-    // Walking in place on the inverse-dynamics controller: the generalized acceleration rapier
-    // produces over the next 1 ms step, by differencing its velocities, against the QP's ν̇.
-    // In stance the contact is rapier's (a rigid constraint solved to its tolerance, not the
-    // QP's exact J·ν̇ = −J̇ν) and the foot sphere rolls, so the stance leg's accelerations
-    // differ more than the free-floating model test's 5 %. Measured: the median tick agrees
-    // within 5 % of the acceleration's norm, but a tenth of the settled stance ticks differ by
-    // 35 % or more, a tail not yet explained (contact solver tolerance is a suspect); the bounds
-    // are 10 % and 50 %.
+/// Relative errors of rapier's generalized acceleration over one 1 ms step (by differencing its
+/// velocities) against the QP's ν̇, walking in place with `substeps` rapier substeps per step, on
+/// settled ticks: (base and stance leg, swing leg), each sorted.
+fn acceleration_errors(substeps: usize) -> (Vec<f64>, Vec<f64>) {
     let scenario = Scenario::load("walk-in-place").unwrap();
     assert_eq!(scenario.file.wbc.method, WbcMethod::InverseDynamics);
-    let mut runner = Runner::new(RobotDescription::bolt(), scenario.runner_config()).unwrap();
+    let mut config = scenario.runner_config();
+    config.sim.solver_iterations = substeps;
+    let mut runner = Runner::new(RobotDescription::bolt(), config).unwrap();
     let nu = |f: &Frame| {
         let s = &f.state;
         DVector::from_fn(12, |k, _| match k {
@@ -229,8 +226,17 @@ fn rapier_realises_the_accelerations_the_qp_plans() {
             _ => s.qd[k - 6],
         })
     };
+    let bolt = RobotDescription::bolt();
+    let legs = BipedLayout::bolt(&bolt.model, &bolt.source).unwrap();
+    let dofs = |foot: Foot| {
+        legs.leg(foot)
+            .dofs
+            .iter()
+            .map(|d| 6 + d)
+            .collect::<Vec<_>>()
+    };
     let mut last = runner.step();
-    let mut errors = Vec::new();
+    let (mut held, mut swing) = (Vec::new(), Vec::new());
     for _ in 0..3000 {
         let frame = runner.step();
         if let Some(plan) = last.wbc.inverse_dynamics {
@@ -241,15 +247,55 @@ fn rapier_realises_the_accelerations_the_qp_plans() {
             let feet = |f: &Frame| (f.contacts.left.is_some(), f.contacts.right.is_some());
             let settled = last.stepper.phase_time > 0.02 && feet(&last) == feet(&frame);
             if last.time > 0.5 && settled {
-                errors.push((&measured - &planned).norm() / planned.norm().max(1.0));
+                let d = measured - &planned;
+                let scale = planned.norm().max(1.0);
+                let part = |rows: &[usize]| rows.iter().map(|&k| d[k] * d[k]).sum::<f64>();
+                let stance = last.stepper.stance_foot;
+                let base: Vec<usize> = (0..6).collect();
+                held.push((part(&base) + part(&dofs(stance))).sqrt() / scale);
+                swing.push(part(&dofs(stance.other())).sqrt() / scale);
             }
         }
         last = frame;
     }
-    errors.sort_by(f64::total_cmp);
-    let median = errors[errors.len() / 2];
-    let p90 = errors[errors.len() * 9 / 10];
-    assert!(median < 0.10 && p90 < 0.50, "median {median}, p90 {p90}");
+    held.sort_by(f64::total_cmp);
+    swing.sort_by(f64::total_cmp);
+    (held, swing)
+}
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    sorted[((sorted.len() - 1) as f64 * q) as usize]
+}
+
+#[test]
+fn rapier_realises_the_accelerations_the_qp_plans() {
+    // Walking in place on the inverse-dynamics controller, rapier's ν̇ over the next step against
+    // the QP's. Measured at 1 ms, one substep (the default):
+    // - base and stance leg: median 0.7 %, p90 5.4 % of the planned acceleration's norm; the
+    //   contact is rapier's soft constraint, solved to its tolerance;
+    // - swing leg: median 4.5 %, p90 35 %. This tail is rapier's integration error on the light,
+    //   fast swing leg. It falls in proportion to the substep (first order): p90 7.7 % at 4
+    //   substeps, 1.8 % at 16. A true change of the acceleration within the 1 ms would not
+    //   shrink that way, since the torques are held over the same 1 ms at any substep.
+    let (held, swing) = acceleration_errors(1);
+    assert!(held.len() > 1000);
+    assert!(
+        quantile(&held, 0.5) < 0.02 && quantile(&held, 0.9) < 0.1,
+        "base and stance leg: median {}, p90 {}",
+        quantile(&held, 0.5),
+        quantile(&held, 0.9)
+    );
+    let coarse = quantile(&swing, 0.9);
+    assert!(
+        quantile(&swing, 0.5) < 0.1 && coarse < 0.5,
+        "swing: p90 {coarse}"
+    );
+    let (_, swing) = acceleration_errors(4);
+    let fine = quantile(&swing, 0.9);
+    assert!(
+        fine < 0.12 && fine < 0.35 * coarse,
+        "swing p90 {fine} at 4 substeps against {coarse} at one"
+    );
 }
 
 #[test]
