@@ -137,6 +137,16 @@ impl NominalStep {
         }
     }
 
+    /// The time both feet are planned off the ground [s]: the ballistic phase of running, 0 in
+    /// the other modes (sneaking's ballistic phase keeps a foot down).
+    pub fn flight(&self) -> f64 {
+        if self.mode.has_flight() {
+            self.flight_time
+        } else {
+            0.0
+        }
+    }
+
     /// The VRP of this step relative to the stance foot's CoP, [0, 0, g/ω²] (9).
     pub fn vrp(&self) -> Vector3<f64> {
         Vector3::new(0.0, 0.0, self.vrp_height)

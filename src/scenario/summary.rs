@@ -526,7 +526,7 @@ impl SummaryBuilder {
         let steps = self.window_steps(from);
         let failures = self.failures(expect, mean_speed, &steps);
         let (nom_t, nom_l, nom_f) = steps.nominal.map_or((f64::NAN, f64::NAN, f64::NAN), |n| {
-            (n.step_time, n.step.x, n.flight_time)
+            (n.step_time, n.step.x, n.flight())
         });
         let stepper = [
             percentile(&mut self.solve_us, 0.5),
@@ -601,10 +601,7 @@ impl SummaryBuilder {
             .filter(|(_, s)| s.end.is_some() && s.start >= from)
             .collect();
         WindowSteps {
-            index: done
-                .iter()
-                .map(|(i, s)| (*i, s.nominal.flight_time))
-                .collect(),
+            index: done.iter().map(|(i, s)| (*i, s.nominal.flight())).collect(),
             times: done
                 .iter()
                 .map(|(_, s)| s.end.unwrap_or(s.start) - s.start)

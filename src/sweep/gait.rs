@@ -136,7 +136,7 @@ pub struct Prepared {
 pub struct NominalSummary {
     /// Its mode.
     pub mode: String,
-    /// T_f [s].
+    /// T_f (17) [s]: the ballistic phase, a flight in running (sneaking keeps a foot down).
     pub flight_time: f64,
     /// Step length [m] (right stance).
     pub step_length: f64,
