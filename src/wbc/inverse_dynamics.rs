@@ -317,14 +317,18 @@ pub enum IdMethod {
 }
 
 /// Solves the leading `k` × `k` system of `a`·x = `b` in place by Gaussian elimination with
-/// partial pivoting; x is left in `b`. False when the system is singular.
+/// partial pivoting; x is left in `b`. False when the system is singular. The elimination runs
+/// down columns, in the matrix's own (column-major) order.
 fn solve_in_place(a: &mut DMatrix<f64>, b: &mut [f64], k: usize) -> bool {
+    let ld = a.nrows();
+    let m = a.as_mut_slice();
     for c in 0..k {
-        let (mut pivot, mut best) = (c, a[(c, c)].abs());
+        let col = c * ld;
+        let (mut pivot, mut best) = (c, m[col + c].abs());
         for r in c + 1..k {
-            if a[(r, c)].abs() > best {
+            if m[col + r].abs() > best {
                 pivot = r;
-                best = a[(r, c)].abs();
+                best = m[col + r].abs();
             }
         }
         // NaN pivots count as singular.
@@ -332,26 +336,36 @@ fn solve_in_place(a: &mut DMatrix<f64>, b: &mut [f64], k: usize) -> bool {
             return false;
         }
         if pivot != c {
-            a.swap_rows(pivot, c);
+            for j in c..k {
+                m.swap(j * ld + pivot, j * ld + c);
+            }
             b.swap(pivot, c);
         }
-        let d = a[(c, c)];
+        let d = m[col + c];
         for r in c + 1..k {
-            let f = a[(r, c)] / d;
-            if f != 0.0 {
-                for j in c..k {
-                    a[(r, j)] -= f * a[(c, j)];
+            m[col + r] /= d;
+        }
+        for j in c + 1..k {
+            let top = m[j * ld + c];
+            if top != 0.0 {
+                let (left, right) = m.split_at_mut(j * ld);
+                let factors = &left[col + c + 1..col + k];
+                for (v, f) in right[c + 1..k].iter_mut().zip(factors) {
+                    *v -= f * top;
                 }
-                b[r] -= f * b[c];
             }
+        }
+        let bc = b[c];
+        for r in c + 1..k {
+            b[r] -= m[col + r] * bc;
         }
     }
     for c in (0..k).rev() {
         let mut v = b[c];
         for j in c + 1..k {
-            v -= a[(c, j)] * b[j];
+            v -= m[j * ld + c] * b[j];
         }
-        b[c] = v / a[(c, c)];
+        b[c] = v / m[c * ld + c];
     }
     true
 }
