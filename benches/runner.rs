@@ -47,12 +47,13 @@ fn main() {
         let scenario = Scenario::load(name).expect("built-in scenario");
         let s = run_scenario(&scenario, None, &mut NoSink, false).expect("scenario runs");
         println!(
-            "{name}: {:.2} s simulated at {:.1}× real time; controller median {:.1} µs, p99 {:.1} µs per tick (stepper median {:.1} µs)",
+            "{name}: {:.2} s simulated at {:.1}× real time; controller median {:.1} µs, p99 {:.1} µs per tick (stepper median {:.1} µs); rapier median {:.1} µs per tick",
             s.duration,
             s.real_time_factor,
             s.controller_tick_median_us,
             s.controller_tick_p99_us,
-            s.stepper_tick_median_us
+            s.stepper_tick_median_us,
+            s.sim_tick_median_us
         );
     }
 }

@@ -117,6 +117,8 @@ pub struct Frame {
     /// Wall time of the controller this tick, from the measured state to the torques
     /// (kinematics, stepper, whole-body control; not the simulation) [s].
     pub controller_time: f64,
+    /// Wall time of the simulator's step this tick (rapier, with the torques and pushes) [s].
+    pub sim_time: f64,
     /// Centroidal angular momentum L of the measured state, about the CoM, world frame
     /// [kg·m²/s].
     pub angular_momentum: Vector3<f64>,
@@ -400,7 +402,9 @@ impl Runner {
         let state = self.sim.measure(model);
         let link_poses = self.sim.link_poses();
         let out = self.controller.step(&state, time);
+        let start = std::time::Instant::now();
         self.sim.step(model, &out.wbc.torques);
+        let sim_time = start.elapsed().as_secs_f64();
         let contacts = self.sim.contacts();
         let balls = self
             .sim
@@ -432,6 +436,7 @@ impl Runner {
             contacts,
             angular_momentum: out.angular_momentum,
             controller_time: out.time,
+            sim_time,
             fall: self.fall.clone(),
             command: *self.controller.command(),
             trim: self.controller.trim(),

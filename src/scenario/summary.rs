@@ -160,6 +160,8 @@ pub struct Summary {
     pub controller_tick_p99_us: f64,
     /// Median time of the stepper per tick (bounds + QP) [µs].
     pub stepper_tick_median_us: f64,
+    /// Median time of the simulator's step per tick (rapier) [µs].
+    pub sim_tick_median_us: f64,
     /// 99th percentile of the same [µs].
     pub stepper_tick_p99_us: f64,
     /// Simulated seconds per wall-clock second.
@@ -231,6 +233,11 @@ impl Summary {
             s,
             "controller per tick median {:.1} µs, p99 {:.1} µs (kinematics, stepper, whole-body control)",
             self.controller_tick_median_us, self.controller_tick_p99_us
+        );
+        let _ = writeln!(
+            s,
+            "simulator per tick median {:.1} µs (rapier)",
+            self.sim_tick_median_us
         );
         let _ = writeln!(
             s,
@@ -384,6 +391,7 @@ pub struct SummaryBuilder {
     track: Vec<(f64, [f64; 2], bool)>,
     solve_us: Vec<f64>,
     controller_us: Vec<f64>,
+    sim_us: Vec<f64>,
     fallbacks: usize,
     wbc_fallbacks: usize,
     wbc_first_fallback: Option<String>,
@@ -410,6 +418,7 @@ impl SummaryBuilder {
             track: Vec::new(),
             solve_us: Vec::new(),
             controller_us: Vec::new(),
+            sim_us: Vec::new(),
             fallbacks: 0,
             wbc_fallbacks: 0,
             wbc_first_fallback: None,
@@ -459,6 +468,7 @@ impl SummaryBuilder {
         }
         self.solve_us.push(f.stepper.solve_time * 1e6);
         self.controller_us.push(f.controller_time * 1e6);
+        self.sim_us.push(f.sim_time * 1e6);
         if f.stepper.fallback.is_some() {
             self.fallbacks += 1;
         }
@@ -570,6 +580,7 @@ impl SummaryBuilder {
             controller_tick_median_us: controller[0],
             controller_tick_p99_us: controller[1],
             stepper_tick_median_us: stepper[0],
+            sim_tick_median_us: percentile(&mut self.sim_us, 0.5),
             stepper_tick_p99_us: stepper[1],
             real_time_factor: if wall > 0.0 {
                 self.time / wall

@@ -113,6 +113,7 @@ fn run_records_a_readable_rrd_and_writes_a_json_summary() {
         serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
     assert_eq!(summary["fell"], false);
     assert!(summary["stepper_tick_median_us"].as_f64().unwrap() > 0.0);
+    assert!(summary["sim_tick_median_us"].as_f64().unwrap() > 0.0);
     let entities = gaitlab::record::recorded_entities(&rrd).unwrap();
     let mut expected: Vec<String> = [
         "world/com",
