@@ -1,6 +1,7 @@
 //! gaitlab's integration tests: one binary, one module per concept.
 
 mod all {
+    pub mod alloc;
     pub mod centroidal;
     pub mod cli;
     pub mod dynamics;

@@ -1,0 +1,116 @@
+//! No allocation on the controller's path: a counting global allocator (per thread, so the
+//! other tests running beside it do not count) around `Controller::step`.
+
+use gaitlab::controller::Controller;
+use gaitlab::robot::{JointVector, RobotDescription};
+use gaitlab::runner::Runner;
+use gaitlab::scenario::Scenario;
+use gaitlab::stepper::SolveMethod;
+use gaitlab::wbc::inverse_dynamics::IdMethod;
+use gaitlab::wbc::{Actuation, BipedLayout};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+// SAFETY: every call is forwarded to the system allocator unchanged; the counter is a
+// thread-local `Cell` with a const initialiser, which does not allocate.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        // SAFETY: the caller's contract, passed on.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: the caller's contract, passed on.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        // SAFETY: the caller's contract, passed on.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        // SAFETY: the caller's contract, passed on.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static COUNTING: Counting = Counting;
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(|c| c.get())
+}
+
+/// Walking and running, a twin controller steps on the runner's measured states; every tick on
+/// which it allocates must be one where a QP left its warm active set for clarabel (which
+/// allocates per interior-point solve).
+#[test]
+fn the_controller_allocates_only_when_clarabel_runs() {
+    // The counter counts.
+    let before = allocations();
+    let probe: Vec<u8> = Vec::with_capacity(16);
+    assert!(allocations() > before && probe.capacity() >= 16);
+    for name in ["walk-forward", "run-forward", "sneaking"] {
+        let scenario = Scenario::load(name).unwrap();
+        let config = scenario.runner_config();
+        let mut runner = Runner::new(RobotDescription::bolt(), config).unwrap();
+        let robot = RobotDescription::bolt();
+        let layout = BipedLayout::bolt(&robot.model, &robot.source).unwrap();
+        let actuation = Actuation {
+            torque_limits: JointVector::from_slice(runner.torque_limits()),
+            armature: config.sim.armature,
+            period: config.sim.dt,
+        };
+        let first = runner.step();
+        let mut twin = Controller::new(
+            &robot.model,
+            layout,
+            config.controller(),
+            &actuation,
+            &first.state,
+        )
+        .unwrap();
+        let (mut ticks, mut warm, mut allocating) = (0, 0, Vec::new());
+        let mut interior_allocations = 0;
+        for _ in 0..4000 {
+            let frame = runner.step();
+            let before = allocations();
+            let out = twin.step(&frame.state, frame.time);
+            let count = allocations() - before;
+            let interior = out
+                .stepper
+                .qp
+                .is_none_or(|q| q.method == SolveMethod::InteriorPoint)
+                || out
+                    .wbc
+                    .inverse_dynamics
+                    .is_none_or(|s| s.method == IdMethod::InteriorPoint);
+            ticks += 1;
+            if interior {
+                interior_allocations += count;
+            } else {
+                warm += 1;
+                if count > 0 {
+                    allocating.push((frame.time, count));
+                }
+            }
+        }
+        assert!(
+            warm > ticks * 9 / 10,
+            "{name}: {warm} warm ticks of {ticks}"
+        );
+        // clarabel's solves do allocate, when there are any.
+        assert!(warm == ticks || interior_allocations > 0, "{name}");
+        assert!(
+            allocating.is_empty(),
+            "{name}: allocations on warm ticks (time, count): {allocating:?}"
+        );
+    }
+}
