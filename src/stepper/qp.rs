@@ -24,7 +24,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
-use nalgebra::{SMatrix, SVector, Vector2};
+use nalgebra::Vector2;
 
 /// Indices of the QP's variables.
 pub mod var {
@@ -202,7 +202,8 @@ pub struct KktResiduals {
 /// A reusable step QP: one clarabel solver, built once, whose data is overwritten every tick.
 ///
 /// Consecutive ticks differ little, so the active set of the last answer usually stays optimal:
-/// each tick first solves the KKT system of that set (a 28×28 LU) and calls clarabel only when the
+/// each tick first solves the KKT system of that set (P is diagonal: a Cholesky of the active
+/// rows' Schur complement, at most 18×18) and calls clarabel only when the
 /// result breaks a bound or a multiplier turns negative.
 pub struct StepQp {
     solver: DefaultSolver<f64>,
@@ -446,8 +447,30 @@ impl StepQp {
     }
 }
 
-/// Size of the polishing KKT system: variables and multipliers of every row.
-const KKT: usize = N + M;
+/// Solves S·z = r in place for the leading `m` × `m` block of the symmetric S, whose lower
+/// triangle is filled, by Cholesky; false unless S is positive definite there.
+fn cholesky_solve(s: &mut [[f64; M]; M], r: &mut [f64; M], m: usize) -> bool {
+    for j in 0..m {
+        let diagonal = s[j][j];
+        let d = diagonal - (0..j).map(|k| s[j][k] * s[j][k]).sum::<f64>();
+        // A pivot lost to rounding: the active rows are dependent.
+        if d.is_nan() || d <= 1e-13 * diagonal.abs() || d <= 0.0 {
+            return false;
+        }
+        let d = d.sqrt();
+        s[j][j] = d;
+        for i in j + 1..m {
+            s[i][j] = (s[i][j] - (0..j).map(|k| s[i][k] * s[j][k]).sum::<f64>()) / d;
+        }
+    }
+    for i in 0..m {
+        r[i] = (r[i] - (0..i).map(|k| s[i][k] * r[k]).sum::<f64>()) / s[i][i];
+    }
+    for i in (0..m).rev() {
+        r[i] = (r[i] - (i + 1..m).map(|k| s[k][i] * r[k]).sum::<f64>()) / s[i][i];
+    }
+    true
+}
 
 impl QpData {
     /// Solves the QP with the rows in `active` as equalities and the others dropped,
@@ -462,38 +485,61 @@ impl QpData {
     /// does it) this makes the answer exact to rounding; with the last tick's set it is a warm
     /// start. Returns whether the result was kept.
     fn solve_active_set(&mut self, active: &[bool; M]) -> bool {
-        let mut k = SMatrix::<f64, KKT, KKT>::zeros();
-        let mut rhs = SVector::<f64, KKT>::zeros();
-        for j in 0..N {
-            k[(j, j)] = self.p_diag[j];
-            rhs[j] = -self.q[j];
+        // P is diagonal and positive (the weights are validated positive), so the system
+        // reduces to the active rows' Schur complement: x = P⁻¹(−q − A_Eᵀz_E), and
+        // (A_E P⁻¹ A_Eᵀ) z_E = A_E·(−P⁻¹q) − b_E, solved by Cholesky.
+        if self.p_diag.iter().any(|&p| p <= 0.0 || !p.is_finite()) {
+            return false;
         }
-        for i in 0..M {
-            if active[i] {
-                for j in 0..N {
-                    k[(N + i, j)] = self.a[i][j];
-                    k[(j, N + i)] = self.a[i][j];
-                }
-                rhs[N + i] = self.b[i];
-            } else {
-                k[(N + i, N + i)] = 1.0;
+        let mut rows = [0usize; M];
+        let mut m = 0;
+        for (i, &on) in active.iter().enumerate() {
+            if on {
+                rows[m] = i;
+                m += 1;
             }
         }
-        let Some(sol) = k.lu().solve(&rhs) else {
+        let rows = &rows[..m];
+        let mut free = [0.0; N];
+        for j in 0..N {
+            free[j] = -self.q[j] / self.p_diag[j];
+        }
+        let mut schur = [[0.0; M]; M];
+        let mut z = [0.0; M];
+        for (e, &r) in rows.iter().enumerate() {
+            for (f, &c) in rows.iter().enumerate().take(e + 1) {
+                let v: f64 = (0..N)
+                    .map(|j| self.a[r][j] * self.a[c][j] / self.p_diag[j])
+                    .sum();
+                schur[e][f] = v;
+            }
+            z[e] = (0..N).map(|j| self.a[r][j] * free[j]).sum::<f64>() - self.b[r];
+        }
+        if !cholesky_solve(&mut schur, &mut z, m) {
             return false;
-        };
-        if !sol.iter().all(|v| v.is_finite()) {
+        }
+        let mut x = free;
+        for (e, &r) in rows.iter().enumerate() {
+            for j in 0..N {
+                x[j] -= self.a[r][j] * z[e] / self.p_diag[j];
+            }
+        }
+        if !x.iter().chain(&z[..m]).all(|v| v.is_finite()) {
             return false;
+        }
+        let mut duals = [0.0; M];
+        for (e, &r) in rows.iter().enumerate() {
+            duals[r] = z[e];
         }
         let tol = 1e-9;
         for i in row::EQUALITIES..M {
-            let slack = self.b[i] - (0..N).map(|j| self.a[i][j] * sol[j]).sum::<f64>();
-            if slack < -tol * (1.0 + self.b[i].abs()) || sol[N + i] < -tol {
+            let slack = self.b[i] - (0..N).map(|j| self.a[i][j] * x[j]).sum::<f64>();
+            if slack < -tol * (1.0 + self.b[i].abs()) || duals[i] < -tol {
                 return false;
             }
         }
-        self.x.copy_from_slice(&sol.as_slice()[..N]);
-        self.z.copy_from_slice(&sol.as_slice()[N..]);
+        self.x.copy_from_slice(&x);
+        self.z.copy_from_slice(&duals);
         true
     }
 
