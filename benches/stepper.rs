@@ -26,7 +26,7 @@ fn cases(n: &NominalStep, count: usize) -> Vec<(PhaseClock, CentroidalState)> {
     (0..count)
         .map(|k| {
             let dv = Vector3::new(0.3 * unit(), 0.3 * unit(), 0.05 * unit());
-            if n.mode.has_flight() && k % 3 == 2 {
+            if n.mode.is_ballistic() && k % 3 == 2 {
                 let tau = 0.5 * (1.0 + unit()) * n.flight_time;
                 let mut s = flight_state(&n.stance_state_at(n.stance_time), n.gravity, tau);
                 s.com_vel += dv;

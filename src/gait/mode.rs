@@ -58,7 +58,7 @@ impl Mode {
     }
 
     /// True for the modes whose step ends in a ballistic phase of T_f (17), with no ground force:
-    /// running's flight, and sneaking's unloaded double support.
+    /// running's flight, and sneaking's reversal on an unloaded stance foot.
     pub fn is_ballistic(self) -> bool {
         matches!(self, Mode::Running | Mode::Sneaking)
     }

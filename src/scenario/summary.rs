@@ -572,9 +572,11 @@ impl SummaryBuilder {
             wbc_first_fallback: self.wbc_first_fallback.clone(),
             torque_bound_ticks: self.torque_bound_ticks,
             clamped_ticks: self.clamped_ticks,
+            // A mode whose stance ticks were all reaching for the ground has nothing measured.
             constraint: self
                 .constraint
                 .iter()
+                .filter(|(_, c)| !c.angle.is_empty())
                 .map(|(mode, c)| c.stats(*mode))
                 .collect(),
             controller_tick_median_us: controller[0],

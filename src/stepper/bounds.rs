@@ -114,7 +114,7 @@ pub struct Prediction {
     /// Predicted take-off CoM [m].
     pub takeoff_com: Vector3<f64>,
     /// The flight time at which the ballistic CoM comes down through the touchdown height z0, the
-    /// target that steers z (0 without flight) [s].
+    /// target that steers z (0 when walking) [s].
     pub flight_time_target: f64,
 }
 
@@ -135,7 +135,7 @@ pub struct Relaxations {
 pub struct StepBounds {
     /// Γ = e^{ωTs} (24), (25), (28); pinned in flight.
     pub gamma: Interval,
-    /// T_f (29); pinned at 0 without flight.
+    /// T_f (29); pinned at 0 when walking.
     pub flight_time: Interval,
     /// Δu_x − T_f·ṽ_x (26) [m].
     pub step_x: Interval,

@@ -10,10 +10,10 @@ use serde::{Deserialize, Serialize};
 pub struct Weights {
     /// α1 on ‖u_T − u_0 − Δu_nom‖² [1/m²] (default: 1.0).
     pub step: f64,
-    /// α2 on the stance-time deviation, (Ts − Ts_nom)² ≈ (Γ − Γ_nom)²/(ωΓ_nom)², in the modes
-    /// without flight [1/s²] (default: 1.0).
+    /// α2 on the stance-time deviation, (Ts − Ts_nom)² ≈ (Γ − Γ_nom)²/(ωΓ_nom)², when walking
+    /// [1/s²] (default: 1.0).
     pub stance_time: f64,
-    /// α2 in the modes with a flight phase [1/s²] (default: 100.0). There a shorter stance
+    /// α2 in the ballistic modes, running and sneaking [1/s²] (default: 100.0). There a shorter stance
     /// takes off slower: with 1/s² the QP traded stance time for lateral balance and Bolt's
     /// flights came out at 50–70 % of nominal. The authors' α2 = 5 on Γ itself is ≈ 4000/s²
     /// when running, which all but freezes the stance time.

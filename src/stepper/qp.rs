@@ -10,7 +10,7 @@
 //!            b_min − s_lo ≤ b ≤ b_max + s_hi,  s ≥ 0                                   (30f), soft
 //! ```
 //!
-//! in the stance frame (u_0 = 0). A pinned variable (Γ in flight, T_f without flight, or a bound
+//! in the stance frame (u_0 = 0). A pinned variable (Γ in flight, T_f when walking, or a bound
 //! range that collapsed) keeps its place in the layout: its coupling columns are zeroed, its value
 //! moves to the right-hand side, and its own cost holds it at the pin. So one sparsity pattern
 //! serves every phase and mode, and each tick only overwrites the solver's data.

@@ -13,9 +13,10 @@
 //! so that on the nominal trajectory f = m·ω²·(x − r_cop) exactly. Without the height task the
 //! vertical motion of running is unstable under a fixed stance time (the touchdown velocity error
 //! grows by cosh(ωTs) each step); the paper's whole-body controller tracks (13) for this reason.
-//! In flight the CoM is ballistic. The feet land exactly where the stepper planned. In the modes
-//! without flight a short double support reverses the vertical velocity (Appendix A): at such a
-//! touchdown the vertical CoM velocity is set to the new step's nominal touchdown velocity.
+//! In the ballistic phase (running's flight, sneaking's reversal) the CoM is ballistic. The feet
+//! land exactly where the stepper planned. When walking, a short double support reverses the
+//! vertical velocity (Appendix A): at such a touchdown the vertical CoM velocity is set to the new
+//! step's nominal touchdown velocity.
 //! Pushes are instantaneous changes of the CoM velocity.
 
 use crate::centroidal::{CentroidalState, HeightGains, constraint_acceleration};

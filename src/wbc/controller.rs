@@ -342,7 +342,8 @@ pub struct WbcOutput {
     pub swing_reference: Vector3<f64>,
     /// The ground force the virtual constraint asks for, m·λ·(x − r_cop) with the height task,
     /// before any attitude or momentum task bends it; `None` in flight and when the stance foot
-    /// was found off the ground and no force was asked of it [N].
+    /// was found off the ground and no force was asked of it; zero in sneaking's ballistic
+    /// phase [N].
     pub constraint_force: Option<Vector3<f64>>,
     /// The inverse-dynamics QP's answer, when it computed the torques.
     pub inverse_dynamics: Option<IdSolution>,

@@ -2,9 +2,11 @@
 //! other tests running beside it do not count) around `Controller::step`.
 
 use gaitlab::controller::Controller;
+use gaitlab::gait::Mode;
+use gaitlab::headless::{EventSchedule, apply_event};
 use gaitlab::robot::{JointVector, RobotDescription};
 use gaitlab::runner::Runner;
-use gaitlab::scenario::Scenario;
+use gaitlab::scenario::{EventSpec, Scenario};
 use gaitlab::stepper::SolveMethod;
 use gaitlab::wbc::inverse_dynamics::IdMethod;
 use gaitlab::wbc::{Actuation, BipedLayout};
@@ -48,16 +50,21 @@ fn allocations() -> usize {
     ALLOCATIONS.with(|c| c.get())
 }
 
-/// Walking and running, a twin controller steps on the runner's measured states; every tick on
-/// which it allocates must be one where a QP left its warm active set for clarabel (which
-/// allocates per interior-point solve).
+/// Walking, running and sneaking, a twin controller steps on the runner's measured states, with
+/// the scenario's events applied to both (gait changes to the twin too); every tick on which it
+/// allocates must be one where a QP left its warm active set for clarabel (which allocates per
+/// interior-point solve).
 #[test]
 fn the_controller_allocates_only_when_clarabel_runs() {
     // The counter counts.
     let before = allocations();
     let probe: Vec<u8> = Vec::with_capacity(16);
     assert!(allocations() > before && probe.capacity() >= 16);
-    for name in ["walk-forward", "run-forward", "sneaking"] {
+    for (name, mode) in [
+        ("walk-forward", Mode::LipmWalking),
+        ("run-forward", Mode::Running),
+        ("sneaking", Mode::Sneaking),
+    ] {
         let scenario = Scenario::load(name).unwrap();
         let config = scenario.runner_config();
         let mut runner = Runner::new(RobotDescription::bolt(), config).unwrap();
@@ -77,9 +84,17 @@ fn the_controller_allocates_only_when_clarabel_runs() {
             &first.state,
         )
         .unwrap();
+        let mut schedule = EventSchedule::new(&scenario);
         let (mut ticks, mut warm, mut allocating) = (0, 0, Vec::new());
-        let mut interior_allocations = 0;
-        for _ in 0..4000 {
+        let (mut interior_allocations, mut in_mode) = (0, 0);
+        while runner.time() < scenario.file.duration - 1e-9 {
+            let now = runner.time();
+            while let Some(event) = schedule.next_due(now, config.sim.dt) {
+                if let EventSpec::SetGait { gait, .. } = event {
+                    twin.set_gait(gait.params()).unwrap();
+                }
+                apply_event(&mut runner, event).unwrap();
+            }
             let frame = runner.step();
             let before = allocations();
             let out = twin.step(&frame.state, frame.time);
@@ -93,6 +108,7 @@ fn the_controller_allocates_only_when_clarabel_runs() {
                     .inverse_dynamics
                     .is_none_or(|s| s.method == IdMethod::InteriorPoint);
             ticks += 1;
+            in_mode += usize::from(out.stepper.nominal.mode == mode);
             if interior {
                 interior_allocations += count;
             } else {
@@ -102,6 +118,7 @@ fn the_controller_allocates_only_when_clarabel_runs() {
                 }
             }
         }
+        assert!(in_mode > 2000, "{name}: {in_mode} ticks in {mode}");
         assert!(
             warm > ticks * 9 / 10,
             "{name}: {warm} warm ticks of {ticks}"
