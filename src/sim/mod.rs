@@ -4,12 +4,15 @@
 //!   6-DoF floating base). Joints are driven by pure torques: rapier has no generalised-force
 //!   setter, so a joint torque τ is applied as +τ·axis on the child link and −τ·axis on the parent,
 //!   which rapier maps into the joint's generalised force. Each joint carries the motor's
-//!   reflected rotor inertia as armature.
+//!   reflected rotor inertia as armature. Massless leaf links on fixed joints (Bolt's feet) are
+//!   folded into their parents for rapier (module `fold`): 7 bodies instead of 9, and rapier's step
+//!   12 % shorter; their poses, contacts and pushes still answer by their own link.
 //! - The ground is a flat box, or a heightfield of random terrain, with configurable friction.
 //! - Pushes: an impulse at a point on a link (applied as a force over one step), or a thrown ball.
 //! - [`Sim::measure`] returns what the robot's sensors would: base pose and twist, joint angles
 //!   and speeds. Contacts are read for logging and fall detection only.
 
+mod fold;
 mod terrain;
 mod world;
 

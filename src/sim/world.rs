@@ -119,8 +119,11 @@ pub struct Ball {
 pub struct Sim {
     config: SimConfig,
     world: PhysicsWorld,
-    /// Body of each model link.
+    /// Body of each model link: its own, or its parent's when it was folded into it
+    /// ([`super::fold`]).
     bodies: Vec<RigidBodyHandle>,
+    /// Pose of each model link in its body's frame (identity unless folded).
+    link_offsets: Vec<Isometry3<f64>>,
     link_of_collider: HashMap<ColliderHandle, usize>,
     feet: [usize; 2],
     ground: ColliderHandle,
@@ -188,7 +191,8 @@ impl Sim {
         world.integration_parameters.dt = config.dt as f32;
         world.integration_parameters.num_solver_iterations = config.solver_iterations.clamp(1, 64);
 
-        let (bodies, link_of_collider) = insert_robot(&mut world, robot, &config, initial)?;
+        let (bodies, link_offsets, link_of_collider) =
+            insert_robot(&mut world, robot, &config, initial)?;
         set_joints(&mut world, model, &bodies, &config, initial);
         let terrain = config.terrain.map(|t| Terrain::generate(&t, 0.02));
         let ground = insert_ground(&mut world, terrain.as_ref(), config.friction);
@@ -203,6 +207,7 @@ impl Sim {
             config,
             world,
             bodies,
+            link_offsets,
             link_of_collider,
             feet,
             ground,
@@ -301,7 +306,8 @@ impl Sim {
     pub fn link_poses(&self) -> Vec<Isometry3<f64>> {
         self.bodies
             .iter()
-            .map(|h| from_pose(self.world.bodies[*h].position()))
+            .zip(&self.link_offsets)
+            .map(|(h, offset)| from_pose(self.world.bodies[*h].position()) * offset)
             .collect()
     }
 
@@ -578,8 +584,9 @@ fn insert_robot(
     robot: &RobotDescription,
     config: &SimConfig,
     initial: &RobotState,
-) -> Result<(Vec<RigidBodyHandle>, HashMap<ColliderHandle, usize>), SimError> {
+) -> Result<RobotBodies, SimError> {
     let model = &robot.model;
+    let folded = super::fold::fold(model, &robot.urdf);
     let options = UrdfLoaderOptions {
         shift: to_pose(&initial.world_T_base),
         collider_blueprint: ColliderBuilder::default()
@@ -588,8 +595,12 @@ fn insert_robot(
         rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
         ..Default::default()
     };
-    let urdf_robot = UrdfRobot::from_robot(&robot.urdf, options, Path::new("."));
-    let link_index: Vec<usize> = urdf_robot.links.iter().map(|l| l.urdf_link_index).collect();
+    let urdf_robot = UrdfRobot::from_robot(&folded.urdf, options, Path::new("."));
+    let link_index: Vec<Option<usize>> = urdf_robot
+        .links
+        .iter()
+        .map(|l| model.link_index(&folded.urdf.links[l.urdf_link_index].name))
+        .collect();
     let handles = urdf_robot.insert_using_multibody_joints(
         &mut world.bodies,
         &mut world.colliders,
@@ -599,24 +610,30 @@ fn insert_robot(
     let mut bodies: Vec<Option<RigidBodyHandle>> = vec![None; model.links().len()];
     let mut link_of_collider = HashMap::new();
     for (k, h) in handles.links.iter().enumerate() {
-        bodies[link_index[k]] = Some(h.body);
-        for c in &h.colliders {
-            link_of_collider.insert(c.handle, link_index[k]);
+        let Some(link) = link_index[k] else { continue };
+        bodies[link] = Some(h.body);
+        let owners = &folded.collision_owner[link];
+        for (n, c) in h.colliders.iter().enumerate() {
+            link_of_collider.insert(c.handle, owners.get(n).copied().unwrap_or(link));
         }
     }
-    let bodies: Vec<RigidBodyHandle> = bodies
-        .into_iter()
-        .enumerate()
-        .map(|(i, b)| {
-            b.ok_or_else(|| SimError::MissingLink {
-                source_name: robot.source.clone(),
-                link: model.links()[i].name.clone(),
-            })
-        })
+    let missing = |i: usize| SimError::MissingLink {
+        source_name: robot.source.clone(),
+        link: model.links()[i].name.clone(),
+    };
+    let bodies: Vec<RigidBodyHandle> = (0..bodies.len())
+        .map(|i| bodies[folded.carrier[i].0].ok_or_else(|| missing(i)))
         .collect::<Result<_, _>>()?;
-
-    Ok((bodies, link_of_collider))
+    let offsets = folded.carrier.iter().map(|(_, o)| *o).collect();
+    Ok((bodies, offsets, link_of_collider))
 }
+
+/// Per model link: its body and its pose in that body, and the link of each robot collider.
+type RobotBodies = (
+    Vec<RigidBodyHandle>,
+    Vec<Isometry3<f64>>,
+    HashMap<ColliderHandle, usize>,
+);
 
 /// Sets the joints' armature and damping, frees the floating base of rapier's default damping,
 /// and puts the joints at `initial`'s angles, all in the multibody's coordinates.
