@@ -13,6 +13,7 @@ pub use model::{
     JointKind, JointModel, Kinematics, LinkModel, RobotModel, RobotState, Shape, Visual,
 };
 pub use urdf::RobotError;
+pub(crate) use urdf::pose as urdf_pose;
 
 /// Path of Bolt's URDF, relative to the repository root.
 pub const BOLT_URDF: &str = "assets/bolt/bolt.urdf";

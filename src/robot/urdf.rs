@@ -46,7 +46,8 @@ pub(super) fn read_urdf(path: &Path) -> Result<(String, String), RobotError> {
     Ok((text, file))
 }
 
-fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
+/// A URDF `<origin>` as an isometry (rpy: fixed-axis roll, pitch, yaw).
+pub(crate) fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
     let [x, y, z] = p.xyz.0;
     let [r, pi, ya] = p.rpy.0;
     Isometry3::from_parts(

@@ -3,8 +3,8 @@
 //! multibody (its mass matrix, Coriolis terms and kinematics are per link, every step) and
 //! changes nothing physically: it carries no mass and moves with its parent.
 
-use crate::robot::{JointKind, RobotModel};
-use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use crate::robot::{JointKind, RobotModel, urdf_pose};
+use nalgebra::Isometry3;
 
 /// The folded URDF and where each model link ended up.
 pub(super) struct Folded {
@@ -16,15 +16,6 @@ pub(super) struct Folded {
     /// Per model link that has a body: the model link each of its URDF collision elements came
     /// from, in the folded URDF's order.
     pub collision_owner: Vec<Vec<usize>>,
-}
-
-fn isometry(p: &urdf_rs::Pose) -> Isometry3<f64> {
-    let [x, y, z] = p.xyz.0;
-    let [r, pi, ya] = p.rpy.0;
-    Isometry3::from_parts(
-        Translation3::new(x, y, z),
-        UnitQuaternion::from_euler_angles(r, pi, ya),
-    )
 }
 
 fn pose(i: &Isometry3<f64>) -> urdf_rs::Pose {
@@ -61,23 +52,31 @@ pub(super) fn fold(model: &RobotModel, urdf: &urdf_rs::Robot) -> Folded {
             vec![i; n]
         })
         .collect();
-    for (child, &(parent, origin)) in carrier.iter().enumerate() {
+    for child in 0..carrier.len() {
+        let (parent, origin) = carrier[child];
         if parent == child {
             continue;
         }
         let name = &links[child].name;
-        let Some(k) = folded.links.iter().position(|u| &u.name == name) else {
+        let leaf = folded.links.iter().position(|u| &u.name == name);
+        let owner = folded
+            .links
+            .iter()
+            .position(|u| u.name == links[parent].name);
+        let (Some(k), Some(_)) = (leaf, owner) else {
+            // Not in the URDF as the model has it: left as it is.
+            carrier[child] = (child, Isometry3::identity());
             continue;
         };
         let leaf = folded.links.remove(k);
         folded.joints.retain(|j| &j.child.link != name);
-        let owner = folded
+        if let Some(owner) = folded
             .links
             .iter_mut()
-            .find(|u| u.name == links[parent].name);
-        if let Some(owner) = owner {
+            .find(|u| u.name == links[parent].name)
+        {
             for mut c in leaf.collision {
-                c.origin = pose(&(origin * isometry(&c.origin)));
+                c.origin = pose(&(origin * urdf_pose(&c.origin)));
                 owner.collision.push(c);
                 collision_owner[parent].push(child);
             }
