@@ -62,6 +62,16 @@ impl Mode {
     pub fn is_ballistic(self) -> bool {
         matches!(self, Mode::Running | Mode::Sneaking)
     }
+
+    /// What the ballistic phase is called in the viewer: "flight", or, in sneaking, "ballistic,
+    /// foot down" (walking has none; it reads "flight" with a zero time).
+    pub fn ballistic_label(self) -> &'static str {
+        if self == Mode::Sneaking {
+            "ballistic, foot down"
+        } else {
+            "flight"
+        }
+    }
 }
 
 impl fmt::Display for Mode {

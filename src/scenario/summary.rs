@@ -160,10 +160,10 @@ pub struct Summary {
     pub controller_tick_p99_us: f64,
     /// Median time of the stepper per tick (bounds + QP) [µs].
     pub stepper_tick_median_us: f64,
-    /// Median time of the simulator's step per tick (rapier) [µs].
-    pub sim_tick_median_us: f64,
     /// 99th percentile of the same [µs].
     pub stepper_tick_p99_us: f64,
+    /// Median time of the simulator's step per tick (rapier) [µs].
+    pub sim_tick_median_us: f64,
     /// Simulated seconds per wall-clock second.
     pub real_time_factor: f64,
     /// Unmet expectations, in words; empty when the run passed.
@@ -582,8 +582,8 @@ impl SummaryBuilder {
             controller_tick_median_us: controller[0],
             controller_tick_p99_us: controller[1],
             stepper_tick_median_us: stepper[0],
-            sim_tick_median_us: percentile(&mut self.sim_us, 0.5),
             stepper_tick_p99_us: stepper[1],
+            sim_tick_median_us: percentile(&mut self.sim_us, 0.5),
             real_time_factor: if wall > 0.0 {
                 self.time / wall
             } else {

@@ -342,8 +342,7 @@ impl App {
             phase: frame
                 .map(|f| match f.stepper.phase {
                     Phase::Stance => "stance".to_string(),
-                    Phase::Flight if f.stepper.nominal.mode.has_flight() => "flight".to_string(),
-                    Phase::Flight => "ballistic, foot down".to_string(),
+                    Phase::Flight => f.stepper.nominal.mode.ballistic_label().to_string(),
                 })
                 .unwrap_or_default(),
             stepper_us: frame.map_or(0.0, |f| f.stepper.solve_time * 1e6),

@@ -160,14 +160,10 @@ pub fn gait_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
     match Gait::try_from(*g) {
         Ok(gait) => {
             let n = gait.nominal(crate::gait::Foot::Right);
-            let ballistic = if n.mode.has_flight() || !n.mode.is_ballistic() {
-                "flight"
-            } else {
-                "ballistic, foot down,"
-            };
             ui.label(format!(
-                "ω0 = {omega0:.3} rad/s: {}; {ballistic} {:.3} s, step {:.3} s",
+                "ω0 = {omega0:.3} rad/s: {}; {} {:.3} s, step {:.3} s",
                 n.mode.label(),
+                n.mode.ballistic_label(),
                 n.flight_time,
                 n.step_time
             ));

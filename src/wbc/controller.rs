@@ -371,6 +371,9 @@ struct FootTarget {
 struct StanceTargets {
     /// Time since the touchdown [s].
     since_touchdown: f64,
+    /// A foot resting on the ground unloaded (sneaking's ballistic phase): a contact whatever
+    /// the load estimate reads.
+    resting: bool,
     /// The stance foot's contact point [m].
     cop: Vector3<f64>,
     /// The measured CoM and its velocity.
@@ -462,7 +465,7 @@ impl IdWorkspace {
         let stance = targets.stance_foot;
         let settled = targets
             .stance
-            .is_some_and(|st| st.since_touchdown >= idc.contact_grace);
+            .is_some_and(|st| !st.resting && st.since_touchdown >= idc.contact_grace);
         let supported = !settled
             || self
                 .foot_forces
@@ -1008,6 +1011,7 @@ impl WholeBodyController {
                     * constraint_acceleration(n.omega, &relative, &reference, gains);
                 let targets = StanceTargets {
                     since_touchdown: step.phase_time,
+                    resting: false,
                     cop,
                     com,
                     com_vel,
@@ -1019,9 +1023,10 @@ impl WholeBodyController {
             Phase::Flight if !n.mode.has_flight() => {
                 // Sneaking's ballistic phase: the foot that carried the stance stays a contact,
                 // asked for no force (the QP's minimum normal force), while the CoM rises and
-                // falls under gravity. It is trusted as a contact though its load reads zero.
+                // falls under gravity.
                 let targets = StanceTargets {
-                    since_touchdown: 0.0,
+                    since_touchdown: step_time,
+                    resting: true,
                     cop: self.foot_contact(kin, stance),
                     com,
                     com_vel,
