@@ -1,7 +1,8 @@
 //! Which joints and links make each leg of a biped.
 
 use crate::gait::Foot;
-use crate::robot::{RobotError, RobotModel, Shape};
+use crate::robot::{Kinematics, RobotError, RobotModel, Shape};
+use nalgebra::Vector3;
 
 /// One leg: its degrees of freedom and its foot.
 #[derive(Debug, Clone, PartialEq)]
@@ -94,5 +95,15 @@ impl BipedLayout {
             Foot::Left => &self.left,
             Foot::Right => &self.right,
         }
+    }
+
+    /// The foot frame of `foot`: its sphere's centre, world frame [m].
+    pub fn foot_frame(&self, kin: &Kinematics, foot: Foot) -> Vector3<f64> {
+        kin.pose(self.leg(foot).foot_link).translation.vector
+    }
+
+    /// The contact point of `foot`: its sphere's lowest point, world frame [m].
+    pub fn foot_contact(&self, kin: &Kinematics, foot: Foot) -> Vector3<f64> {
+        self.foot_frame(kin, foot) - Vector3::new(0.0, 0.0, self.foot_radius)
     }
 }

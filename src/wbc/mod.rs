@@ -26,12 +26,16 @@
 //!   reaction and the torque limits, and stays as the baseline the benchmarks and the ablations
 //!   compare with.
 
+mod config;
 mod controller;
+mod estimator;
 pub mod inverse_dynamics;
 mod layout;
+mod swing;
+mod targets;
+mod transpose;
+mod workspace;
 
-pub use controller::{
-    Actuation, AttitudeGains, IdConfig, Measurement, WbcConfig, WbcMethod, WbcOutput,
-    WholeBodyController,
-};
+pub use config::{AttitudeGains, IdConfig, WbcConfig, WbcMethod};
+pub use controller::{Actuation, Measurement, WbcOutput, WholeBodyController};
 pub use layout::{BipedLayout, LegLayout};

@@ -1,0 +1,63 @@
+//! The swing foot's path: from where it lifted to the adapted footstep, arriving at the adapted
+//! touchdown time. Horizontal motion on a minimum-jerk profile, vertical lift 64σ³(1−σ)³ that
+//! leaves and lands with zero vertical speed.
+
+use super::targets::FootTarget;
+use nalgebra::Vector3;
+
+/// The minimum-jerk profile 10σ³ − 15σ⁴ + 6σ⁵ and its first two derivatives in σ.
+pub(super) fn min_jerk(s: f64) -> (f64, f64, f64) {
+    let s = s.clamp(0.0, 1.0);
+    (
+        s * s * s * (10.0 - 15.0 * s + 6.0 * s * s),
+        30.0 * s * s * (1.0 - s) * (1.0 - s),
+        60.0 * s * (1.0 - s) * (1.0 - 2.0 * s),
+    )
+}
+
+/// The lift 64σ³(1−σ)³ and its first two derivatives in σ.
+fn lift(s: f64) -> (f64, f64, f64) {
+    let s = s.clamp(0.0, 1.0);
+    let u = s * (1.0 - s);
+    let w = 1.0 - 2.0 * s;
+    (64.0 * u * u * u, 192.0 * u * u * w, 384.0 * u * (w * w - u))
+}
+
+/// Where a swing began.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Swing {
+    /// Foot-frame position where the swing began.
+    pub start: Vector3<f64>,
+    /// Step time at which it began [s].
+    pub start_time: f64,
+}
+
+impl Swing {
+    /// The foot's reference at `step_time` on the way to `goal` (foot frame), landing at
+    /// `touchdown_time` after lifting by `height` at mid-swing. `supported`: whether the leg
+    /// carries its own weight (the robot stands on the other foot).
+    pub fn target(
+        &self,
+        goal: Vector3<f64>,
+        step_time: f64,
+        touchdown_time: f64,
+        height: f64,
+        supported: bool,
+    ) -> FootTarget {
+        let duration = (touchdown_time - self.start_time).max(1e-3);
+        let sigma = (step_time - self.start_time) / duration;
+        let (s, ds, dds) = min_jerk(sigma);
+        let (h, dh, ddh) = lift(sigma);
+        let up = Vector3::new(0.0, 0.0, height);
+        FootTarget {
+            position: self.start + (goal - self.start) * s + up * h,
+            velocity: ((goal - self.start) * ds + up * dh) / duration,
+            acceleration: if (0.0..1.0).contains(&sigma) {
+                ((goal - self.start) * dds + up * ddh) / (duration * duration)
+            } else {
+                Vector3::zeros()
+            },
+            supported,
+        }
+    }
+}
