@@ -26,6 +26,7 @@ pub mod centroidal;
 pub mod controller;
 pub mod gait;
 pub mod headless;
+pub mod qp;
 pub mod record;
 pub mod robot;
 pub mod runner;

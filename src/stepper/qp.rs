@@ -20,11 +20,12 @@
 use super::Weights;
 use super::bounds::{Prediction, StepBounds};
 use crate::gait::NominalStep;
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use crate::qp::dense::cholesky_solve;
+use crate::qp::{ActiveSet, Data, Options, QpFailure, WarmQp, csc_from};
+use clarabel::solver::SolverStatus;
 use nalgebra::Vector2;
+
+pub use crate::qp::SolveMethod;
 
 /// Indices of the QP's variables.
 pub mod var {
@@ -154,6 +155,15 @@ pub enum QpError {
     BadSolution(&'static str),
 }
 
+impl From<QpFailure> for QpError {
+    fn from(failure: QpFailure) -> Self {
+        match failure {
+            QpFailure::Setup(e) => Self::Setup(e),
+            QpFailure::NotSolved(status) => Self::NotSolved(status),
+        }
+    }
+}
+
 /// The QP's answer, in the stance frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QpSolution {
@@ -175,16 +185,6 @@ pub struct QpSolution {
     pub method: SolveMethod,
 }
 
-/// How a tick's QP was solved. Both give the exact optimum: a warm answer satisfies every KKT
-/// condition, which for this strictly convex QP (P ≻ 0) identifies the unique minimiser.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SolveMethod {
-    /// The previous tick's active set, solved as equalities, was primal and dual feasible.
-    WarmActiveSet,
-    /// clarabel's interior point, then the active-set polish.
-    InteriorPoint,
-}
-
 /// Residuals of the KKT conditions of the last solve, against the data this module assembled.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KktResiduals {
@@ -199,18 +199,12 @@ pub struct KktResiduals {
     pub complementarity: f64,
 }
 
-/// A reusable step QP: one clarabel solver, built once, whose data is overwritten every tick.
-///
-/// Consecutive ticks differ little, so the active set of the last answer usually stays optimal:
-/// each tick first solves the KKT system of that set (P is diagonal: a Cholesky of the active
-/// rows' Schur complement, at most 18×18) and calls clarabel only when the
-/// result breaks a bound or a multiplier turns negative.
+/// A reusable step QP: one warm-active-set solver ([`crate::qp`]), built once, whose data is
+/// overwritten every tick. P is diagonal, so the active set's KKT system is solved through the
+/// active rows' Schur complement, a Cholesky of at most 18×18.
 pub struct StepQp {
-    solver: DefaultSolver<f64>,
+    qp: WarmQp,
     data: QpData,
-    /// Rows active at the last exact answer; `None` after a failure or an inexact answer.
-    active: Option<[bool; M]>,
-    warm_start: bool,
 }
 
 /// The problem as assembled here, ½xᵀPx + qᵀx s.t. Ax + s = b, s ∈ {0}² × ℝ₊¹⁶.
@@ -226,40 +220,6 @@ struct QpData {
     /// Cost-weight bookkeeping: weights and the Γ scale they were last set with.
     weights: Weights,
     gamma_scale: f64,
-    /// Primal and dual solution of the last solve, after polishing.
-    x: [f64; N],
-    z: [f64; M],
-}
-
-fn settings() -> DefaultSettings<f64> {
-    DefaultSettingsBuilder::default()
-        .verbose(false)
-        .presolve_enable(false)
-        .input_sparse_dropzeros(false)
-        .max_iter(100)
-        // The active-set polish below refines the answer exactly; clarabel's own iterative
-        // refinement doubled the solve time for nothing.
-        .iterative_refinement_enable(false)
-        .build()
-        .expect("constant clarabel settings are valid")
-}
-
-/// A CSC matrix with the non-zeros `values` at `order`, which is sorted by column, then row.
-pub(crate) fn csc_from(
-    order: &[(usize, usize)],
-    values: &[f64],
-    rows: usize,
-    cols: usize,
-) -> CscMatrix<f64> {
-    let mut colptr = vec![0usize; cols + 1];
-    for &(_, c) in order {
-        colptr[c + 1] += 1;
-    }
-    for c in 0..cols {
-        colptr[c + 1] += colptr[c];
-    }
-    let rowval = order.iter().map(|&(r, _)| r).collect();
-    CscMatrix::new(rows, cols, colptr, rowval, values.to_vec())
 }
 
 impl StepQp {
@@ -281,34 +241,26 @@ impl StepQp {
             order,
             weights: *weights,
             gamma_scale: 1.0,
-            x: [0.0; N],
-            z: [0.0; M],
         };
         data.set_weights(weights, nominal);
         data.fill(nominal, prediction, bounds)?;
         let a = csc_from(&data.order, &data.nz, M, N);
         let diag: Vec<(usize, usize)> = (0..N).map(|i| (i, i)).collect();
         let p = csc_from(&diag, &data.p_diag, N, N);
-        let cones = [
-            SupportedConeT::ZeroConeT(row::EQUALITIES),
-            SupportedConeT::NonnegativeConeT(M - row::EQUALITIES),
-        ];
-        let solver = DefaultSolver::new(&p, &data.q, &a, &data.b, &cones, settings())
-            .map_err(|e| QpError::Setup(e.to_string()))?;
-        Ok(Self {
-            solver,
-            data,
-            active: None,
-            warm_start: true,
-        })
+        // The active-set polish refines the answer exactly; clarabel's own iterative
+        // refinement doubled the solve time for nothing.
+        let options = Options {
+            max_iter: 100,
+            iterative_refinement: false,
+        };
+        let qp = WarmQp::new(&p, &data.q, &a, &data.b, row::EQUALITIES, options)
+            .map_err(QpError::from)?;
+        Ok(Self { qp, data })
     }
 
     /// Turns the warm active-set start on (the default) or off, so every tick calls clarabel.
     pub fn set_warm_start(&mut self, on: bool) {
-        self.warm_start = on;
-        if !on {
-            self.active = None;
-        }
+        self.qp.set_warm_start(on);
     }
 
     /// Sets the cost weights (30a); they apply from the next solve.
@@ -324,62 +276,23 @@ impl StepQp {
         bounds: &StepBounds,
     ) -> Result<QpSolution, QpError> {
         self.data.fill(nominal, prediction, bounds)?;
-        if let Some(active) = self.active.filter(|_| self.warm_start)
-            && self.data.solve_active_set(&active)
-        {
-            return self.answer(prediction, bounds, 0, true, SolveMethod::WarmActiveSet);
-        }
-        self.active = None;
-        let setup = |e: clarabel::solver::DataUpdateError| QpError::Setup(e.to_string());
-        self.solver.update_P(&self.data.p_diag).map_err(setup)?;
-        self.solver.update_q(&self.data.q).map_err(setup)?;
-        self.solver.update_A(&self.data.nz).map_err(setup)?;
-        self.solver.update_b(&self.data.b).map_err(setup)?;
-        self.solver.solve();
-        let sol = &self.solver.solution;
-        let full_accuracy = match sol.status {
-            SolverStatus::Solved => true,
-            SolverStatus::AlmostSolved => false,
-            status => return Err(QpError::NotSolved(status)),
-        };
-        if !sol.x.iter().chain(sol.z.iter()).all(|v| v.is_finite()) {
-            return Err(QpError::NotSolved(sol.status));
-        }
-        self.data.x.copy_from_slice(&sol.x);
-        self.data.z.copy_from_slice(&sol.z);
-        // Interior points stop a little inside the bounds: the rows whose multiplier exceeds
-        // their slack are the active ones.
-        let mut active = [false; M];
-        for i in 0..M {
-            active[i] = i < row::EQUALITIES || sol.z[i] > sol.s[i];
-        }
-        let iterations = sol.iterations;
-        if self.data.solve_active_set(&active) {
-            self.active = Some(active);
-        }
-        let answer = self.answer(
-            prediction,
-            bounds,
-            iterations,
-            full_accuracy,
-            SolveMethod::InteriorPoint,
-        );
+        let solved = self.qp.solve(&mut self.data)?;
+        let answer = self.answer(prediction, bounds, solved);
         if answer.is_err() {
-            self.active = None;
+            // An answer that breaks a hard bound does not start the next tick.
+            self.qp.forget();
         }
         answer
     }
 
-    /// Checks the hard bounds on the solution in `data.x` and reports it.
+    /// Checks the hard bounds on the last solution and reports it.
     fn answer(
         &self,
         prediction: &Prediction,
         bounds: &StepBounds,
-        iterations: u32,
-        full_accuracy: bool,
-        method: SolveMethod,
+        solved: crate::qp::Solved,
     ) -> Result<QpSolution, QpError> {
-        let x = &self.data.x;
+        let x = self.qp.x();
         use var::*;
         let tol = 1e-6;
         let gamma = if bounds.gamma.is_pinned() {
@@ -412,15 +325,15 @@ impl StepQp {
             dcm_offset: prediction.dcm_const + gamma * prediction.dcm_per_gamma + flight_time * v
                 - step,
             slack: [x[SBX_LO], x[SBX_HI], x[SBY_LO], x[SBY_HI]],
-            iterations,
-            full_accuracy,
-            method,
+            iterations: solved.iterations,
+            full_accuracy: solved.full_accuracy,
+            method: solved.method,
         })
     }
 
     /// KKT residuals of the last solve against the problem assembled here.
     pub fn kkt_residuals(&self) -> KktResiduals {
-        let (x, z) = (&self.data.x, &self.data.z);
+        let (x, z) = (self.qp.x(), self.qp.z());
         let mut stationarity: f64 = 0.0;
         for j in 0..N {
             let atz: f64 = (0..M).map(|i| self.data.a[i][j] * z[i]).sum();
@@ -447,44 +360,17 @@ impl StepQp {
     }
 }
 
-/// Solves S·z = r in place for the leading `m` × `m` block of the symmetric S, whose lower
-/// triangle is filled, by Cholesky; false unless S is positive definite there.
-fn cholesky_solve(s: &mut [[f64; M]; M], r: &mut [f64; M], m: usize) -> bool {
-    for j in 0..m {
-        let diagonal = s[j][j];
-        let d = diagonal - (0..j).map(|k| s[j][k] * s[j][k]).sum::<f64>();
-        // A pivot lost to rounding: the active rows are dependent.
-        if d.is_nan() || d <= 1e-13 * diagonal.abs() || d <= 0.0 {
-            return false;
-        }
-        let d = d.sqrt();
-        s[j][j] = d;
-        for i in j + 1..m {
-            s[i][j] = (s[i][j] - (0..j).map(|k| s[i][k] * s[j][k]).sum::<f64>()) / d;
+impl ActiveSet for QpData {
+    fn data(&self) -> Data<'_> {
+        Data {
+            p: &self.p_diag,
+            q: &self.q,
+            a: &self.nz,
+            b: &self.b,
         }
     }
-    for i in 0..m {
-        r[i] = (r[i] - (0..i).map(|k| s[i][k] * r[k]).sum::<f64>()) / s[i][i];
-    }
-    for i in (0..m).rev() {
-        r[i] = (r[i] - (i + 1..m).map(|k| s[k][i] * r[k]).sum::<f64>()) / s[i][i];
-    }
-    true
-}
 
-impl QpData {
-    /// Solves the QP with the rows in `active` as equalities and the others dropped,
-    ///
-    /// ```text
-    /// [P  A_Eᵀ] [x  ]   [−q ]
-    /// [A_E  0 ] [z_E] = [b_E]
-    /// ```
-    ///
-    /// and keeps the result in `x`, `z` only if it is primal and dual feasible: then it meets
-    /// every KKT condition and is the optimum. As a polish after the interior point (as OSQP
-    /// does it) this makes the answer exact to rounding; with the last tick's set it is a warm
-    /// start. Returns whether the result was kept.
-    fn solve_active_set(&mut self, active: &[bool; M]) -> bool {
+    fn solve_active_set(&mut self, active: &[bool], out_x: &mut [f64], out_z: &mut [f64]) -> bool {
         // P is diagonal and positive (the weights are validated positive), so the system
         // reduces to the active rows' Schur complement: x = P⁻¹(−q − A_Eᵀz_E), and
         // (A_E P⁻¹ A_Eᵀ) z_E = A_E·(−P⁻¹q) − b_E, solved by Cholesky.
@@ -538,11 +424,13 @@ impl QpData {
                 return false;
             }
         }
-        self.x.copy_from_slice(&x);
-        self.z.copy_from_slice(&duals);
+        out_x.copy_from_slice(&x);
+        out_z.copy_from_slice(&duals);
         true
     }
+}
 
+impl QpData {
     /// Sets the cost weights for the mode of `nominal`; the stance-time weight is scaled to Γ
     /// with dΓ/dTs = ωΓ_nom.
     pub fn set_weights(&mut self, weights: &Weights, nominal: &NominalStep) {

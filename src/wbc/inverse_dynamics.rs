@@ -16,12 +16,13 @@
 //! and rows is [`IdLayout`]; one sparsity pattern serves stance and flight, so each tick only
 //! overwrites clarabel's data.
 
+use crate::qp::dense::lu_solve_in_place;
+use crate::qp::{ActiveSet, Data, Options, QpFailure, Solved, WarmQp, csc_from};
 use crate::robot::{BASE_DOFS, JointVector};
-use crate::stepper::qp::csc_from;
-use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::SolverStatus;
 use nalgebra::{DMatrix, DVector, Vector3};
+
+pub use crate::qp::SolveMethod;
 
 /// Where each variable and row of the QP lives, for a robot with `joints` degrees of freedom.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -262,7 +263,7 @@ pub struct IdSolution {
     /// Interior-point iterations (0 when the last tick's active set solved it).
     pub iterations: u32,
     /// How it was found.
-    pub method: IdMethod,
+    pub method: SolveMethod,
 }
 
 impl IdSolution {
@@ -276,11 +277,26 @@ impl IdSolution {
     }
 }
 
-/// A reusable inverse-dynamics QP: one clarabel solver built once, its data overwritten every
-/// tick.
+impl From<QpFailure> for IdError {
+    fn from(failure: QpFailure) -> Self {
+        match failure {
+            QpFailure::Setup(e) => Self::Setup(e),
+            QpFailure::NotSolved(status) => Self::NotSolved(status),
+        }
+    }
+}
+
+/// A reusable inverse-dynamics QP: one warm-active-set solver ([`crate::qp`]) built once, its
+/// data overwritten every tick.
 pub struct InverseDynamicsQp {
     layout: IdLayout,
-    solver: DefaultSolver<f64>,
+    qp: WarmQp,
+    mirror: Mirror,
+}
+
+/// The problem of this tick, dense and in clarabel's order, and the KKT solve's workspace.
+struct Mirror {
+    layout: IdLayout,
     /// Dense mirror of A.
     a: DMatrix<f64>,
     b: Vec<f64>,
@@ -293,91 +309,10 @@ pub struct InverseDynamicsQp {
     q: Vec<f64>,
     /// Full symmetric P of this tick, for the active-set solves.
     p: DMatrix<f64>,
-    /// Primal and dual solution of the last answer.
-    x: Vec<f64>,
-    z: Vec<f64>,
-    /// Rows active at the last exact answer; empty when there is none to start from.
-    active: Vec<bool>,
-    has_active: bool,
     /// Workspace of the KKT solve: matrix, right-hand side, the rows it holds.
     kkt: DMatrix<f64>,
     rhs: Vec<f64>,
     kkt_rows: Vec<usize>,
-    warm_start: bool,
-}
-
-/// How a tick's QP was solved. Both give the optimum: a warm answer meets every KKT condition
-/// of this strictly convex QP (P ≻ 0 by the regulariser), which identifies the unique minimiser.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum IdMethod {
-    /// The last tick's active set, solved as equalities, was primal and dual feasible.
-    WarmActiveSet,
-    /// clarabel's interior point.
-    InteriorPoint,
-}
-
-/// Solves the leading `k` × `k` system of `a`·x = `b` in place by Gaussian elimination with
-/// partial pivoting; x is left in `b`. False when the system is singular. The elimination runs
-/// down columns, in the matrix's own (column-major) order.
-fn solve_in_place(a: &mut DMatrix<f64>, b: &mut [f64], k: usize) -> bool {
-    let ld = a.nrows();
-    let m = a.as_mut_slice();
-    for c in 0..k {
-        let col = c * ld;
-        let (mut pivot, mut best) = (c, m[col + c].abs());
-        for r in c + 1..k {
-            if m[col + r].abs() > best {
-                pivot = r;
-                best = m[col + r].abs();
-            }
-        }
-        // NaN pivots count as singular.
-        if best.is_nan() || best <= 1e-13 {
-            return false;
-        }
-        if pivot != c {
-            for j in c..k {
-                m.swap(j * ld + pivot, j * ld + c);
-            }
-            b.swap(pivot, c);
-        }
-        let d = m[col + c];
-        for r in c + 1..k {
-            m[col + r] /= d;
-        }
-        for j in c + 1..k {
-            let top = m[j * ld + c];
-            if top != 0.0 {
-                let (left, right) = m.split_at_mut(j * ld);
-                let factors = &left[col + c + 1..col + k];
-                for (v, f) in right[c + 1..k].iter_mut().zip(factors) {
-                    *v -= f * top;
-                }
-            }
-        }
-        let bc = b[c];
-        for r in c + 1..k {
-            b[r] -= m[col + r] * bc;
-        }
-    }
-    for c in (0..k).rev() {
-        let mut v = b[c];
-        for j in c + 1..k {
-            v -= m[j * ld + c] * b[j];
-        }
-        b[c] = v / m[c * ld + c];
-    }
-    true
-}
-
-fn settings() -> DefaultSettings<f64> {
-    DefaultSettingsBuilder::default()
-        .verbose(false)
-        .presolve_enable(false)
-        .input_sparse_dropzeros(false)
-        .max_iter(50)
-        .build()
-        .expect("constant clarabel settings are valid")
 }
 
 impl InverseDynamicsQp {
@@ -401,31 +336,28 @@ impl InverseDynamicsQp {
         let p = csc_from(&p_order, &p_nz, n, n);
         let q = vec![0.0; n];
         let b = vec![1.0; m];
-        let cones = [
-            SupportedConeT::ZeroConeT(IdLayout::EQUALITIES),
-            SupportedConeT::NonnegativeConeT(m - IdLayout::EQUALITIES),
-        ];
-        let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings())
-            .map_err(|e| IdError::Setup(e.to_string()))?;
+        let options = Options {
+            max_iter: 50,
+            iterative_refinement: true,
+        };
+        let qp = WarmQp::new(&p, &q, &a, &b, IdLayout::EQUALITIES, options)?;
         Ok(Self {
             layout,
-            solver,
-            a: DMatrix::zeros(m, n),
-            b,
-            order,
-            nz,
-            p_order,
-            p_nz,
-            q,
-            p: DMatrix::zeros(n, n),
-            x: vec![0.0; n],
-            z: vec![0.0; m],
-            active: vec![false; m],
-            has_active: false,
-            kkt: DMatrix::zeros(n + m, n + m),
-            rhs: vec![0.0; n + m],
-            kkt_rows: Vec::with_capacity(m),
-            warm_start: true,
+            qp,
+            mirror: Mirror {
+                layout,
+                a: DMatrix::zeros(m, n),
+                b,
+                order,
+                nz,
+                p_order,
+                p_nz,
+                q,
+                p: DMatrix::zeros(n, n),
+                kkt: DMatrix::zeros(n + m, n + m),
+                rhs: vec![0.0; n + m],
+                kkt_rows: Vec::with_capacity(m),
+            },
         })
     }
 
@@ -434,8 +366,129 @@ impl InverseDynamicsQp {
         self.layout
     }
 
+    /// Solves one tick: the constraints from `dynamics` and `limits`, the cost from `tasks`.
+    pub fn solve(
+        &mut self,
+        dynamics: &IdDynamics,
+        limits: &IdLimits,
+        tasks: &IdTasks,
+    ) -> Result<IdSolution, IdError> {
+        self.mirror.fill(dynamics, limits, tasks)?;
+        let solved = self.qp.solve(&mut self.mirror)?;
+        Ok(self.solution(dynamics, limits, solved))
+    }
+    /// The answer in `x`, with the torques it implies: τ_k = M_k·ν̇ + h_k − J_kᵀf.
+    fn solution(&self, dynamics: &IdDynamics, limits: &IdLimits, solved: Solved) -> IdSolution {
+        let l = self.layout;
+        let x = self.qp.x();
+        let nv = l.velocities();
+        let mut out = IdSolution {
+            base_linear: Vector3::new(x[0], x[1], x[2]),
+            base_angular: Vector3::new(x[3], x[4], x[5]),
+            joint: JointVector::from_slice(&x[BASE_DOFS..nv]),
+            force: Vector3::new(x[nv], x[nv + 1], x[nv + 2]),
+            contact_slack: if l.relaxed {
+                Vector3::new(x[nv + 3], x[nv + 4], x[nv + 5])
+            } else {
+                Vector3::zeros()
+            },
+            torques: JointVector::zeros(l.joints),
+            torque_bound_active: 0,
+            iterations: solved.iterations,
+            method: solved.method,
+        };
+        for k in 0..l.joints {
+            // τ_k = M_k·ν̇ + h_k − J_kᵀf, from the dynamics (the torque rows of A are empty for
+            // a joint without a limit).
+            let row = BASE_DOFS + k;
+            let stance = dynamics.contact == ContactState::Stance;
+            let tau: f64 = (0..nv).map(|c| dynamics.mass[(row, c)] * x[c]).sum::<f64>()
+                + dynamics.bias[row]
+                - if stance {
+                    (0..3)
+                        .map(|i| dynamics.contact_jacobian[(i, row)] * x[nv + i])
+                        .sum::<f64>()
+                } else {
+                    0.0
+                };
+            let bound = limits.torque[k];
+            if tau.abs() > bound - 1e-6 {
+                out.torque_bound_active += 1;
+            }
+            // The interior point may end a hair outside a bound.
+            out.torques[k] = if bound.is_finite() {
+                tau.clamp(-bound, bound)
+            } else {
+                tau
+            };
+        }
+        out
+    }
+
+    /// Turns the warm active-set start on (the default) or off, so every tick calls clarabel.
+    pub fn set_warm_start(&mut self, on: bool) {
+        self.qp.set_warm_start(on);
+    }
+
+    /// The largest violation of the equality rows by `x` = [ν̇, f] against the last tick's
+    /// data: how exactly a solution meets the dynamics and the contact condition.
+    pub fn equality_residual(&self, solution: &IdSolution) -> f64 {
+        let nv = self.layout.velocities();
+        (0..IdLayout::EQUALITIES)
+            .map(|r| {
+                let ax: f64 = (0..nv)
+                    .map(|c| self.mirror.a[(r, c)] * solution.nu_dot(c))
+                    .sum::<f64>()
+                    + (0..3)
+                        .map(|i| self.mirror.a[(r, nv + i)] * solution.force[i])
+                        .sum::<f64>()
+                    + if self.layout.relaxed {
+                        (0..3)
+                            .map(|i| self.mirror.a[(r, nv + 3 + i)] * solution.contact_slack[i])
+                            .sum::<f64>()
+                    } else {
+                        0.0
+                    };
+                (ax - self.mirror.b[r]).abs()
+            })
+            .fold(0.0, f64::max)
+    }
+}
+
+impl Mirror {
+    /// Fills this tick's constraints from `dynamics` and `limits` and its cost from `tasks`.
+    fn fill(
+        &mut self,
+        dynamics: &IdDynamics,
+        limits: &IdLimits,
+        tasks: &IdTasks,
+    ) -> Result<(), IdError> {
+        self.fill_constraints(dynamics, limits);
+        for (v, &(r, c)) in self.nz.iter_mut().zip(&self.order) {
+            *v = self.a[(r, c)];
+        }
+        let l = self.layout;
+        for (v, &(r, c)) in self.p_nz.iter_mut().zip(&self.p_order) {
+            *v = tasks.p[(r, c)];
+            if l.relaxed && r == c && r >= l.slack() {
+                *v += 2.0 * CONTACT_SLACK_WEIGHT;
+            }
+        }
+        let n = l.variables();
+        self.q.copy_from_slice(&tasks.q.as_slice()[..n]);
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !(finite(&self.nz) && finite(&self.b) && finite(&self.p_nz) && finite(&self.q)) {
+            return Err(IdError::NonFiniteInput);
+        }
+        for (v, &(r, c)) in self.p_nz.iter().zip(&self.p_order) {
+            self.p[(r, c)] = *v;
+            self.p[(c, r)] = *v;
+        }
+        Ok(())
+    }
+
     /// Fills the constraints of this tick into the dense mirror.
-    fn fill(&mut self, dynamics: &IdDynamics, limits: &IdLimits) {
+    fn fill_constraints(&mut self, dynamics: &IdDynamics, limits: &IdLimits) {
         let l = self.layout;
         let (nv, f) = (l.velocities(), l.force());
         let (a, b) = (&mut self.a, &mut self.b);
@@ -531,133 +584,23 @@ impl InverseDynamicsQp {
             }
         }
     }
+}
 
-    /// Solves one tick: the constraints from `dynamics` and `limits`, the cost from `tasks`.
-    pub fn solve(
-        &mut self,
-        dynamics: &IdDynamics,
-        limits: &IdLimits,
-        tasks: &IdTasks,
-    ) -> Result<IdSolution, IdError> {
-        self.fill(dynamics, limits);
-        for (v, &(r, c)) in self.nz.iter_mut().zip(&self.order) {
-            *v = self.a[(r, c)];
+impl ActiveSet for Mirror {
+    fn data(&self) -> Data<'_> {
+        Data {
+            p: &self.p_nz,
+            q: &self.q,
+            a: &self.nz,
+            b: &self.b,
         }
-        let l = self.layout;
-        for (v, &(r, c)) in self.p_nz.iter_mut().zip(&self.p_order) {
-            *v = tasks.p[(r, c)];
-            if l.relaxed && r == c && r >= l.slack() {
-                *v += 2.0 * CONTACT_SLACK_WEIGHT;
-            }
-        }
-        let n = l.variables();
-        self.q.copy_from_slice(&tasks.q.as_slice()[..n]);
-        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        if !(finite(&self.nz) && finite(&self.b) && finite(&self.p_nz) && finite(&self.q)) {
-            return Err(IdError::NonFiniteInput);
-        }
-        for (v, &(r, c)) in self.p_nz.iter().zip(&self.p_order) {
-            self.p[(r, c)] = *v;
-            self.p[(c, r)] = *v;
-        }
-        let method = if self.warm_start && self.has_active && self.solve_active_set() {
-            IdMethod::WarmActiveSet
-        } else {
-            self.has_active = false;
-            let setup = |e: clarabel::solver::DataUpdateError| IdError::Setup(e.to_string());
-            self.solver.update_P(&self.p_nz).map_err(setup)?;
-            self.solver.update_q(&self.q).map_err(setup)?;
-            self.solver.update_A(&self.nz).map_err(setup)?;
-            self.solver.update_b(&self.b).map_err(setup)?;
-            self.solver.solve();
-            let sol = &self.solver.solution;
-            match sol.status {
-                SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-                status => return Err(IdError::NotSolved(status)),
-            }
-            if !sol.x.iter().chain(&sol.z).all(|v| v.is_finite()) {
-                return Err(IdError::NotSolved(sol.status));
-            }
-            self.x.copy_from_slice(&sol.x);
-            self.z.copy_from_slice(&sol.z);
-            // Interior points stop a little inside the bounds: the rows whose multiplier
-            // exceeds their slack are the active ones. Solving that set exactly polishes the
-            // answer and, when it holds, starts the next tick.
-            for i in 0..self.active.len() {
-                self.active[i] = i < IdLayout::EQUALITIES || sol.z[i] > sol.s[i];
-            }
-            self.has_active = self.solve_active_set();
-            IdMethod::InteriorPoint
-        };
-        let iterations = match method {
-            IdMethod::WarmActiveSet => 0,
-            IdMethod::InteriorPoint => self.solver.solution.iterations,
-        };
-        let x = &self.x;
-        let nv = l.velocities();
-        let mut out = IdSolution {
-            base_linear: Vector3::new(x[0], x[1], x[2]),
-            base_angular: Vector3::new(x[3], x[4], x[5]),
-            joint: JointVector::from_slice(&x[BASE_DOFS..nv]),
-            force: Vector3::new(x[nv], x[nv + 1], x[nv + 2]),
-            contact_slack: if l.relaxed {
-                Vector3::new(x[nv + 3], x[nv + 4], x[nv + 5])
-            } else {
-                Vector3::zeros()
-            },
-            torques: JointVector::zeros(l.joints),
-            torque_bound_active: 0,
-            iterations,
-            method,
-        };
-        for k in 0..l.joints {
-            // τ_k = M_k·ν̇ + h_k − J_kᵀf, from the dynamics (the torque rows of A are empty for
-            // a joint without a limit).
-            let row = BASE_DOFS + k;
-            let stance = dynamics.contact == ContactState::Stance;
-            let tau: f64 = (0..nv).map(|c| dynamics.mass[(row, c)] * x[c]).sum::<f64>()
-                + dynamics.bias[row]
-                - if stance {
-                    (0..3)
-                        .map(|i| dynamics.contact_jacobian[(i, row)] * x[nv + i])
-                        .sum::<f64>()
-                } else {
-                    0.0
-                };
-            let bound = limits.torque[k];
-            if tau.abs() > bound - 1e-6 {
-                out.torque_bound_active += 1;
-            }
-            // The interior point may end a hair outside a bound.
-            out.torques[k] = if bound.is_finite() {
-                tau.clamp(-bound, bound)
-            } else {
-                tau
-            };
-        }
-        Ok(out)
     }
 
-    /// Turns the warm active-set start on (the default) or off, so every tick calls clarabel.
-    pub fn set_warm_start(&mut self, on: bool) {
-        self.warm_start = on;
-        self.has_active = false;
-    }
-
-    /// Solves the QP with the rows in `active` as equalities and the others dropped,
-    ///
-    /// ```text
-    /// [P  A_Eᵀ] [x  ]   [−q ]
-    /// [A_E  0 ] [z_E] = [b_E]
-    /// ```
-    ///
-    /// and keeps the result in `x`, `z` only if it is primal and dual feasible: then it meets
-    /// every KKT condition and is the optimum. Returns whether it was kept.
-    fn solve_active_set(&mut self) -> bool {
+    fn solve_active_set(&mut self, active: &[bool], out_x: &mut [f64], out_z: &mut [f64]) -> bool {
         let n = self.layout.variables();
         let m = self.layout.rows();
         self.kkt_rows.clear();
-        self.kkt_rows.extend((0..m).filter(|&i| self.active[i]));
+        self.kkt_rows.extend((0..m).filter(|&i| active[i]));
         let k = n + self.kkt_rows.len();
         let kkt = &mut self.kkt;
         for r in 0..k {
@@ -679,17 +622,16 @@ impl InverseDynamicsQp {
             }
             self.rhs[n + e] = self.b[row];
         }
-        if !solve_in_place(kkt, &mut self.rhs, k) || !self.rhs[..k].iter().all(|v| v.is_finite()) {
+        if !lu_solve_in_place(kkt, &mut self.rhs, k) || !self.rhs[..k].iter().all(|v| v.is_finite())
+        {
             return false;
         }
         let tol = 1e-7;
         let x = &self.rhs[..n];
-        for i in IdLayout::EQUALITIES..m {
-            if !self.active[i] {
-                let ax: f64 = (0..n).map(|c| self.a[(i, c)] * x[c]).sum();
-                if ax > self.b[i] + tol * (1.0 + self.b[i].abs()) {
-                    return false;
-                }
+        for i in (IdLayout::EQUALITIES..m).filter(|&i| !active[i]) {
+            let ax: f64 = (0..n).map(|c| self.a[(i, c)] * x[c]).sum();
+            if ax > self.b[i] + tol * (1.0 + self.b[i].abs()) {
+                return false;
             }
         }
         for (e, &row) in self.kkt_rows.iter().enumerate() {
@@ -697,35 +639,11 @@ impl InverseDynamicsQp {
                 return false;
             }
         }
-        self.x.copy_from_slice(&self.rhs[..n]);
-        self.z.fill(0.0);
+        out_x.copy_from_slice(&self.rhs[..n]);
+        out_z.fill(0.0);
         for (e, &row) in self.kkt_rows.iter().enumerate() {
-            self.z[row] = self.rhs[n + e];
+            out_z[row] = self.rhs[n + e];
         }
         true
-    }
-
-    /// The largest violation of the equality rows by `x` = [ν̇, f] against the last tick's
-    /// data: how exactly a solution meets the dynamics and the contact condition.
-    pub fn equality_residual(&self, solution: &IdSolution) -> f64 {
-        let nv = self.layout.velocities();
-        (0..IdLayout::EQUALITIES)
-            .map(|r| {
-                let ax: f64 = (0..nv)
-                    .map(|c| self.a[(r, c)] * solution.nu_dot(c))
-                    .sum::<f64>()
-                    + (0..3)
-                        .map(|i| self.a[(r, nv + i)] * solution.force[i])
-                        .sum::<f64>()
-                    + if self.layout.relaxed {
-                        (0..3)
-                            .map(|i| self.a[(r, nv + 3 + i)] * solution.contact_slack[i])
-                            .sum::<f64>()
-                    } else {
-                        0.0
-                    };
-                (ax - self.b[r]).abs()
-            })
-            .fold(0.0, f64::max)
     }
 }

@@ -8,7 +8,7 @@ use gaitlab::robot::{JointVector, RobotDescription};
 use gaitlab::runner::Runner;
 use gaitlab::scenario::{EventSpec, Scenario};
 use gaitlab::stepper::SolveMethod;
-use gaitlab::wbc::inverse_dynamics::IdMethod;
+
 use gaitlab::wbc::{Actuation, BipedLayout};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -106,7 +106,7 @@ fn the_controller_allocates_only_when_clarabel_runs() {
                 || out
                     .wbc
                     .inverse_dynamics
-                    .is_none_or(|s| s.method == IdMethod::InteriorPoint);
+                    .is_none_or(|s| s.method == SolveMethod::InteriorPoint);
             ticks += 1;
             in_mode += usize::from(out.stepper.nominal.mode == mode);
             if interior {

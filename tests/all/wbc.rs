@@ -11,8 +11,8 @@ use gaitlab::robot::{
 use gaitlab::runner::{Frame, Runner};
 use gaitlab::scenario::Scenario;
 use gaitlab::wbc::inverse_dynamics::{
-    ContactState, IdDynamics, IdError, IdLayout, IdLimits, IdMethod, IdSolution, IdTasks,
-    InverseDynamicsQp,
+    ContactState, IdDynamics, IdError, IdLayout, IdLimits, IdSolution, IdTasks, InverseDynamicsQp,
+    SolveMethod,
 };
 use gaitlab::wbc::{BipedLayout, WbcMethod};
 use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -325,8 +325,8 @@ fn the_warm_active_set_gives_the_interior_points_answer() {
         let p = problem(&model, &s, ContactState::Stance, push);
         let w = warm.solve(&p.data, &p.limits, &p.tasks).unwrap();
         let c = cold.solve(&p.data, &p.limits, &p.tasks).unwrap();
-        assert_eq!(c.method, IdMethod::InteriorPoint);
-        if w.method == IdMethod::WarmActiveSet {
+        assert_eq!(c.method, SolveMethod::InteriorPoint);
+        if w.method == SolveMethod::WarmActiveSet {
             warm_ticks += 1;
         }
         for i in 0..12 {
