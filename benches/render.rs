@@ -13,7 +13,7 @@ fn bench_render(c: &mut Criterion) {
     let mut session =
         Session::new(Scenario::load("walk-forward").expect("built-in")).expect("session starts");
     session.run_until(2.0).expect("runs");
-    let frame = session.frame.clone().expect("a frame");
+    let frame = session.last_tick.clone().expect("a frame");
     let mut kin = Kinematics::new(&session.runner().robot().model);
     let build = |kin: &mut Kinematics| {
         Scene::build(

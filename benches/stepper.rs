@@ -27,11 +27,11 @@ fn cases(n: &NominalStep, count: usize) -> Vec<(PhaseClock, CentroidalState)> {
         .map(|k| {
             let dv = Vector3::new(0.3 * unit(), 0.3 * unit(), 0.05 * unit());
             if n.mode.is_ballistic() && k % 3 == 2 {
-                let tau = 0.5 * (1.0 + unit()) * n.flight_time;
+                let tau = 0.5 * (1.0 + unit()) * n.ballistic_time;
                 let mut s = flight_state(&n.stance_state_at(n.stance_time), n.gravity, tau);
                 s.com_vel += dv;
                 (
-                    PhaseClock::Flight {
+                    PhaseClock::Ballistic {
                         tau,
                         gamma: n.gamma,
                     },
@@ -50,7 +50,7 @@ fn cases(n: &NominalStep, count: usize) -> Vec<(PhaseClock, CentroidalState)> {
 /// Consecutive control ticks through one step (stance, then flight) for each of a few pushes.
 fn trajectory(n: &NominalStep, dt: f64) -> Vec<(PhaseClock, CentroidalState)> {
     let stance = (n.stance_time / dt).round() as usize;
-    let flight = (n.flight_time / dt).round() as usize;
+    let flight = (n.ballistic_time / dt).round() as usize;
     let mut out = Vec::new();
     for push in [0.0, 0.2, -0.3, 0.1] {
         for k in 0..stance + flight {
@@ -59,7 +59,7 @@ fn trajectory(n: &NominalStep, dt: f64) -> Vec<(PhaseClock, CentroidalState)> {
                 (PhaseClock::Stance { t }, n.stance_state_at(t))
             } else {
                 let tau = (k - stance) as f64 * dt;
-                let clock = PhaseClock::Flight {
+                let clock = PhaseClock::Ballistic {
                     tau,
                     gamma: n.gamma,
                 };

@@ -2,17 +2,17 @@
 //! end, and optionally a recording.
 
 use crate::robot::RobotDescription;
-use crate::runner::{Frame, Runner};
+use crate::runner::{Runner, TickRecord};
 use crate::scenario::{EventSpec, Scenario, Summary, SummaryBuilder};
 use anyhow::{Context, bail};
 use nalgebra::Vector3;
 use std::io::{IsTerminal, Write};
 use std::time::Instant;
 
-/// Something that consumes every frame of a run (a recorder, a test probe).
-pub trait FrameSink {
+/// Something that consumes every tick's record of a run (a recorder, a test probe).
+pub trait TickSink {
     /// Called after every tick.
-    fn frame(&mut self, runner: &Runner, frame: &Frame) -> anyhow::Result<()>;
+    fn tick(&mut self, runner: &Runner, tick: &TickRecord) -> anyhow::Result<()>;
     /// Called for each scenario event when it is applied.
     fn event(&mut self, time: f64, what: &str) -> anyhow::Result<()> {
         let _ = (time, what);
@@ -108,11 +108,11 @@ pub fn apply_event(runner: &mut Runner, event: &EventSpec) -> anyhow::Result<Str
     }
 }
 
-/// Runs `scenario` for its duration (or `duration`), feeding every frame to `sink`.
+/// Runs `scenario` for its duration (or `duration`), feeding every tick's record to `sink`.
 pub fn run_scenario(
     scenario: &Scenario,
     duration: Option<f64>,
-    sink: &mut dyn FrameSink,
+    sink: &mut dyn TickSink,
     progress: bool,
 ) -> anyhow::Result<Summary> {
     let duration = duration.unwrap_or(scenario.file.duration);
@@ -137,10 +137,10 @@ pub fn run_scenario(
             let what = apply_event(&mut runner, event)?;
             sink.event(now, &what)?;
         }
-        let frame = runner.step();
-        summary.add(&frame);
-        sink.frame(&runner, &frame)?;
-        if frame.fall.is_some() {
+        let tick = runner.step();
+        summary.add(&tick);
+        sink.tick(&runner, &tick)?;
+        if tick.fall.is_some() {
             break;
         }
         if show && k % 100 == 0 {
@@ -170,8 +170,8 @@ pub fn run_scenario(
 /// A sink that keeps nothing.
 pub struct NoSink;
 
-impl FrameSink for NoSink {
-    fn frame(&mut self, _: &Runner, _: &Frame) -> anyhow::Result<()> {
+impl TickSink for NoSink {
+    fn tick(&mut self, _: &Runner, _: &TickRecord) -> anyhow::Result<()> {
         Ok(())
     }
 }

@@ -7,7 +7,7 @@ use std::fmt::Write;
 /// The JSON object of `gaitlab gait --json`: exactly these keys.
 #[derive(Serialize)]
 pub struct GaitJson {
-    flight_time: f64,
+    ballistic_time: f64,
     step_length: f64,
     step_width: f64,
     step_time: f64,
@@ -20,7 +20,7 @@ pub struct GaitJson {
 impl From<&NominalStep> for GaitJson {
     fn from(n: &NominalStep) -> Self {
         Self {
-            flight_time: n.flight_time,
+            ballistic_time: n.ballistic_time,
             step_length: n.step.x,
             step_width: n.step.y,
             step_time: n.step_time,
@@ -42,7 +42,7 @@ pub fn gait_table(n: &NominalStep) -> String {
         ("ω", format!("{:.6}", n.omega), "rad/s"),
         ("ω0 = √(g/z0)", format!("{:.6}", n.omega0), "rad/s"),
         ("stance time Ts", format!("{:.6}", n.stance_time), "s"),
-        ("ballistic time Tf", format!("{:.6}", n.flight_time), "s"),
+        ("ballistic time Tf", format!("{:.6}", n.ballistic_time), "s"),
         ("flight time", format!("{:.6}", n.flight()), "s"),
         ("step time T", format!("{:.6}", n.step_time), "s"),
         ("step length Δu_x", format!("{:+.6}", n.step.x), "m"),

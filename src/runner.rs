@@ -1,7 +1,7 @@
 //! The one loop owner: simulation and control at a fixed rate, shared by the headless command
 //! and the viewer. Each [`Runner::step`] measures the robot, hands the measurement to the
 //! [`Controller`], applies its torques in the simulation, watches for a fall and returns a
-//! plain [`Frame`].
+//! plain [`TickRecord`].
 
 use crate::centroidal::CentroidalState;
 use crate::controller::{Controller, ControllerConfig, ControllerError};
@@ -92,7 +92,7 @@ pub enum Fall {
 
 /// One control tick, as plain data.
 #[derive(Debug, Clone)]
-pub struct Frame {
+pub struct TickRecord {
     /// Time at the start of the tick [s].
     pub time: f64,
     /// The measured robot state.
@@ -140,7 +140,7 @@ pub struct ConstraintError {
     pub magnitude: f64,
 }
 
-impl Frame {
+impl TickRecord {
     /// A stance tick more than 20 ms after the touchdown, before a fall.
     fn settled_stance(&self) -> bool {
         self.stepper.phase == Phase::Stance && self.stepper.phase_time >= 0.02
@@ -396,7 +396,7 @@ impl Runner {
     }
 
     /// One control period: measure, control, simulate.
-    pub fn step(&mut self) -> Frame {
+    pub fn step(&mut self) -> TickRecord {
         let model = &self.robot.model;
         let time = self.sim.time();
         let state = self.sim.measure(model);
@@ -423,7 +423,7 @@ impl Runner {
                 });
             }
         }
-        Frame {
+        TickRecord {
             time,
             state,
             link_poses,

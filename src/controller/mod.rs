@@ -12,7 +12,7 @@ use crate::robot::{Kinematics, RobotModel, RobotState};
 use crate::stepper::{
     StepEvent, Stepper, StepperConfig, StepperError, StepperInput, StepperOutput,
 };
-use crate::wbc::inverse_dynamics::IdError;
+use crate::wbc::inverse_dynamics::WbcError;
 use crate::wbc::{Actuation, BipedLayout, Measurement, WbcConfig, WbcOutput, WholeBodyController};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -68,7 +68,7 @@ pub enum ControllerError {
     Stepper(#[from] StepperError),
     /// The whole-body controller could not be built.
     #[error(transparent)]
-    Wbc(#[from] IdError),
+    Wbc(#[from] WbcError),
     /// The velocity trim's settings are out of range.
     #[error("the velocity trim needs gain ≥ 0, limit ≥ 0 and error_limit > 0, all finite: {0:?}")]
     Trim(TrimConfig),

@@ -54,7 +54,7 @@ pub struct NominalStep {
     pub stance_time: f64,
     /// Time of the ballistic phase Tf [s] (17): running's flight, sneaking's reversal on an
     /// unloaded foot; 0 when walking.
-    pub flight_time: f64,
+    pub ballistic_time: f64,
     /// Step time T = Ts + Tf [s].
     pub step_time: f64,
     /// CoM height above the CoP at touchdown z0 [m].
@@ -87,17 +87,17 @@ impl NominalStep {
         let gamma = (omega * p.stance_time).exp();
         let vrp_height = gait.vrp_height();
         let h = p.com_height - vrp_height;
-        let flight_time = if mode.is_ballistic() {
+        let ballistic_time = if mode.is_ballistic() {
             2.0 * omega * (gamma - 1.0) / (g * (gamma + 1.0)) * h
         } else {
             0.0
         };
-        let step_time = p.stance_time + flight_time;
+        let step_time = p.stance_time + ballistic_time;
         let s = stance.lateral_sign();
 
         // (20a) and the drift part of (20b) share this denominator.
-        let drift_den = flight_time + 2.0 * (gamma - 1.0) / (omega * (gamma + 1.0));
-        let sway_den = flight_time + 2.0 * (gamma + 1.0) / (omega * (gamma - 1.0));
+        let drift_den = ballistic_time + 2.0 * (gamma - 1.0) / (omega * (gamma + 1.0));
+        let sway_den = ballistic_time + 2.0 * (gamma + 1.0) / (omega * (gamma - 1.0));
         let xdot = p.vx * step_time / drift_den;
         let lateral = |foot: Foot| {
             let s = foot.lateral_sign();
@@ -108,14 +108,14 @@ impl NominalStep {
             Lateral {
                 takeoff_velocity: own,
                 dcm_offset: p.vy * step_time / (gamma - 1.0) + s * p.pelvis_width / (gamma + 1.0)
-                    - (own + gamma * other) * flight_time / (gamma * gamma - 1.0),
+                    - (own + gamma * other) * ballistic_time / (gamma * gamma - 1.0),
             }
         };
         let this = lateral(stance);
         let previous = lateral(stance.other());
         let zdot = omega * (0.5 * omega * p.stance_time).tanh() * h;
         let step = Vector2::new(p.vx * step_time, p.vy * step_time - s * p.pelvis_width);
-        let bx = (step.x - xdot * flight_time) / (gamma - 1.0);
+        let bx = (step.x - xdot * ballistic_time) / (gamma - 1.0);
         let bz = 2.0 * h / (gamma + 1.0);
         Self {
             stance_foot: stance,
@@ -125,7 +125,7 @@ impl NominalStep {
             gravity: g,
             gamma,
             stance_time: p.stance_time,
-            flight_time,
+            ballistic_time,
             step_time,
             com_height: p.com_height,
             vrp_height,
@@ -141,7 +141,7 @@ impl NominalStep {
     /// the other modes (sneaking's ballistic phase keeps a foot down).
     pub fn flight(&self) -> f64 {
         if self.mode.has_flight() {
-            self.flight_time
+            self.ballistic_time
         } else {
             0.0
         }

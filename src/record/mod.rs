@@ -16,9 +16,9 @@
 //! - `events`: TextLog of pushes, balls and gait changes (also `plots/events` as a marker);
 //! - a blueprint: a 3D view that follows the base, and the time series of the paper's Figs. 2–3.
 
-use crate::headless::FrameSink;
+use crate::headless::TickSink;
 use crate::robot::{RobotModel, Shape};
-use crate::runner::{Frame, Runner};
+use crate::runner::{Runner, TickRecord};
 use crate::style::{FORCE_SCALE, colors, srgb8};
 use anyhow::Context;
 use nalgebra::{Isometry3, Vector3};
@@ -292,8 +292,8 @@ impl Recorder {
     }
 }
 
-impl FrameSink for Recorder {
-    fn frame(&mut self, runner: &Runner, f: &Frame) -> anyhow::Result<()> {
+impl TickSink for Recorder {
+    fn tick(&mut self, runner: &Runner, f: &TickRecord) -> anyhow::Result<()> {
         let s = &f.stepper;
         if s.event == Some(crate::stepper::StepEvent::Touchdown) || self.footsteps.is_empty() {
             self.footsteps.push(f32x3(&s.stance_position));
@@ -372,7 +372,7 @@ impl FrameSink for Recorder {
         self.scalar(paths::STEP_TIME, s.plan.step_time)?;
         let stepper = [
             s.plan.gamma,
-            s.plan.flight_time,
+            s.plan.ballistic_time,
             s.plan.dcm_offset.x,
             s.plan.dcm_offset.y,
             s.solve_time * 1e6,

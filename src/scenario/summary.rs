@@ -2,7 +2,7 @@
 
 use super::Expectations;
 use crate::gait::NominalStep;
-use crate::runner::Frame;
+use crate::runner::TickRecord;
 use crate::stepper::StepEvent;
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -286,7 +286,7 @@ impl Summary {
 }
 
 /// The nominal step of the commanded gait (without the runner's velocity trim).
-fn commanded_nominal(f: &Frame) -> NominalStep {
+fn commanded_nominal(f: &TickRecord) -> NominalStep {
     crate::gait::Gait::try_from(f.command)
         .map_or(f.stepper.nominal, |g| g.nominal(f.stepper.stance_foot))
 }
@@ -341,7 +341,7 @@ impl SpeedWindow {
     }
 
     /// Adds one tick.
-    pub fn add(&mut self, f: &Frame) {
+    pub fn add(&mut self, f: &TickRecord) {
         self.add_sample(
             f.time,
             f.com.com,
@@ -435,7 +435,7 @@ impl SummaryBuilder {
 
     /// The realised ground force against the commanded one, on stance ticks more than 20 ms
     /// after the touchdown.
-    fn add_constraint(&mut self, f: &Frame) {
+    fn add_constraint(&mut self, f: &TickRecord) {
         let error = f.constraint_error();
         if error.is_none() && !f.reaching_for_ground() {
             return;
@@ -458,7 +458,7 @@ impl SummaryBuilder {
     }
 
     /// Adds one tick.
-    pub fn add(&mut self, f: &Frame) {
+    pub fn add(&mut self, f: &TickRecord) {
         let com = f.com.com;
         self.start.get_or_insert(com);
         self.last = com;

@@ -93,8 +93,8 @@ pub enum PhaseClock {
         /// Time since touchdown [s].
         t: f64,
     },
-    /// `tau` seconds after take-off, at the end of a stance of growth `gamma` = e^{ωTs}.
-    Flight {
+    /// `tau` seconds into the ballistic phase, at the end of a stance of growth `gamma` = e^{ωTs}.
+    Ballistic {
         /// Time since take-off [s].
         tau: f64,
         /// Γ of the stance that ended.
@@ -205,7 +205,7 @@ pub fn predict_and_bound(
             };
             (p, gamma, 0.0)
         }
-        PhaseClock::Flight { tau, gamma } => {
+        PhaseClock::Ballistic { tau, gamma } => {
             let takeoff = project_to_takeoff(state, g, tau);
             let p = Prediction {
                 dcm_const: takeoff.dcm(omega).xy(),

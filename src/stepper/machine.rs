@@ -2,7 +2,7 @@
 //!
 //! - Stance, t seconds after touchdown: Γ is free; the plan's stance time is ln(Γ)/ω. When t
 //!   reaches it the robot takes off, or, when walking, the next foot lands at once.
-//! - Flight, τ seconds after take-off: the measured state is projected back to take-off (22)–(23),
+//! - Ballistic, τ seconds after take-off: the measured state is projected back to take-off (22)–(23),
 //!   Γ is pinned to the stance that ended, and T_f steers the touchdown height. The foot lands
 //!   when τ reaches the planned T_f: touchdown is time-based, as in the authors' code. Sneaking
 //!   has the same ballistic phase: its "take-off" unloads the stance foot, which stays on the
@@ -27,9 +27,10 @@ use std::time::Instant;
 pub enum Phase {
     /// One foot on the ground.
     Stance,
-    /// The ballistic phase T_f, without ground force: both feet in the air (running), or the
-    /// stance foot resting on the ground unloaded (sneaking, see [`crate::gait::Mode`]).
-    Flight,
+    /// The ballistic phase T_f, without ground force: both feet in the air (running's
+    /// flight), or the stance foot resting on the ground unloaded (sneaking, see
+    /// [`crate::gait::Mode`]).
+    Ballistic,
 }
 
 /// A contact event that happened at the start of a tick.
@@ -50,8 +51,9 @@ pub struct StepPlan {
     pub gamma: f64,
     /// Stance time Ts = ln(Γ)/ω [s].
     pub stance_time: f64,
-    /// Flight time T_f [s].
-    pub flight_time: f64,
+    /// Time of the ballistic phase T_f [s]: running's flight, sneaking's reversal on the
+    /// unloaded stance foot; 0 when walking.
+    pub ballistic_time: f64,
     /// Step time T = Ts + T_f [s].
     pub step_time: f64,
     /// DCM offset b at the end of the step, world axes [m].
@@ -200,14 +202,14 @@ pub fn check_nominal(gait: &Gait, config: &StepperConfig) -> Result<(), StepperE
             );
             return Err(fail("the stance-time bounds (24), (25), (28)", detail));
         }
-        if n.mode.is_ballistic() && !b.flight_time.contains(n.flight_time, tol) {
+        if n.mode.is_ballistic() && !b.flight_time.contains(n.ballistic_time, tol) {
             let detail = format!(
                 "Tf = {:.4} s outside [{:.4}, {:.4}] s",
-                n.flight_time, b.flight_time.lo, b.flight_time.hi
+                n.ballistic_time, b.flight_time.lo, b.flight_time.hi
             );
             return Err(fail("the flight-time bounds (29)", detail));
         }
-        let reach = n.step - n.flight_time * n.takeoff_velocity.xy();
+        let reach = n.step - n.ballistic_time * n.takeoff_velocity.xy();
         if !b.step_x.contains(reach.x, tol) || !b.step_y.contains(reach.y, tol) {
             let detail = format!(
                 "Δu − Tf·ṽ = ({:.4}, {:.4}) m outside x [{:.4}, {:.4}], y [{:.4}, {:.4}]",
@@ -266,7 +268,7 @@ impl Stepper {
             next_foot: stance + r * Vector3::new(n.step.x, n.step.y, 0.0),
             gamma: n.gamma,
             stance_time: n.stance_time,
-            flight_time: n.flight_time,
+            ballistic_time: n.ballistic_time,
             step_time: n.step_time,
             dcm_offset: (r * n.dcm_offset).xy(),
         }
@@ -335,8 +337,8 @@ impl Stepper {
         match self.phase {
             Phase::Stance if self.phase_time >= self.plan.stance_time - half => {
                 self.takeoff_gamma = (self.nominal.omega * self.phase_time).exp();
-                if self.nominal.mode.is_ballistic() && self.plan.flight_time > half {
-                    self.phase = Phase::Flight;
+                if self.nominal.mode.is_ballistic() && self.plan.ballistic_time > half {
+                    self.phase = Phase::Ballistic;
                     self.phase_time = 0.0;
                     self.plan.stance_time = self.phase_time_at_takeoff();
                     Some(StepEvent::TakeOff)
@@ -345,8 +347,8 @@ impl Stepper {
                     Some(StepEvent::Touchdown)
                 }
             }
-            Phase::Flight
-                if self.phase_time >= self.plan.flight_time - half || input.swing_contact =>
+            Phase::Ballistic
+                if self.phase_time >= self.plan.ballistic_time - half || input.swing_contact =>
             {
                 self.touchdown(input);
                 Some(StepEvent::Touchdown)
@@ -392,7 +394,7 @@ impl Stepper {
         );
         let clock = match self.phase {
             Phase::Stance => PhaseClock::Stance { t: self.phase_time },
-            Phase::Flight => PhaseClock::Flight {
+            Phase::Ballistic => PhaseClock::Ballistic {
                 tau: self.phase_time,
                 gamma: self.takeoff_gamma,
             },
@@ -409,13 +411,13 @@ impl Stepper {
             Ok(sol) => {
                 let stance_time = match self.phase {
                     Phase::Stance => sol.gamma.ln() / omega,
-                    Phase::Flight => self.phase_time_at_takeoff(),
+                    Phase::Ballistic => self.phase_time_at_takeoff(),
                 };
                 self.plan = StepPlan {
                     next_foot: self.stance_position + r * Vector3::new(sol.step.x, sol.step.y, 0.0),
                     gamma: sol.gamma,
                     stance_time,
-                    flight_time: sol.flight_time,
+                    ballistic_time: sol.flight_time,
                     step_time: stance_time + sol.flight_time,
                     dcm_offset: (r * Vector3::new(sol.dcm_offset.x, sol.dcm_offset.y, 0.0)).xy(),
                 };
@@ -427,10 +429,10 @@ impl Stepper {
                     FallbackPlan::LastFeasible
                 } else {
                     let mut nominal = Self::nominal_plan(&n, &self.stance_position, input.yaw);
-                    if self.phase == Phase::Flight {
+                    if self.phase == Phase::Ballistic {
                         nominal.gamma = self.takeoff_gamma;
                         nominal.stance_time = self.phase_time_at_takeoff();
-                        nominal.step_time = nominal.stance_time + nominal.flight_time;
+                        nominal.step_time = nominal.stance_time + nominal.ballistic_time;
                     }
                     self.plan = nominal;
                     FallbackPlan::Nominal

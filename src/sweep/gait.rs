@@ -62,7 +62,7 @@ pub const CSV_COLUMNS: &[&str] = &[
     "outcome",
     "refused",
     "nominal.mode",
-    "nominal.flight_time",
+    "nominal.ballistic_time",
     "nominal.step_length",
     "nominal.step_width",
     "run.speed_error",
@@ -137,7 +137,7 @@ pub struct NominalSummary {
     /// Its mode.
     pub mode: String,
     /// T_f (17) [s]: the ballistic phase, a flight in running (sneaking keeps a foot down).
-    pub flight_time: f64,
+    pub ballistic_time: f64,
     /// Step length [m] (right stance).
     pub step_length: f64,
     /// Step width [m] (right stance).
@@ -243,7 +243,7 @@ impl Prepared {
         let n = gait.nominal(Foot::Right);
         cell.nominal = Some(NominalSummary {
             mode: n.mode.name().into(),
-            flight_time: n.flight_time,
+            ballistic_time: n.ballistic_time,
             step_length: n.step.x,
             step_width: n.step.y,
         });

@@ -27,9 +27,9 @@
 
 use crate::centroidal::CentroidalState;
 use crate::gait::NominalStep;
-use crate::headless::{FrameSink, run_scenario};
+use crate::headless::{TickSink, run_scenario};
 use crate::robot::RobotDescription;
-use crate::runner::{Frame, Runner};
+use crate::runner::{Runner, TickRecord};
 use crate::scenario::{EventSpec, Scenario, SpeedWindow};
 use crate::stepper::StepEvent;
 use crate::template::{TemplateConfig, TemplateSim};
@@ -358,8 +358,8 @@ impl Probe {
     }
 }
 
-impl FrameSink for Probe {
-    fn frame(&mut self, _: &Runner, f: &Frame) -> anyhow::Result<()> {
+impl TickSink for Probe {
+    fn tick(&mut self, _: &Runner, f: &TickRecord) -> anyhow::Result<()> {
         let s = &f.stepper;
         self.add(
             f.time,
@@ -403,8 +403,8 @@ struct Events {
     heading: Option<f64>,
 }
 
-impl FrameSink for Events {
-    fn frame(&mut self, _: &Runner, f: &Frame) -> anyhow::Result<()> {
+impl TickSink for Events {
+    fn tick(&mut self, _: &Runner, f: &TickRecord) -> anyhow::Result<()> {
         self.heading
             .get_or_insert_with(|| f.state.world_T_base.rotation.euler_angles().2);
         if let Some(e) = f.stepper.event {

@@ -210,7 +210,7 @@ impl TemplateSim {
         };
         let out = &tick.output;
         self.state = match out.phase {
-            Phase::Flight => rk4(&self.state, dt, |_, _, _| {
+            Phase::Ballistic => rk4(&self.state, dt, |_, _, _| {
                 Vector3::new(0.0, 0.0, -out.nominal.gravity)
             }),
             Phase::Stance => {

@@ -259,7 +259,7 @@ impl App {
         let dt = self.session.runner().config().sim.dt;
         let fallen = self
             .session
-            .frame
+            .last_tick
             .as_ref()
             .is_some_and(|f| f.fall.is_some());
         let ticks = if self.controls.single_step {
@@ -332,7 +332,7 @@ impl App {
     }
 
     fn status(&self, adapter: String) -> Status {
-        let frame = self.session.frame.as_ref();
+        let frame = self.session.last_tick.as_ref();
         Status {
             time: self.session.time(),
             mode: frame.map(|f| f.stepper.nominal.mode),
@@ -342,7 +342,7 @@ impl App {
             phase: frame
                 .map(|f| match f.stepper.phase {
                     Phase::Stance => "stance".to_string(),
-                    Phase::Flight => f.stepper.nominal.mode.ballistic_label().to_string(),
+                    Phase::Ballistic => f.stepper.nominal.mode.ballistic_label().to_string(),
                 })
                 .unwrap_or_default(),
             stepper_us: frame.map_or(0.0, |f| f.stepper.solve_time * 1e6),
@@ -415,7 +415,7 @@ impl App {
         self.last_frame = now;
         self.frames += 1;
         self.advance(wall)?;
-        if self.session.frame.is_none() {
+        if self.session.last_tick.is_none() {
             self.session.step()?;
         }
         self.sync_panels();
@@ -423,7 +423,7 @@ impl App {
             return Ok(());
         };
         let status = self.status(adapter);
-        let frame = self.session.frame.as_ref().expect("stepped above");
+        let frame = self.session.last_tick.as_ref().expect("stepped above");
         let scene = Scene::build(
             self.session.runner(),
             &mut self.kin,

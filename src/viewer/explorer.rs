@@ -319,7 +319,7 @@ pub fn explorer_panel(
                         cell.pointer("/nominal/mode")
                             .and_then(Value::as_str)
                             .unwrap_or("?"),
-                        num("/nominal/flight_time").unwrap_or(f64::NAN),
+                        num("/nominal/ballistic_time").unwrap_or(f64::NAN),
                         num("/nominal/step_length").unwrap_or(f64::NAN)
                     );
                     match num("/run/speed_error") {

@@ -1,6 +1,6 @@
 //! The viewer: winit + wgpu + egui, and the same renderer offscreen.
 //!
-//! The 3D scene is plain data ([`scene::Scene`], built from a runner [`Frame`](crate::runner::Frame))
+//! The 3D scene is plain data ([`scene::Scene`], built from a runner [`TickRecord`](crate::runner::TickRecord))
 //! drawn by our own pipelines ([`renderer::Renderer`], WGSL in `shaders/`): lit links from the
 //! URDF geometry, a ground grid or the terrain, planar ground shadows, CoM/DCM/VRP markers,
 //! footsteps, the stance force and pushes. [`session::Session`] owns the simulation and changes it
@@ -50,7 +50,10 @@ pub fn render_scenario(
     let mut session = Session::new(scenario)?;
     session.step()?;
     session.run_until(at)?;
-    let frame = session.frame.as_ref().context("no frame was simulated")?;
+    let frame = session
+        .last_tick
+        .as_ref()
+        .context("no frame was simulated")?;
     let model = &session.runner().robot().model;
     let mut kin = Kinematics::new(model);
     let scene = Scene::build(

@@ -164,7 +164,7 @@ pub fn gait_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
                 "ω0 = {omega0:.3} rad/s: {}; {} {:.3} s, step {:.3} s",
                 n.mode.label(),
                 n.mode.ballistic_label(),
-                n.flight_time,
+                n.ballistic_time,
                 n.step_time
             ));
             // While the slider moves, not only once it is let go: the bound that refuses it.

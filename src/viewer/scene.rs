@@ -3,7 +3,7 @@
 
 use super::mesh::MeshKind;
 use crate::robot::{Kinematics, RobotModel, Shape};
-use crate::runner::{Frame, Runner};
+use crate::runner::{Runner, TickRecord};
 use nalgebra::{Isometry3, Matrix4, Translation3, UnitQuaternion, Vector3};
 
 /// Marker colours, shared with the plots and the recorder.
@@ -131,7 +131,7 @@ impl Scene {
     }
 
     /// The robot's links at the state of `frame`.
-    pub fn robot(&mut self, model: &RobotModel, kin: &mut Kinematics, frame: &Frame) {
+    pub fn robot(&mut self, model: &RobotModel, kin: &mut Kinematics, frame: &TickRecord) {
         kin.update(model, &frame.state);
         for (i, link) in model.links().iter().enumerate() {
             let pose = kin.pose(i);
@@ -180,7 +180,7 @@ impl Scene {
     pub fn build(
         runner: &Runner,
         kin: &mut Kinematics,
-        frame: &Frame,
+        frame: &TickRecord,
         past: &[Vector3<f64>],
         pushes: &[PushMark],
     ) -> Self {

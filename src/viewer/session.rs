@@ -10,10 +10,10 @@
 
 use super::scene::PushMark;
 use crate::gait::GaitParams;
-use crate::headless::{EventSchedule, FrameSink, apply_event};
+use crate::headless::{EventSchedule, TickSink, apply_event};
 use crate::record::Recorder;
 use crate::robot::RobotDescription;
-use crate::runner::{ConstraintError, Frame, Runner, RunnerConfig};
+use crate::runner::{ConstraintError, Runner, RunnerConfig, TickRecord};
 use crate::scenario::{EventSpec, Expectations, GaitSpec, Scenario, ScenarioFile, SpeedWindow};
 use crate::stepper::{StepEvent, StepperConfig};
 use anyhow::Context;
@@ -86,8 +86,8 @@ pub struct Session {
     pub pushes: Vec<(f64, PushMark)>,
     /// The spring of a drag and the tick it last pulled.
     spring: Option<(f64, PushMark)>,
-    /// The last frame.
-    pub frame: Option<Frame>,
+    /// The record of the last tick.
+    pub last_tick: Option<TickRecord>,
     /// Scenario events and viewer actions, with their time, for the status line and plots.
     pub log: Vec<(f64, String)>,
     /// Times of every push and ball, the scenario's and the viewer's [s].
@@ -139,7 +139,7 @@ pub struct LiveStats {
 const RECENT_TICKS: usize = 1000;
 
 impl LiveStats {
-    fn add(&mut self, f: &Frame) {
+    fn add(&mut self, f: &TickRecord) {
         self.ticks += 1;
         if f.wbc
             .inverse_dynamics
@@ -189,7 +189,7 @@ impl Session {
             footsteps: Vec::new(),
             pushes: Vec::new(),
             spring: None,
-            frame: None,
+            last_tick: None,
             log: Vec::new(),
             push_times: Vec::new(),
             terrain: None,
@@ -210,7 +210,7 @@ impl Session {
         let j = self.last_push?;
         let mass = self.runner.robot().model.total_mass();
         let heading = self
-            .frame
+            .last_tick
             .as_ref()
             .map_or(0.0, |f| f.state.world_T_base.rotation.euler_angles().2);
         Some(super::robustness::PushMark {
@@ -288,7 +288,7 @@ impl Session {
                 start.gait.mode, start.gait.gravity
             )
         })?;
-        let fell = self.frame.as_ref().is_some_and(|f| f.fall.is_some());
+        let fell = self.last_tick.as_ref().is_some_and(|f| f.fall.is_some());
         let (pushes, changes) = self.history.iter().fold((0, 0), |(p, c), e| match e {
             EventSpec::Push { .. } | EventSpec::Ball { .. } => (p + 1, c),
             _ => (p, c + 1),
@@ -427,7 +427,7 @@ impl Session {
     }
 
     /// One control tick: the scenario's due events, then the runner.
-    pub fn step(&mut self) -> anyhow::Result<&Frame> {
+    pub fn step(&mut self) -> anyhow::Result<&TickRecord> {
         let now = self.runner.time();
         let dt = self.runner.config().sim.dt;
         self.pushes.retain(|(t, _)| now - t < PUSH_SHOWN);
@@ -470,14 +470,14 @@ impl Session {
         self.stats.add(&frame);
         self.speed.add(&frame);
         if let Some(r) = &mut self.recording
-            && let Err(e) = r.recorder.frame(&self.runner, &frame)
+            && let Err(e) = r.recorder.tick(&self.runner, &frame)
         {
             self.abandon_recording(e);
         }
         if frame.stepper.event == Some(StepEvent::Touchdown) || self.footsteps.is_empty() {
             self.footsteps.push(frame.stepper.stance_position);
         }
-        Ok(self.frame.insert(frame))
+        Ok(self.last_tick.insert(frame))
     }
 
     /// Runs until `time` [s] (or a fall).
@@ -639,7 +639,7 @@ impl Session {
         self.footsteps.clear();
         self.pushes.clear();
         self.spring = None;
-        self.frame = None;
+        self.last_tick = None;
         self.log.clear();
         self.log.extend(stopped.map(|s| (0.0, s)));
         self.push_times.clear();

@@ -1,6 +1,6 @@
 //! The whole-body controller's configuration: gains, weights and limits, validated once.
 
-use super::inverse_dynamics::IdError;
+use super::inverse_dynamics::WbcError;
 use serde::{Deserialize, Serialize};
 
 /// Gains and limits of the whole-body controller.
@@ -43,7 +43,7 @@ pub struct WbcConfig {
     /// How the references become joint torques (default: `inverse-dynamics`).
     pub method: WbcMethod,
     /// The inverse-dynamics QP's weights, gains and limits (used by `inverse-dynamics`).
-    pub inverse_dynamics: IdConfig,
+    pub inverse_dynamics: InverseDynamicsConfig,
 }
 
 /// How the whole-body controller turns its references into joint torques.
@@ -63,7 +63,7 @@ pub enum WbcMethod {
 /// of its task in the task's units; the force task is the reference, at 1 per N².
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct IdConfig {
+pub struct InverseDynamicsConfig {
     /// Weight of the ground-force task f = f_vc, the virtual constraint itself [1/N²]
     /// (default: 1.0).
     pub force_weight: f64,
@@ -128,9 +128,9 @@ pub struct IdConfig {
 }
 
 /// Torque limits must be positive (infinite for a joint without one).
-pub(super) fn check_torque_limits(limits: &[f64]) -> Result<(), IdError> {
+pub(super) fn check_torque_limits(limits: &[f64]) -> Result<(), WbcError> {
     match limits.iter().find(|l| l.is_nan() || **l <= 0.0) {
-        Some(l) => Err(IdError::Config(format!(
+        Some(l) => Err(WbcError::Config(format!(
             "torque limits must be positive, got {l} N·m"
         ))),
         None => Ok(()),
@@ -140,7 +140,7 @@ pub(super) fn check_torque_limits(limits: &[f64]) -> Result<(), IdError> {
 impl WbcConfig {
     /// Checks every gain, weight and limit: finite, non-negative where a sign matters,
     /// positive where it divides, f_min ≤ f_max.
-    pub fn validate(&self) -> Result<(), IdError> {
+    pub fn validate(&self) -> Result<(), WbcError> {
         let c = self;
         let i = &c.inverse_dynamics;
         let non_negative = [
@@ -181,7 +181,7 @@ impl WbcConfig {
         ];
         for (name, v) in non_negative {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(IdError::Config(format!(
+                return Err(WbcError::Config(format!(
                     "wbc.{name} = {v} must be finite and ≥ 0"
                 )));
             }
@@ -197,19 +197,19 @@ impl WbcConfig {
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
-                return Err(IdError::Config(format!(
+                return Err(WbcError::Config(format!(
                     "wbc.{name} = {v} must be finite and > 0"
                 )));
             }
         }
         if i.normal_min > i.normal_max {
-            return Err(IdError::Config(format!(
+            return Err(WbcError::Config(format!(
                 "wbc.inverse_dynamics.normal_min ({}) must not exceed normal_max ({})",
                 i.normal_min, i.normal_max
             )));
         }
         if !c.inverse_dynamics.contact_force.is_finite() || !c.touchdown_depth.is_finite() {
-            return Err(IdError::Config(
+            return Err(WbcError::Config(
                 "wbc.inverse_dynamics.contact_force and wbc.touchdown_depth must be finite".into(),
             ));
         }
@@ -217,7 +217,7 @@ impl WbcConfig {
     }
 }
 
-impl Default for IdConfig {
+impl Default for InverseDynamicsConfig {
     fn default() -> Self {
         Self {
             force_weight: 1.0,
@@ -296,7 +296,7 @@ impl Default for WbcConfig {
             landing_rate: 20.0,
             gravity: 9.81,
             method: WbcMethod::InverseDynamics,
-            inverse_dynamics: IdConfig::default(),
+            inverse_dynamics: InverseDynamicsConfig::default(),
         }
     }
 }

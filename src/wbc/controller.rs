@@ -5,7 +5,7 @@
 //! limits) or by the Jacobian-transpose mapping alone.
 
 use super::config::{WbcConfig, WbcMethod, check_torque_limits};
-use super::inverse_dynamics::{IdError, IdSolution};
+use super::inverse_dynamics::{InverseDynamicsSolution, WbcError};
 use super::layout::BipedLayout;
 use super::targets::{References, Targets, TickInputs};
 use super::transpose::JacobianTranspose;
@@ -53,7 +53,7 @@ pub struct WbcOutput {
     /// phase [N].
     pub constraint_force: Option<Vector3<f64>>,
     /// The inverse-dynamics QP's answer, when it computed the torques.
-    pub inverse_dynamics: Option<IdSolution>,
+    pub inverse_dynamics: Option<InverseDynamicsSolution>,
     /// The ground force on the left and the right foot as the controller estimates it from
     /// its dynamics and its last torques, world frame [N]; `None` before it can (the first
     /// tick, or the Jacobian-transpose method).
@@ -61,7 +61,7 @@ pub struct WbcOutput {
     /// Why the exact inverse-dynamics QP gave no answer this tick: the relaxed QP stood in
     /// (then `inverse_dynamics` holds its answer), or, when that failed too, the
     /// Jacobian-transpose mapping (then it is `None`).
-    pub fallback: Option<IdError>,
+    pub fallback: Option<WbcError>,
 }
 
 /// Enforces the virtual constraint on the robot; holds the swing state between ticks.
@@ -85,11 +85,11 @@ impl WholeBodyController {
         model: &RobotModel,
         actuation: &Actuation,
         posture: &[f64],
-    ) -> Result<Self, IdError> {
+    ) -> Result<Self, WbcError> {
         config.validate()?;
         let n = model.dof_count();
         if posture.len() != n || actuation.torque_limits.len() != n {
-            return Err(IdError::Config(format!(
+            return Err(WbcError::Config(format!(
                 "the robot has {n} joints, the posture {} and the torque limits {}",
                 posture.len(),
                 actuation.torque_limits.len()
@@ -101,7 +101,7 @@ impl WholeBodyController {
             && actuation.armature.is_finite()
             && actuation.armature >= 0.0)
         {
-            return Err(IdError::Config(format!(
+            return Err(WbcError::Config(format!(
                 "the control period must be positive ({} s) and the armature non-negative ({} kg·m²)",
                 actuation.period, actuation.armature
             )));
@@ -123,7 +123,7 @@ impl WholeBodyController {
 
     /// Keeps every torque within `limits` [N·m] from the next tick (per joint); limits that
     /// are not positive, or not one per joint, are refused and the old ones kept.
-    pub fn set_torque_limits(&mut self, limits: &[f64]) -> Result<(), IdError> {
+    pub fn set_torque_limits(&mut self, limits: &[f64]) -> Result<(), WbcError> {
         check_torque_limits(limits)?;
         match self.id.as_mut() {
             Some(id) => id.set_torque_limits(limits),
@@ -206,7 +206,11 @@ impl WholeBodyController {
 }
 
 /// What the inverse-dynamics QP's answer commands.
-fn id_output(solution: IdSolution, assembled: &Assembled, targets: &Targets) -> WbcOutput {
+fn id_output(
+    solution: InverseDynamicsSolution,
+    assembled: &Assembled,
+    targets: &Targets,
+) -> WbcOutput {
     WbcOutput {
         torques: solution.torques,
         stance_force: targets

@@ -12,8 +12,8 @@
 //!            q_lo ≤ q + q̇·T + ½q̈·T² ≤ q_hi              joint limits over the horizon T
 //! ```
 //!
-//! The tasks (their rows A_t, b_t) are the caller's: [`IdTasks`]. The layout of the variables
-//! and rows is [`IdLayout`]; one sparsity pattern serves stance and flight, so each tick only
+//! The tasks (their rows A_t, b_t) are the caller's: [`TaskCost`]. The layout of the variables
+//! and rows is [`InverseDynamicsLayout`]; one sparsity pattern serves stance and flight, so each tick only
 //! overwrites clarabel's data.
 
 use crate::qp::dense::lu_solve_in_place;
@@ -26,7 +26,7 @@ pub use crate::qp::SolveMethod;
 
 /// Where each variable and row of the QP lives, for a robot with `joints` degrees of freedom.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct IdLayout {
+pub struct InverseDynamicsLayout {
     /// Joint degrees of freedom.
     pub joints: usize,
     /// The relaxed problem that stands in when the exact one is infeasible: the contact rows
@@ -42,7 +42,7 @@ pub struct IdLayout {
 /// acceleration costs as much as 100 N of force error.
 pub const CONTACT_SLACK_WEIGHT: f64 = 1e4;
 
-impl IdLayout {
+impl InverseDynamicsLayout {
     /// Generalized accelerations: 6 + joints.
     pub fn velocities(&self) -> usize {
         BASE_DOFS + self.joints
@@ -128,7 +128,7 @@ pub enum ContactState {
 
 /// The robot's dynamics and contact at this tick, as the QP needs them.
 #[derive(Debug, Clone)]
-pub struct IdDynamics {
+pub struct TickDynamics {
     /// Mass matrix M (nv × nv).
     pub mass: DMatrix<f64>,
     /// Bias forces h (nv).
@@ -147,9 +147,9 @@ pub struct IdDynamics {
     pub qd: Vec<f64>,
 }
 
-impl IdDynamics {
+impl TickDynamics {
     /// Zeroed buffers for `layout`.
-    pub fn new(layout: IdLayout) -> Self {
+    pub fn new(layout: InverseDynamicsLayout) -> Self {
         let nv = layout.velocities();
         Self {
             mass: DMatrix::zeros(nv, nv),
@@ -166,7 +166,7 @@ impl IdDynamics {
 
 /// Limits the QP enforces.
 #[derive(Debug, Clone, PartialEq)]
-pub struct IdLimits {
+pub struct InverseDynamicsLimits {
     /// Largest |τ| per joint [N·m].
     pub torque: Vec<f64>,
     /// Joint position range per joint [rad] (±∞ where the URDF has none).
@@ -183,16 +183,16 @@ pub struct IdLimits {
     pub contact_damping: f64,
 }
 
-/// The weighted tasks of one tick, accumulated as ½xᵀPx + qᵀx by [`IdTasks::add`].
+/// The cost of one tick: its weighted tasks, accumulated as ½xᵀPx + qᵀx by [`TaskCost::add`].
 #[derive(Debug, Clone)]
-pub struct IdTasks {
+pub struct TaskCost {
     p: DMatrix<f64>,
     q: DVector<f64>,
 }
 
-impl IdTasks {
+impl TaskCost {
     /// An empty set for `layout`, with room for the relaxed layout's slacks.
-    pub fn new(layout: IdLayout) -> Self {
+    pub fn new(layout: InverseDynamicsLayout) -> Self {
         let n = layout.velocities() + 6;
         Self {
             p: DMatrix::zeros(n, n),
@@ -225,9 +225,9 @@ impl IdTasks {
     }
 }
 
-/// Why the QP gave no answer.
+/// Why the whole-body controller could not be built, or its QP gave no answer this tick.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum IdError {
+pub enum WbcError {
     /// clarabel could not be set up or updated.
     #[error("the inverse-dynamics QP could not be set up: {0}")]
     Setup(String),
@@ -244,7 +244,7 @@ pub enum IdError {
 
 /// The QP's answer, held inline (no allocation).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct IdSolution {
+pub struct InverseDynamicsSolution {
     /// Base acceleration v̇_B, world frame [m/s²].
     pub base_linear: Vector3<f64>,
     /// Base angular acceleration ω̇_B, world frame [rad/s²].
@@ -266,7 +266,7 @@ pub struct IdSolution {
     pub method: SolveMethod,
 }
 
-impl IdSolution {
+impl InverseDynamicsSolution {
     /// ν̇ component `k`.
     pub fn nu_dot(&self, k: usize) -> f64 {
         match k {
@@ -277,7 +277,7 @@ impl IdSolution {
     }
 }
 
-impl From<QpFailure> for IdError {
+impl From<QpFailure> for WbcError {
     fn from(failure: QpFailure) -> Self {
         match failure {
             QpFailure::Setup(e) => Self::Setup(e),
@@ -289,14 +289,14 @@ impl From<QpFailure> for IdError {
 /// A reusable inverse-dynamics QP: one warm-active-set solver ([`crate::qp`]) built once, its
 /// data overwritten every tick.
 pub struct InverseDynamicsQp {
-    layout: IdLayout,
+    layout: InverseDynamicsLayout,
     qp: WarmQp,
     mirror: Mirror,
 }
 
 /// The problem of this tick, dense and in clarabel's order, and the KKT solve's workspace.
 struct Mirror {
-    layout: IdLayout,
+    layout: InverseDynamicsLayout,
     /// Dense mirror of A.
     a: DMatrix<f64>,
     b: Vec<f64>,
@@ -317,7 +317,7 @@ struct Mirror {
 
 impl InverseDynamicsQp {
     /// Builds the solver for `layout`.
-    pub fn new(layout: IdLayout) -> Result<Self, IdError> {
+    pub fn new(layout: InverseDynamicsLayout) -> Result<Self, WbcError> {
         let (m, n) = (layout.rows(), layout.variables());
         let mut order = layout.pattern();
         order.sort_by_key(|&(r, c)| (c, r));
@@ -340,7 +340,7 @@ impl InverseDynamicsQp {
             max_iter: 50,
             iterative_refinement: true,
         };
-        let qp = WarmQp::new(&p, &q, &a, &b, IdLayout::EQUALITIES, options)?;
+        let qp = WarmQp::new(&p, &q, &a, &b, InverseDynamicsLayout::EQUALITIES, options)?;
         Ok(Self {
             layout,
             qp,
@@ -362,27 +362,32 @@ impl InverseDynamicsQp {
     }
 
     /// The layout it was built for.
-    pub fn layout(&self) -> IdLayout {
+    pub fn layout(&self) -> InverseDynamicsLayout {
         self.layout
     }
 
     /// Solves one tick: the constraints from `dynamics` and `limits`, the cost from `tasks`.
     pub fn solve(
         &mut self,
-        dynamics: &IdDynamics,
-        limits: &IdLimits,
-        tasks: &IdTasks,
-    ) -> Result<IdSolution, IdError> {
+        dynamics: &TickDynamics,
+        limits: &InverseDynamicsLimits,
+        tasks: &TaskCost,
+    ) -> Result<InverseDynamicsSolution, WbcError> {
         self.mirror.fill(dynamics, limits, tasks)?;
         let solved = self.qp.solve(&mut self.mirror)?;
         Ok(self.solution(dynamics, limits, solved))
     }
     /// The answer in `x`, with the torques it implies: τ_k = M_k·ν̇ + h_k − J_kᵀf.
-    fn solution(&self, dynamics: &IdDynamics, limits: &IdLimits, solved: Solved) -> IdSolution {
+    fn solution(
+        &self,
+        dynamics: &TickDynamics,
+        limits: &InverseDynamicsLimits,
+        solved: Solved,
+    ) -> InverseDynamicsSolution {
         let l = self.layout;
         let x = self.qp.x();
         let nv = l.velocities();
-        let mut out = IdSolution {
+        let mut out = InverseDynamicsSolution {
             base_linear: Vector3::new(x[0], x[1], x[2]),
             base_angular: Vector3::new(x[3], x[4], x[5]),
             joint: JointVector::from_slice(&x[BASE_DOFS..nv]),
@@ -432,9 +437,9 @@ impl InverseDynamicsQp {
 
     /// The largest violation of the equality rows by `x` = [ν̇, f] against the last tick's
     /// data: how exactly a solution meets the dynamics and the contact condition.
-    pub fn equality_residual(&self, solution: &IdSolution) -> f64 {
+    pub fn equality_residual(&self, solution: &InverseDynamicsSolution) -> f64 {
         let nv = self.layout.velocities();
-        (0..IdLayout::EQUALITIES)
+        (0..InverseDynamicsLayout::EQUALITIES)
             .map(|r| {
                 let ax: f64 = (0..nv)
                     .map(|c| self.mirror.a[(r, c)] * solution.nu_dot(c))
@@ -459,10 +464,10 @@ impl Mirror {
     /// Fills this tick's constraints from `dynamics` and `limits` and its cost from `tasks`.
     fn fill(
         &mut self,
-        dynamics: &IdDynamics,
-        limits: &IdLimits,
-        tasks: &IdTasks,
-    ) -> Result<(), IdError> {
+        dynamics: &TickDynamics,
+        limits: &InverseDynamicsLimits,
+        tasks: &TaskCost,
+    ) -> Result<(), WbcError> {
         self.fill_constraints(dynamics, limits);
         for (v, &(r, c)) in self.nz.iter_mut().zip(&self.order) {
             *v = self.a[(r, c)];
@@ -478,7 +483,7 @@ impl Mirror {
         self.q.copy_from_slice(&tasks.q.as_slice()[..n]);
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         if !(finite(&self.nz) && finite(&self.b) && finite(&self.p_nz) && finite(&self.q)) {
-            return Err(IdError::NonFiniteInput);
+            return Err(WbcError::NonFiniteInput);
         }
         for (v, &(r, c)) in self.p_nz.iter().zip(&self.p_order) {
             self.p[(r, c)] = *v;
@@ -488,7 +493,7 @@ impl Mirror {
     }
 
     /// Fills the constraints of this tick into the dense mirror.
-    fn fill_constraints(&mut self, dynamics: &IdDynamics, limits: &IdLimits) {
+    fn fill_constraints(&mut self, dynamics: &TickDynamics, limits: &InverseDynamicsLimits) {
         let l = self.layout;
         let (nv, f) = (l.velocities(), l.force());
         let (a, b) = (&mut self.a, &mut self.b);
@@ -498,15 +503,15 @@ impl Mirror {
         // Floating base: M_b ν̇ − J_bᵀ f = −h_b.
         for r in 0..BASE_DOFS {
             for c in 0..nv {
-                a[(IdLayout::BASE + r, c)] = dynamics.mass[(r, c)];
+                a[(InverseDynamicsLayout::BASE + r, c)] = dynamics.mass[(r, c)];
             }
             for i in 0..3 {
-                a[(IdLayout::BASE + r, f + i)] = if stance { -j[(i, r)] } else { 0.0 };
+                a[(InverseDynamicsLayout::BASE + r, f + i)] = if stance { -j[(i, r)] } else { 0.0 };
             }
-            b[IdLayout::BASE + r] = -dynamics.bias[r];
+            b[InverseDynamicsLayout::BASE + r] = -dynamics.bias[r];
         }
         for i in 0..3 {
-            let row = IdLayout::CONTACT + i;
+            let row = InverseDynamicsLayout::CONTACT + i;
             if stance {
                 for c in 0..nv {
                     a[(row, c)] = j[(i, c)];
@@ -526,16 +531,16 @@ impl Mirror {
             .into_iter()
             .enumerate()
         {
-            a[(IdLayout::FRICTION + k, f + axis)] = sign;
-            a[(IdLayout::FRICTION + k, f + 2)] = -mu;
+            a[(InverseDynamicsLayout::FRICTION + k, f + axis)] = sign;
+            a[(InverseDynamicsLayout::FRICTION + k, f + 2)] = -mu;
             // In flight f = 0 by the equalities: these rows get room, so that none is active
             // beside them and the active set's KKT system stays regular.
-            b[IdLayout::FRICTION + k] = if stance { 0.0 } else { 1.0 };
+            b[InverseDynamicsLayout::FRICTION + k] = if stance { 0.0 } else { 1.0 };
         }
-        a[(IdLayout::NORMAL_MIN, f + 2)] = -1.0;
-        b[IdLayout::NORMAL_MIN] = if stance { -limits.normal_min } else { 1.0 };
-        a[(IdLayout::NORMAL_MAX, f + 2)] = 1.0;
-        b[IdLayout::NORMAL_MAX] = limits.normal_max;
+        a[(InverseDynamicsLayout::NORMAL_MIN, f + 2)] = -1.0;
+        b[InverseDynamicsLayout::NORMAL_MIN] = if stance { -limits.normal_min } else { 1.0 };
+        a[(InverseDynamicsLayout::NORMAL_MAX, f + 2)] = 1.0;
+        b[InverseDynamicsLayout::NORMAL_MAX] = limits.normal_max;
         let t = limits.horizon;
         for k in 0..l.joints {
             let row = BASE_DOFS + k;
@@ -628,14 +633,14 @@ impl ActiveSet for Mirror {
         }
         let tol = 1e-7;
         let x = &self.rhs[..n];
-        for i in (IdLayout::EQUALITIES..m).filter(|&i| !active[i]) {
+        for i in (InverseDynamicsLayout::EQUALITIES..m).filter(|&i| !active[i]) {
             let ax: f64 = (0..n).map(|c| self.a[(i, c)] * x[c]).sum();
             if ax > self.b[i] + tol * (1.0 + self.b[i].abs()) {
                 return false;
             }
         }
         for (e, &row) in self.kkt_rows.iter().enumerate() {
-            if row >= IdLayout::EQUALITIES && self.rhs[n + e] < -tol {
+            if row >= InverseDynamicsLayout::EQUALITIES && self.rhs[n + e] < -tol {
                 return false;
             }
         }

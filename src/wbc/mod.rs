@@ -36,6 +36,6 @@ mod targets;
 mod transpose;
 mod workspace;
 
-pub use config::{AttitudeGains, IdConfig, WbcConfig, WbcMethod};
+pub use config::{AttitudeGains, InverseDynamicsConfig, WbcConfig, WbcMethod};
 pub use controller::{Actuation, Measurement, WbcOutput, WholeBodyController};
 pub use layout::{BipedLayout, LegLayout};

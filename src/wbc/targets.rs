@@ -89,7 +89,7 @@ impl References {
         let n = &step.nominal;
         let step_time = match step.phase {
             Phase::Stance => step.phase_time,
-            Phase::Flight => step.plan.stance_time + step.phase_time,
+            Phase::Ballistic => step.plan.stance_time + step.phase_time,
         };
         if step.event == Some(StepEvent::Touchdown) || self.swing.is_none() {
             self.start_step(i);
@@ -97,7 +97,7 @@ impl References {
         let (tilt, yaw_error) = self.attitude(i.state);
         let (stance_targets, hold) = match step.phase {
             Phase::Stance => (Some(self.stance(i)), None),
-            Phase::Flight if !n.mode.has_flight() => {
+            Phase::Ballistic if !n.mode.has_flight() => {
                 // Sneaking's ballistic phase: the foot that carried the stance stays a contact,
                 // asked for no force (the QP's minimum normal force), while the CoM rises and
                 // falls under gravity.
@@ -112,7 +112,7 @@ impl References {
                 };
                 (Some(targets), None)
             }
-            Phase::Flight => (None, Some(self.flight_hold(i))),
+            Phase::Ballistic => (None, Some(self.flight_hold(i))),
         };
         // The swing foot: from where it lifted to the adapted footstep at the adapted time.
         let sw = self.swing.unwrap_or(Swing {

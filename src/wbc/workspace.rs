@@ -2,11 +2,12 @@
 //! writes the tasks; [`Workspace::solve`] then solves the exact QP or, when that is infeasible,
 //! the relaxed one on the same data.
 
-use super::config::{IdConfig, WbcConfig};
+use super::config::{InverseDynamicsConfig, WbcConfig};
 use super::controller::Actuation;
 use super::estimator::{FootForceEstimator, foot_index};
 use super::inverse_dynamics::{
-    ContactState, IdDynamics, IdError, IdLayout, IdLimits, IdSolution, IdTasks, InverseDynamicsQp,
+    ContactState, InverseDynamicsLayout, InverseDynamicsLimits, InverseDynamicsQp,
+    InverseDynamicsSolution, TaskCost, TickDynamics, WbcError,
 };
 use super::targets::{FootTarget, Targets, TickInputs};
 use crate::robot::{BASE_DOFS, Dynamics, JointKind, JointVector, RobotModel, skew};
@@ -35,9 +36,9 @@ pub(super) struct Workspace {
     qp: InverseDynamicsQp,
     /// The same problem with a slack on the contact rows, for ticks where `qp` is infeasible.
     relaxed: InverseDynamicsQp,
-    data: IdDynamics,
-    limits: IdLimits,
-    tasks: IdTasks,
+    data: TickDynamics,
+    limits: InverseDynamicsLimits,
+    tasks: TaskCost,
     /// A 3 × variables task block.
     rows: DMatrix<f64>,
     /// A 3 × nv point Jacobian.
@@ -55,9 +56,9 @@ impl Workspace {
         model: &RobotModel,
         actuation: &Actuation,
         posture: &[f64],
-    ) -> Result<Self, IdError> {
+    ) -> Result<Self, WbcError> {
         let idc = &config.inverse_dynamics;
-        let layout = IdLayout {
+        let layout = InverseDynamicsLayout {
             joints: model.dof_count(),
             relaxed: false,
         };
@@ -71,12 +72,12 @@ impl Workspace {
         Ok(Self {
             dynamics: Dynamics::new(model, actuation.armature, config.gravity),
             qp: InverseDynamicsQp::new(layout)?,
-            relaxed: InverseDynamicsQp::new(IdLayout {
+            relaxed: InverseDynamicsQp::new(InverseDynamicsLayout {
                 relaxed: true,
                 ..layout
             })?,
-            data: IdDynamics::new(layout),
-            limits: IdLimits {
+            data: TickDynamics::new(layout),
+            limits: InverseDynamicsLimits {
                 torque: actuation.torque_limits.to_vec(),
                 position,
                 horizon: idc.joint_limit_horizon,
@@ -85,7 +86,7 @@ impl Workspace {
                 normal_max: idc.normal_max,
                 contact_damping: idc.contact_damping,
             },
-            tasks: IdTasks::new(layout),
+            tasks: TaskCost::new(layout),
             rows: DMatrix::zeros(3, layout.variables()),
             jacobian: DMatrix::zeros(3, nv),
             nu: DVector::zeros(nv),
@@ -100,9 +101,9 @@ impl Workspace {
     }
 
     /// Sets the torque limits, one per joint (checked by the caller).
-    pub fn set_torque_limits(&mut self, limits: &[f64]) -> Result<(), IdError> {
+    pub fn set_torque_limits(&mut self, limits: &[f64]) -> Result<(), WbcError> {
         if limits.len() != self.limits.torque.len() {
-            return Err(IdError::Config(format!(
+            return Err(WbcError::Config(format!(
                 "{} torque limits for {} joints",
                 limits.len(),
                 self.limits.torque.len()
@@ -170,7 +171,11 @@ impl Workspace {
     }
 
     /// Solves the assembled tick.
-    pub fn solve(&mut self, _: &Assembled, problem: Problem) -> Result<IdSolution, IdError> {
+    pub fn solve(
+        &mut self,
+        _: &Assembled,
+        problem: Problem,
+    ) -> Result<InverseDynamicsSolution, WbcError> {
         let qp = match problem {
             Problem::Exact => &mut self.qp,
             Problem::Relaxed => &mut self.relaxed,
@@ -243,7 +248,7 @@ impl Workspace {
 
     /// Base roll, pitch and heading on ω̇_B.
     fn attitude_task(&mut self, i: &TickInputs, targets: &Targets) {
-        let idc: &IdConfig = &i.config.inverse_dynamics;
+        let idc: &InverseDynamicsConfig = &i.config.inverse_dynamics;
         let (tilt, wb) = (targets.tilt, i.state.base_angular_velocity);
         let alpha = Vector3::new(
             -idc.attitude_kp * tilt.x - idc.attitude_kd * wb.x,

@@ -41,8 +41,8 @@ fn gait_json_has_exactly_the_documented_keys() {
     assert_eq!(
         keys,
         [
+            "ballistic_time",
             "dcm_offset",
-            "flight_time",
             "mode",
             "omega0",
             "step_length",
@@ -52,7 +52,7 @@ fn gait_json_has_exactly_the_documented_keys() {
         ]
     );
     assert_eq!(obj["mode"], "running");
-    assert!((obj["flight_time"].as_f64().unwrap() - 0.213053592).abs() < 1e-9);
+    assert!((obj["ballistic_time"].as_f64().unwrap() - 0.213053592).abs() < 1e-9);
     assert!((obj["dcm_offset"][1].as_f64().unwrap() + 0.010727469).abs() < 1e-9);
     assert_eq!(obj["takeoff_velocity"].as_array().unwrap().len(), 3);
 }

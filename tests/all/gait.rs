@@ -31,7 +31,7 @@ fn one_step(
 ) -> (CentroidalState, CentroidalState, Vector3<f64>) {
     let vrp = foot_cop + Vector3::new(0.0, 0.0, n.gravity / (n.omega * n.omega));
     let takeoff = stance(start, &vrp, n.omega, n.stance_time);
-    let mut landing = flight(&takeoff, n.gravity, n.flight_time);
+    let mut landing = flight(&takeoff, n.gravity, n.ballistic_time);
     if !n.mode.is_ballistic() {
         landing.com_vel.z = -landing.com_vel.z;
     }
@@ -159,7 +159,7 @@ fn presets_are_periodic_and_in_their_modes() {
         .unwrap()
         .nominal(Foot::Right);
     assert!(
-        (run.flight_time - 0.2).abs() < 0.005,
+        (run.ballistic_time - 0.2).abs() < 0.005,
         "Bolt's running preset flies ≈ 0.2 s"
     );
 }
@@ -179,7 +179,7 @@ fn worked_example_of_the_algorithm_notes() {
     };
     let n = Gait::try_from(p).unwrap().nominal(Foot::Right);
     assert_eq!(n.mode, Mode::Running);
-    assert!((n.flight_time - 0.213053592).abs() < 1e-9);
+    assert!((n.ballistic_time - 0.213053592).abs() < 1e-9);
     assert!(
         (n.dcm_offset.y - -0.010727469).abs() < 1e-9,
         "b_y = {}",
@@ -194,7 +194,7 @@ fn worked_example_of_the_algorithm_notes() {
 fn lipm_walking_keeps_the_com_height_constant() {
     let g = Gait::try_from(GaitParams::bolt_lipm_walking().with_velocity(0.3, 0.0)).unwrap();
     let n = g.nominal(Foot::Left);
-    assert_eq!(n.flight_time, 0.0);
+    assert_eq!(n.ballistic_time, 0.0);
     for i in 0..=10 {
         let s = n.stance_state_at(n.stance_time * i as f64 / 10.0);
         assert!((s.com.z - 0.3).abs() < 1e-12 && s.com_vel.z.abs() < 1e-12);
@@ -239,7 +239,7 @@ fn sneakings_reversal_is_ballistic_and_walkings_is_a_push() {
     let walk = Gait::try_from(GaitParams { omega: 5.0, ..base }).unwrap();
     let n = walk.nominal(Foot::Right);
     let takeoff = exact_takeoff(&n);
-    assert_eq!(n.flight_time, 0.0);
+    assert_eq!(n.ballistic_time, 0.0);
     assert!(takeoff.com_vel.z < 0.0 && n.touchdown_velocity.z > 0.0);
 
     let sneak = Gait::try_from(GaitParams {
@@ -255,12 +255,12 @@ fn sneakings_reversal_is_ballistic_and_walkings_is_a_push() {
     assert!((n.touchdown_velocity.z + takeoff.com_vel.z).abs() < 1e-9);
     let free_fall = 2.0 * takeoff.com_vel.z / n.gravity;
     assert!(
-        (n.flight_time - free_fall).abs() < 1e-9,
+        (n.ballistic_time - free_fall).abs() < 1e-9,
         "{} vs {free_fall}",
-        n.flight_time
+        n.ballistic_time
     );
     // Free fall over that time lands it at its touchdown height with its touchdown velocity.
-    let landing = flight(&takeoff, n.gravity, n.flight_time);
+    let landing = flight(&takeoff, n.gravity, n.ballistic_time);
     assert!((landing.com.z - n.com_height).abs() < 1e-9);
     assert!((landing.com_vel.z - n.touchdown_velocity.z).abs() < 1e-9);
     // The same ω, Ts and z0 as a run: the same orbit, the feet only stay down.
@@ -272,8 +272,8 @@ fn sneakings_reversal_is_ballistic_and_walkings_is_a_push() {
     .unwrap()
     .nominal(Foot::Right);
     assert_eq!(
-        (run.flight_time, run.step, run.dcm_offset),
-        (n.flight_time, n.step, n.dcm_offset)
+        (run.ballistic_time, run.step, run.dcm_offset),
+        (n.ballistic_time, n.step, n.dcm_offset)
     );
 }
 

@@ -1,8 +1,8 @@
 //! The viewer's session saved as a scenario and replayed headless, and its live recording.
 
 use gaitlab::gait::{GaitParams, Preset};
-use gaitlab::headless::{FrameSink, run_scenario};
-use gaitlab::runner::{Frame, Runner};
+use gaitlab::headless::{TickSink, run_scenario};
+use gaitlab::runner::{Runner, TickRecord};
 use gaitlab::scenario::{EventSpec, Scenario};
 use gaitlab::viewer::{Command, Session};
 use nalgebra::Vector3;
@@ -18,8 +18,8 @@ fn temp_dir(name: &str) -> PathBuf {
 #[derive(Default)]
 struct ComTrack(Vec<Vector3<f64>>);
 
-impl FrameSink for ComTrack {
-    fn frame(&mut self, _: &Runner, f: &Frame) -> anyhow::Result<()> {
+impl TickSink for ComTrack {
+    fn tick(&mut self, _: &Runner, f: &TickRecord) -> anyhow::Result<()> {
         self.0.push(f.com.com);
         Ok(())
     }
@@ -154,7 +154,7 @@ fn saving_refuses_what_cannot_be_replayed_and_the_session_runs_on() {
         .unwrap_err();
     assert!(format!("{err:#}").contains("cannot write"), "{err:#}");
     s.run_until(0.5).unwrap();
-    assert!(s.frame.as_ref().unwrap().fall.is_none());
+    assert!(s.last_tick.as_ref().unwrap().fall.is_none());
     // A reset forgets what happened before it.
     s.apply(Command::Push {
         link: 0,

@@ -3,8 +3,8 @@
 //! validated.
 
 use gaitlab::gait::{Foot, Mode};
-use gaitlab::headless::{FrameSink, NoSink, run_scenario};
-use gaitlab::runner::{Frame, Runner};
+use gaitlab::headless::{NoSink, TickSink, run_scenario};
+use gaitlab::runner::{Runner, TickRecord};
 use gaitlab::scenario::{BUILT_IN, Scenario, ScenarioError};
 use gaitlab::sim::FootContact;
 use gaitlab::stepper::{Phase, StepEvent};
@@ -140,8 +140,8 @@ fn sneaking_reverses_the_com_ballistically_on_an_unloaded_foot() {
         weight: f64,
         last_vz: Option<f64>,
     }
-    impl FrameSink for Reversal {
-        fn frame(&mut self, runner: &Runner, f: &Frame) -> anyhow::Result<()> {
+    impl TickSink for Reversal {
+        fn tick(&mut self, runner: &Runner, f: &TickRecord) -> anyhow::Result<()> {
             let vz = f.com.com_vel.z;
             let last_vz = self.last_vz.replace(vz);
             if f.stepper.nominal.mode != Mode::Sneaking {
@@ -152,9 +152,9 @@ fn sneaking_reverses_the_com_ballistically_on_an_unloaded_foot() {
             let (l, r) = (f.contacts.left, f.contacts.right);
             self.airborne += usize::from(l.is_none() && r.is_none());
             // The first and last 5 ms of the phase are the hand-overs.
-            if f.stepper.phase == Phase::Flight
+            if f.stepper.phase == Phase::Ballistic
                 && f.stepper.phase_time > 0.005
-                && f.stepper.phase_time < f.stepper.plan.flight_time - 0.005
+                && f.stepper.phase_time < f.stepper.plan.ballistic_time - 0.005
             {
                 self.ballistic += 1;
                 let resting = match f.stepper.stance_foot {
@@ -281,8 +281,8 @@ struct ContactFlights {
     since: Option<f64>,
 }
 
-impl FrameSink for ContactFlights {
-    fn frame(&mut self, _: &Runner, f: &Frame) -> anyhow::Result<()> {
+impl TickSink for ContactFlights {
+    fn tick(&mut self, _: &Runner, f: &TickRecord) -> anyhow::Result<()> {
         let airborne = f.contacts.left.is_none() && f.contacts.right.is_none();
         match (airborne, self.since) {
             (true, None) => self.since = Some(f.time),
@@ -350,8 +350,8 @@ struct Figure3 {
     hits: Vec<f64>,
 }
 
-impl FrameSink for Figure3 {
-    fn frame(&mut self, _: &Runner, f: &Frame) -> anyhow::Result<()> {
+impl TickSink for Figure3 {
+    fn tick(&mut self, _: &Runner, f: &TickRecord) -> anyhow::Result<()> {
         let s = &f.stepper;
         if s.event == Some(StepEvent::Touchdown) {
             let n = &s.nominal;

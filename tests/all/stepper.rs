@@ -86,10 +86,10 @@ fn assert_plan_is_nominal(out: &StepperOutput, n: &NominalStep, foot: &Vector3<f
         n.stance_time
     );
     assert!(
-        (p.flight_time - n.flight_time).abs() < tol,
+        (p.ballistic_time - n.ballistic_time).abs() < tol,
         "{what}: Tf {} vs {}",
-        p.flight_time,
-        n.flight_time
+        p.ballistic_time,
+        n.ballistic_time
     );
     assert!(
         (p.dcm_offset - n.dcm_offset.xy()).norm() < tol,
@@ -123,10 +123,10 @@ fn without_disturbance_the_qp_returns_the_nominal_step() {
             }
             if n.mode.is_ballistic() {
                 let takeoff = nominal_world(&n, &origin, n.stance_time);
-                for k in 0..(n.flight_time / dt) as usize {
+                for k in 0..(n.ballistic_time / dt) as usize {
                     let tau = k as f64 * dt;
                     let out = stepper.tick(&input(flight_state(&takeoff, n.gravity, tau)));
-                    assert_eq!(out.phase, Phase::Flight, "{name}: τ = {tau}");
+                    assert_eq!(out.phase, Phase::Ballistic, "{name}: τ = {tau}");
                     if k == 0 {
                         assert_eq!(out.event, Some(StepEvent::TakeOff));
                     }
@@ -224,14 +224,14 @@ fn solutions_meet_their_kkt_conditions_and_every_constraint() {
                 let size = if k % 3 == 0 { 3.0 } else { 1.0 };
                 let in_flight = n.mode.is_ballistic() && k % 2 == 1;
                 let (clock, state) = if in_flight {
-                    let tau = rng.uniform(0.0, n.flight_time);
+                    let tau = rng.uniform(0.0, n.ballistic_time);
                     let takeoff = n.stance_state_at(n.stance_time);
                     let s = flight_state(&takeoff, n.gravity, tau);
                     let mut s2 = s;
                     s2.com_vel.x += rng.uniform(-0.5, 0.5) * size;
                     s2.com_vel.y += rng.uniform(-0.5, 0.5) * size;
                     (
-                        PhaseClock::Flight {
+                        PhaseClock::Ballistic {
                             tau,
                             gamma: n.gamma,
                         },
@@ -287,7 +287,7 @@ fn the_warm_active_set_gives_clarabels_answer_on_most_ticks() {
         cold.set_warm_start(false);
         for push in [0.0, 0.3, -0.6] {
             let stance_ticks = (n.stance_time / dt).round() as usize;
-            let flight_ticks = (n.flight_time / dt).round() as usize;
+            let flight_ticks = (n.ballistic_time / dt).round() as usize;
             for k in 0..stance_ticks + flight_ticks {
                 let (clock, mut state) = if k < stance_ticks {
                     let t = k as f64 * dt;
@@ -295,7 +295,7 @@ fn the_warm_active_set_gives_clarabels_answer_on_most_ticks() {
                 } else {
                     let tau = (k - stance_ticks) as f64 * dt;
                     let takeoff = n.stance_state_at(n.stance_time);
-                    let clock = PhaseClock::Flight {
+                    let clock = PhaseClock::Ballistic {
                         tau,
                         gamma: n.gamma,
                     };
@@ -535,8 +535,8 @@ fn the_measured_stance_foot_moves_the_cop_and_an_early_landing_ends_the_flight()
             state: s,
             ..input(s)
         });
-        if out.phase == Phase::Flight && out.phase_time > 0.05 {
-            break out.plan.flight_time;
+        if out.phase == Phase::Ballistic && out.phase_time > 0.05 {
+            break out.plan.ballistic_time;
         }
         k += 1;
         assert!(k < 400, "never took off");

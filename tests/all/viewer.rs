@@ -115,7 +115,7 @@ fn scene_at(name: &str, at: f64) -> (Session, Scene) {
     let mut session = Session::new(Scenario::load(name).unwrap()).unwrap();
     session.run_until(at).unwrap();
     let mut kin = Kinematics::new(&session.runner().robot().model);
-    let frame = session.frame.clone().unwrap();
+    let frame = session.last_tick.clone().unwrap();
     let scene = Scene::build(
         session.runner(),
         &mut kin,
@@ -181,7 +181,13 @@ fn offscreen_render_draws_the_robot_where_the_camera_says_and_the_markers() {
 
     // The markers are drawn over the robot: the DCM (blue) at its projection, and the larger
     // CoM marker (amber) around it.
-    let dcm = session.frame.as_ref().unwrap().stepper.dcm.cast::<f32>();
+    let dcm = session
+        .last_tick
+        .as_ref()
+        .unwrap()
+        .stepper
+        .dcm
+        .cast::<f32>();
     let [dx, dy] = camera.project(&dcm, w, h).unwrap();
     let p = with.pixel(dx.round() as i64, dy.round() as i64).unwrap();
     assert!(
@@ -254,7 +260,12 @@ fn a_ray_at_a_link_picks_it_and_the_push_moves_that_body() {
             .is_none()
     );
     // The push goes to that body: its velocity changes along the impulse.
-    let v0 = session.frame.as_ref().unwrap().state.base_linear_velocity;
+    let v0 = session
+        .last_tick
+        .as_ref()
+        .unwrap()
+        .state
+        .base_linear_velocity;
     let impulse = dir.cast::<f64>() * 0.2;
     session
         .apply(Command::Push {
@@ -267,7 +278,12 @@ fn a_ray_at_a_link_picks_it_and_the_push_moves_that_body() {
     for _ in 0..3 {
         session.step().unwrap();
     }
-    let v1 = session.frame.as_ref().unwrap().state.base_linear_velocity;
+    let v1 = session
+        .last_tick
+        .as_ref()
+        .unwrap()
+        .state
+        .base_linear_velocity;
     let dv = v1 - v0;
     assert!(
         dv.dot(&impulse.normalize()) > 0.05,
@@ -315,7 +331,7 @@ fn bad_viewer_commands_are_refused_and_the_session_keeps_running() {
         s.step().unwrap();
     }
     assert!(s.recent_pushes().is_empty());
-    assert!(s.frame.as_ref().unwrap().fall.is_none());
+    assert!(s.last_tick.as_ref().unwrap().fall.is_none());
 }
 
 #[test]

@@ -8,11 +8,11 @@ use gaitlab::gait::Foot;
 use gaitlab::robot::{
     BASE_DOFS, Dynamics, JointVector, Kinematics, RobotDescription, RobotModel, RobotState,
 };
-use gaitlab::runner::{Frame, Runner};
+use gaitlab::runner::{Runner, TickRecord};
 use gaitlab::scenario::Scenario;
 use gaitlab::wbc::inverse_dynamics::{
-    ContactState, IdDynamics, IdError, IdLayout, IdLimits, IdSolution, IdTasks, InverseDynamicsQp,
-    SolveMethod,
+    ContactState, InverseDynamicsLayout, InverseDynamicsLimits, InverseDynamicsQp,
+    InverseDynamicsSolution, SolveMethod, TaskCost, TickDynamics, WbcError,
 };
 use gaitlab::wbc::{BipedLayout, WbcMethod};
 use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -35,13 +35,13 @@ fn stance_state(seed: u64) -> RobotState {
 }
 
 struct Problem {
-    data: IdDynamics,
-    limits: IdLimits,
-    tasks: IdTasks,
+    data: TickDynamics,
+    limits: InverseDynamicsLimits,
+    tasks: TaskCost,
 }
 
 fn problem(model: &RobotModel, s: &RobotState, contact: ContactState, push: f64) -> Problem {
-    let layout = IdLayout {
+    let layout = InverseDynamicsLayout {
         joints: 6,
         relaxed: false,
     };
@@ -49,7 +49,7 @@ fn problem(model: &RobotModel, s: &RobotState, contact: ContactState, push: f64)
     kin.update(model, s);
     let mut dynamics = Dynamics::new(model, 3.6e-4, 9.81);
     dynamics.update(model, &kin, s);
-    let mut data = IdDynamics::new(layout);
+    let mut data = TickDynamics::new(layout);
     data.mass.copy_from(dynamics.mass_matrix());
     data.bias.copy_from(dynamics.bias());
     data.q.copy_from_slice(&s.q);
@@ -60,7 +60,7 @@ fn problem(model: &RobotModel, s: &RobotState, contact: ContactState, push: f64)
     dynamics.point_jacobian(model, &kin, link, &foot.coords, &mut data.contact_jacobian);
     data.contact_drift = dynamics.point_drift(&kin, link, &foot.coords);
     data.contact_velocity = kin.point_velocity(link, &foot.coords);
-    let limits = IdLimits {
+    let limits = InverseDynamicsLimits {
         torque: vec![LIMIT; 6],
         position: vec![[-10.0, 10.0]; 6],
         horizon: 0.05,
@@ -69,7 +69,7 @@ fn problem(model: &RobotModel, s: &RobotState, contact: ContactState, push: f64)
         normal_max: 80.0,
         contact_damping: 0.0,
     };
-    let mut tasks = IdTasks::new(layout);
+    let mut tasks = TaskCost::new(layout);
     tasks.clear(1e-8);
     let com = kin.com(model);
     // The virtual constraint toward the CoM, `push` times the weight: large pushes need more
@@ -91,14 +91,14 @@ fn problem(model: &RobotModel, s: &RobotState, contact: ContactState, push: f64)
     }
 }
 
-fn nu_dot(s: &IdSolution) -> DVector<f64> {
+fn nu_dot(s: &InverseDynamicsSolution) -> DVector<f64> {
     DVector::from_fn(12, |k, _| s.nu_dot(k))
 }
 
 #[test]
 fn answers_meet_the_dynamics_the_contact_the_torque_limits_and_the_friction_cone() {
     let model = RobotDescription::bolt().model;
-    let layout = IdLayout {
+    let layout = InverseDynamicsLayout {
         joints: 6,
         relaxed: false,
     };
@@ -147,7 +147,7 @@ fn in_flight_there_is_no_force_and_the_com_falls_freely() {
     // f = 0: the floating-base rows then fix the CoM acceleration to gravity, whatever the
     // tasks ask.
     let model = RobotDescription::bolt().model;
-    let mut qp = InverseDynamicsQp::new(IdLayout {
+    let mut qp = InverseDynamicsQp::new(InverseDynamicsLayout {
         joints: 6,
         relaxed: false,
     })
@@ -185,7 +185,7 @@ fn in_flight_there_is_no_force_and_the_com_falls_freely() {
 #[test]
 fn non_finite_input_is_an_error_not_an_answer() {
     let model = RobotDescription::bolt().model;
-    let mut qp = InverseDynamicsQp::new(IdLayout {
+    let mut qp = InverseDynamicsQp::new(InverseDynamicsLayout {
         joints: 6,
         relaxed: false,
     })
@@ -194,7 +194,7 @@ fn non_finite_input_is_an_error_not_an_answer() {
     p.data.bias[2] = f64::NAN;
     assert_eq!(
         qp.solve(&p.data, &p.limits, &p.tasks),
-        Err(IdError::NonFiniteInput)
+        Err(WbcError::NonFiniteInput)
     );
     // A normal-force range that cannot hold: f_z ≥ 10 N and f_z ≤ 1 N.
     let mut p = problem(&model, &stance_state(7), ContactState::Stance, 1.0);
@@ -202,7 +202,7 @@ fn non_finite_input_is_an_error_not_an_answer() {
     p.limits.normal_max = 1.0;
     assert!(matches!(
         qp.solve(&p.data, &p.limits, &p.tasks),
-        Err(IdError::NotSolved(_))
+        Err(WbcError::NotSolved(_))
     ));
     // And the solver still answers the next good problem.
     let p = problem(&model, &stance_state(8), ContactState::Stance, 1.0);
@@ -218,7 +218,7 @@ fn acceleration_errors(substeps: usize) -> (Vec<f64>, Vec<f64>) {
     let mut config = scenario.runner_config();
     config.sim.solver_iterations = substeps;
     let mut runner = Runner::new(RobotDescription::bolt(), config).unwrap();
-    let nu = |f: &Frame| {
+    let nu = |f: &TickRecord| {
         let s = &f.state;
         DVector::from_fn(12, |k, _| match k {
             0..3 => s.base_linear_velocity[k],
@@ -244,7 +244,7 @@ fn acceleration_errors(substeps: usize) -> (Vec<f64>, Vec<f64>) {
             let planned = DVector::from_fn(12, |k, _| plan.nu_dot(k));
             // Impacts are not in the plan: skip ticks whose contacts change, and the 20 ms
             // after a touchdown.
-            let feet = |f: &Frame| (f.contacts.left.is_some(), f.contacts.right.is_some());
+            let feet = |f: &TickRecord| (f.contacts.left.is_some(), f.contacts.right.is_some());
             let settled = last.stepper.phase_time > 0.02 && feet(&last) == feet(&frame);
             if last.time > 0.5 && settled {
                 let d = measured - &planned;
@@ -303,7 +303,7 @@ fn the_warm_active_set_gives_the_interior_points_answer() {
     // A slowly changing stance, as consecutive control ticks are: each tick solved from the
     // last tick's active set and, independently, by clarabel from scratch.
     let model = RobotDescription::bolt().model;
-    let layout = IdLayout {
+    let layout = InverseDynamicsLayout {
         joints: 6,
         relaxed: false,
     };
@@ -377,7 +377,7 @@ fn the_foot_force_estimate_matches_the_simulators_contacts() {
 #[test]
 fn joints_without_a_torque_limit_are_unbounded_not_an_error() {
     let model = RobotDescription::bolt().model;
-    let mut qp = InverseDynamicsQp::new(IdLayout {
+    let mut qp = InverseDynamicsQp::new(InverseDynamicsLayout {
         joints: 6,
         relaxed: false,
     })
@@ -415,7 +415,7 @@ fn bad_controller_settings_and_limits_are_refused() {
     config.wbc.inverse_dynamics.normal_max = 1.0;
     assert!(matches!(
         build(config, &actuation),
-        Err(ControllerError::Wbc(IdError::Config(_)))
+        Err(ControllerError::Wbc(WbcError::Config(_)))
     ));
     let mut config = scenario.runner_config().controller();
     config.wbc.inverse_dynamics.joint_limit_horizon = 0.0;
