@@ -20,7 +20,7 @@ fn bench_render(c: &mut Criterion) {
             session.runner(),
             kin,
             &frame,
-            &session.footsteps,
+            session.footsteps.positions(),
             &session.recent_pushes(),
         )
     };

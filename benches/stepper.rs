@@ -9,6 +9,7 @@
 use criterion::{Criterion, criterion_group};
 use gaitlab::centroidal::{CentroidalState, flight_state};
 use gaitlab::gait::{Foot, Gait, GaitParams, NominalStep};
+use gaitlab::stats::percentile;
 use gaitlab::stepper::{PhaseClock, StepQp, StepperConfig, predict_and_bound};
 use nalgebra::Vector3;
 use std::hint::black_box;
@@ -165,14 +166,14 @@ fn percentiles() {
                 start.elapsed().as_secs_f64() * 1e6
             })
             .collect();
-        times.sort_by(f64::total_cmp);
-        let at = |q: f64| times[((times.len() - 1) as f64 * q) as usize];
+        let mut at = |q: f64| percentile(&mut times, q).unwrap_or(f64::NAN);
+        let (median, p99, max) = (at(0.5), at(0.99), at(1.0));
         println!(
             "stepper tick, {}: median {:.1} µs, p99 {:.1} µs, max {:.1} µs over {} ticks",
             w.name,
-            at(0.5),
-            at(0.99),
-            at(1.0),
+            median,
+            p99,
+            max,
             times.len()
         );
     }

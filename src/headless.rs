@@ -3,7 +3,7 @@
 
 use crate::robot::RobotDescription;
 use crate::runner::{Runner, TickRecord};
-use crate::scenario::{EventSpec, Scenario, Summary, SummaryBuilder};
+use crate::scenario::{EventSchedule, EventSpec, Scenario, Summary, SummaryBuilder};
 use anyhow::{Context, bail};
 use nalgebra::Vector3;
 use std::io::{IsTerminal, Write};
@@ -17,33 +17,6 @@ pub trait TickSink {
     fn event(&mut self, time: f64, what: &str) -> anyhow::Result<()> {
         let _ = (time, what);
         Ok(())
-    }
-}
-
-/// A scenario's events in time order, handed out when their time comes: the one schedule that
-/// headless runs and the viewer share.
-pub struct EventSchedule {
-    events: Vec<EventSpec>,
-    next: usize,
-}
-
-impl EventSchedule {
-    /// The events of `scenario`, from its start.
-    pub fn new(scenario: &Scenario) -> Self {
-        Self {
-            events: scenario.events(),
-            next: 0,
-        }
-    }
-
-    /// The next event due at `now` (within half a control period `dt`), once each.
-    pub fn next_due(&mut self, now: f64, dt: f64) -> Option<&EventSpec> {
-        let event = self.events.get(self.next)?;
-        if event.time() > now + 0.5 * dt {
-            return None;
-        }
-        self.next += 1;
-        Some(event)
     }
 }
 

@@ -32,6 +32,7 @@ pub mod robot;
 pub mod runner;
 pub mod scenario;
 pub mod sim;
+pub mod stats;
 pub mod stepper;
 pub mod style;
 pub mod sweep;

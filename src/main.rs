@@ -154,9 +154,10 @@ struct GaitSweepArgs {
     /// z0 [m].
     #[arg(long, default_value_t = 0.3)]
     com_height: f64,
-    /// The torque limit of every joint [N·m] (Bolt's hardware: 2.7).
-    #[arg(long, default_value_t = 2.7)]
-    torque_limit: f64,
+    /// The torque limit of every joint [N·m] (default: the URDF's effort limit, Bolt's
+    /// hardware).
+    #[arg(long)]
+    torque_limit: Option<f64>,
     /// Only the nominal gait and the stepper's verdict, no closed-loop run.
     #[arg(long)]
     nominal_only: bool,
@@ -342,7 +343,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 max_impulse: args.max_impulse,
                 resolution: args.resolution,
                 after: args.after,
-                window: 3.0,
+                window: gaitlab::sweep::push::WINDOW,
             });
             args.run.run(&spec)?;
         }
@@ -356,9 +357,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 pelvis_width: gaitlab::gait::Preset::LipmWalking.gait().pelvis_width,
                 mode: None,
                 stepper: Default::default(),
-                torque_limit: args.torque_limit,
-                switch_at: 1.0,
-                run_for: 4.0,
+                torque_limit: match args.torque_limit {
+                    Some(limit) => limit,
+                    None => gaitlab::robot::RobotDescription::bolt()
+                        .model
+                        .effort_limit()
+                        .context("the URDF gives its joints no effort limit")?,
+                },
+                switch_at: gaitlab::sweep::gait::SWITCH_AT,
+                run_for: gaitlab::sweep::gait::RUN_FOR,
                 nominal_only: args.nominal_only,
             });
             args.run.run(&spec)?;

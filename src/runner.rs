@@ -8,7 +8,7 @@ use crate::controller::{Controller, ControllerConfig, ControllerError};
 use crate::gait::{Foot, GaitParams};
 use crate::robot::{JointVector, Kinematics, RobotDescription, RobotError, RobotModel, RobotState};
 use crate::sim::{ContactReport, Sim, SimConfig, SimError};
-use crate::stepper::{Phase, Stepper, StepperConfig, StepperError, StepperOutput};
+use crate::stepper::{Phase, StepEvent, Stepper, StepperConfig, StepperError, StepperOutput};
 use crate::wbc::{Actuation, BipedLayout, WbcConfig, WbcOutput};
 use nalgebra::{Isometry3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -138,6 +138,31 @@ pub struct ConstraintError {
     pub angle_deg: f64,
     /// |‖f‖ − ‖f_cmd‖| / ‖f_cmd‖.
     pub magnitude: f64,
+}
+
+/// The stance feet of a run so far: where each step's stance foot stood, from the first tick.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Footsteps {
+    positions: Vec<Vector3<f64>>,
+}
+
+impl Footsteps {
+    /// Adds the stance foot of `tick` when it landed then (or is the first).
+    pub fn add(&mut self, tick: &TickRecord) {
+        if tick.stepper.event == Some(StepEvent::Touchdown) || self.positions.is_empty() {
+            self.positions.push(tick.stepper.stance_position);
+        }
+    }
+
+    /// The stance feet in order [m].
+    pub fn positions(&self) -> &[Vector3<f64>] {
+        &self.positions
+    }
+
+    /// Forgets them (a reset).
+    pub fn clear(&mut self) {
+        self.positions.clear();
+    }
 }
 
 impl TickRecord {
@@ -377,6 +402,17 @@ impl Runner {
     /// The terrain of this run, when the ground is uneven (fixed for the run).
     pub fn terrain(&self) -> Option<&crate::sim::Terrain> {
         self.sim.terrain()
+    }
+
+    /// The torque limit in force: the largest of the joints' finite limits [N·m] (Bolt's are
+    /// all the same); infinite when no joint has one.
+    pub fn torque_limit(&self) -> f64 {
+        self.torque_limits()
+            .iter()
+            .copied()
+            .filter(|l| l.is_finite())
+            .reduce(f64::max)
+            .unwrap_or(f64::INFINITY)
     }
 
     /// The torque limit of each joint [N·m].

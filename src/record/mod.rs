@@ -18,7 +18,7 @@
 
 use crate::headless::TickSink;
 use crate::robot::{RobotModel, Shape};
-use crate::runner::{Runner, TickRecord};
+use crate::runner::{Footsteps, Runner, TickRecord};
 use crate::style::{FORCE_SCALE, colors, srgb8};
 use anyhow::Context;
 use nalgebra::{Isometry3, Vector3};
@@ -200,7 +200,7 @@ pub struct Recorder {
     rec: rerun::RecordingStream,
     every: usize,
     count: usize,
-    footsteps: Vec<[f32; 3]>,
+    footsteps: Footsteps,
 }
 
 impl Recorder {
@@ -272,7 +272,7 @@ impl Recorder {
             rec,
             every: every.max(1),
             count: 0,
-            footsteps: Vec::new(),
+            footsteps: Footsteps::default(),
         })
     }
 
@@ -295,9 +295,7 @@ impl Recorder {
 impl TickSink for Recorder {
     fn tick(&mut self, runner: &Runner, f: &TickRecord) -> anyhow::Result<()> {
         let s = &f.stepper;
-        if s.event == Some(crate::stepper::StepEvent::Touchdown) || self.footsteps.is_empty() {
-            self.footsteps.push(f32x3(&s.stance_position));
-        }
+        self.footsteps.add(f);
         self.count += 1;
         if !(self.count - 1).is_multiple_of(self.every) {
             return Ok(());
@@ -334,7 +332,7 @@ impl TickSink for Recorder {
         }
         rec.log(
             paths::FOOTSTEPS_PAST,
-            &rerun::Points3D::new(self.footsteps.iter().copied())
+            &rerun::Points3D::new(self.footsteps.positions().iter().map(f32x3))
                 .with_radii([0.012])
                 .with_colors([color(colors::PAST_STEP)]),
         )?;

@@ -129,6 +129,11 @@ pub struct RobotState {
 }
 
 impl RobotState {
+    /// The base's heading: its yaw about the world's z axis [rad].
+    pub fn heading(&self) -> f64 {
+        self.world_T_base.rotation.euler_angles().2
+    }
+
     /// The robot at rest with the base at `world_T_base` and the joints at `q`.
     pub fn at_rest(world_T_base: Isometry3<f64>, q: impl Into<JointVector>) -> Self {
         let q = q.into();
@@ -245,6 +250,20 @@ impl RobotModel {
     /// Link indices, parents before children (the root first).
     pub fn order(&self) -> &[usize] {
         &self.order
+    }
+
+    /// The largest effort limit of its joints in the URDF [N·m] (Bolt's motors: 2.7 each);
+    /// `None` when no joint has one.
+    pub fn effort_limit(&self) -> Option<f64> {
+        self.joints
+            .iter()
+            .filter_map(|j| match j.kind {
+                JointKind::Revolute { effort_limit, .. } if effort_limit.is_finite() => {
+                    Some(effort_limit)
+                }
+                _ => None,
+            })
+            .reduce(f64::max)
     }
 
     /// Total mass [kg].

@@ -25,8 +25,10 @@
 //! Raw TOML is parsed into [`ScenarioFile`], then validated into a [`Scenario`] that carries only
 //! legal values.
 
+mod schedule;
 mod summary;
 
+pub use schedule::EventSchedule;
 pub use summary::{ConstraintStats, SpeedWindow, Summary, SummaryBuilder};
 
 use crate::gait::{Gait, GaitParams, Mode, Preset};

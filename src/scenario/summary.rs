@@ -3,6 +3,7 @@
 use super::Expectations;
 use crate::gait::NominalStep;
 use crate::runner::TickRecord;
+use crate::stats::{self, rms};
 use crate::stepper::StepEvent;
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -94,16 +95,9 @@ impl ConstraintSamples {
     }
 }
 
+/// A percentile of `values`, 0 when there are none.
 fn percentile(values: &mut [f64], q: f64) -> f64 {
-    values.sort_by(f64::total_cmp);
-    values
-        .get(((values.len().max(1) - 1) as f64 * q).round() as usize)
-        .copied()
-        .unwrap_or(0.0)
-}
-
-fn rms(values: &[f64]) -> f64 {
-    (values.iter().map(|v| v * v).sum::<f64>() / values.len().max(1) as f64).sqrt()
+    stats::percentile(values, q).unwrap_or(0.0)
 }
 
 /// The summary of a run, printed by `gaitlab run` and written by `--summary`.

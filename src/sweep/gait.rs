@@ -40,9 +40,10 @@ pub struct GaitSweepSpec {
     pub stepper: StepperConfig,
     /// The torque limit of every joint [N·m].
     pub torque_limit: f64,
-    /// When the run switches from LIPM walking to the cell's gait [s].
+    /// When the run switches from LIPM walking to the cell's gait [s] (default:
+    /// [`SWITCH_AT`]).
     pub switch_at: f64,
-    /// How long it runs the cell's gait [s].
+    /// How long it runs the cell's gait [s] (default: [`RUN_FOR`]).
     pub run_for: f64,
     /// Without a closed-loop run: only the nominal gait and the stepper's verdict.
     pub nominal_only: bool,
@@ -51,6 +52,11 @@ pub struct GaitSweepSpec {
 fn pelvis_width() -> f64 {
     Preset::LipmWalking.gait().pelvis_width
 }
+
+/// When a cell's run switches from LIPM walking to its gait, by default [s].
+pub const SWITCH_AT: f64 = 1.0;
+/// How long a cell runs its gait, by default [s].
+pub const RUN_FOR: f64 = 4.0;
 
 /// The CSV's columns, as JSON pointers into a cell.
 pub const CSV_COLUMNS: &[&str] = &[

@@ -30,7 +30,7 @@ use crate::gait::NominalStep;
 use crate::headless::{TickSink, run_scenario};
 use crate::robot::RobotDescription;
 use crate::runner::{Runner, TickRecord};
-use crate::scenario::{EventSpec, Scenario, SpeedWindow};
+use crate::scenario::{EventSchedule, EventSpec, Scenario, SpeedWindow};
 use crate::stepper::StepEvent;
 use crate::template::{TemplateConfig, TemplateSim};
 use anyhow::{Context, bail};
@@ -68,9 +68,12 @@ pub struct PushSpec {
     /// The pushed step begins at the first touchdown from this time on [s] (default: 2 s after
     /// the scenario's last gait change).
     pub after: Option<f64>,
-    /// How long after the push the robot must keep going [s] (default: 3).
+    /// How long after the push the robot must keep going [s] (default: [`WINDOW`]).
     pub window: f64,
 }
+
+/// How long after a push the robot must keep going, by default [s].
+pub const WINDOW: f64 = 3.0;
 
 /// The CSV's columns, as JSON pointers into a cell.
 pub const CSV_COLUMNS: &[&str] = &[
@@ -405,8 +408,7 @@ struct Events {
 
 impl TickSink for Events {
     fn tick(&mut self, _: &Runner, f: &TickRecord) -> anyhow::Result<()> {
-        self.heading
-            .get_or_insert_with(|| f.state.world_T_base.rotation.euler_angles().2);
+        self.heading.get_or_insert_with(|| f.state.heading());
         if let Some(e) = f.stepper.event {
             self.events.push((f.time, e));
         }
@@ -430,7 +432,7 @@ impl Prepared {
             }
             Model::Template => {
                 let mut sim = self.template()?;
-                let mut schedule = self.scenario.events();
+                let mut schedule = EventSchedule::new(&self.scenario);
                 while sim.time() < after + 2.0 {
                     self.template_events(&mut sim, &mut schedule)?;
                     let tick = sim.tick();
@@ -492,14 +494,10 @@ impl Prepared {
     fn template_events(
         &self,
         sim: &mut TemplateSim,
-        schedule: &mut Vec<EventSpec>,
+        schedule: &mut EventSchedule,
     ) -> anyhow::Result<()> {
         let dt = self.scenario.file.stepper.dt;
-        while schedule
-            .first()
-            .is_some_and(|e| e.time() <= sim.time() + 0.5 * dt)
-        {
-            let e = schedule.remove(0);
+        while let Some(e) = schedule.next_due(sim.time(), dt) {
             if let EventSpec::SetGait { gait, .. } = e {
                 sim.set_gait(gait.params())
                     .context("the template model refuses a gait change")?;
@@ -529,7 +527,7 @@ impl Prepared {
             }
             Model::Template => {
                 let mut sim = self.template()?;
-                let mut schedule = self.scenario.events();
+                let mut schedule = EventSchedule::new(&self.scenario);
                 let dt = self.scenario.file.stepper.dt;
                 let mut pushed = false;
                 while sim.time() < end - 0.5 * dt {

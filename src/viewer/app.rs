@@ -5,7 +5,7 @@ use super::camera::OrbitCamera;
 use super::explorer::{Explorer, explorer_panel};
 use super::files::{FileAction, FileDialogs};
 use super::gpu::{Gpu, ViewerError};
-use super::panels::{self, BOLT_TORQUE_LIMIT, Controls, History, Sample, Status};
+use super::panels::{self, Controls, History, Sample, Status};
 use super::renderer::Renderer;
 use super::robustness::{Envelope, Robustness, RobustnessAction, robustness_panel};
 use super::scene::Scene;
@@ -122,7 +122,7 @@ impl App {
     fn new(scenario: Scenario) -> anyhow::Result<Self> {
         let name = scenario.name.clone();
         let session = Session::new(scenario)?;
-        let controls = Controls::new(&name, session.runner().config());
+        let controls = Controls::new(&name, session.runner());
         let kin = Kinematics::new(&session.runner().robot().model);
         Ok(Self {
             session,
@@ -223,8 +223,7 @@ impl App {
                     let config = self.session.runner().config();
                     self.controls.gait = config.gait;
                     self.controls.stepper = config.stepper;
-                    self.controls.torque_limit =
-                        config.sim.torque_limit.unwrap_or(BOLT_TORQUE_LIMIT);
+                    self.controls.torque_limit = self.session.runner().torque_limit();
                     self.controls.scenario = self.session.scenario.name.clone();
                     if let Some(t) = config.sim.terrain {
                         self.controls.terrain = t.amplitude > 0.0;
@@ -247,7 +246,7 @@ impl App {
                 // The panels show what runs, not what was refused.
                 let config = self.session.runner().config();
                 self.controls.stepper = config.stepper;
-                self.controls.torque_limit = config.sim.torque_limit.unwrap_or(BOLT_TORQUE_LIMIT);
+                self.controls.torque_limit = self.session.runner().torque_limit();
                 self.controls.scenario = self.session.scenario.name.clone();
                 self.controls.refused = Some(format!("{e:#}"));
             }
@@ -428,7 +427,7 @@ impl App {
             self.session.runner(),
             &mut self.kin,
             frame,
-            &self.session.footsteps,
+            self.session.footsteps.positions(),
             &self.session.recent_pushes(),
         );
         self.follow(scene.focus, wall);

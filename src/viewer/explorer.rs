@@ -142,8 +142,8 @@ impl Explorer {
             mode: gait.mode.filter(|m| *m == crate::gait::Mode::Sneaking),
             stepper: *stepper,
             torque_limit,
-            switch_at: 1.0,
-            run_for: 4.0,
+            switch_at: crate::sweep::gait::SWITCH_AT,
+            run_for: crate::sweep::gait::RUN_FOR,
             nominal_only,
         }
     }

@@ -60,7 +60,7 @@ pub fn render_scenario(
         session.runner(),
         &mut kin,
         frame,
-        &session.footsteps,
+        session.footsteps.positions(),
         &session.recent_pushes(),
     );
     let camera = OrbitCamera {

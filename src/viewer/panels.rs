@@ -6,15 +6,12 @@ use super::files::{FileAction, recording_path};
 use super::scene::colors;
 use super::session::Command;
 use crate::gait::{Gait, GaitParams, Mode, Preset};
-use crate::runner::RunnerConfig;
+use crate::runner::Runner;
 use crate::scenario::BUILT_IN;
 use crate::stepper::StepperConfig;
 use egui::{Color32, Ui};
 use egui_plot::{Legend, Line, Plot, VLine};
 use std::collections::VecDeque;
-
-/// The torque limit the panel shows for a scenario that sets none: Bolt's motors [N·m].
-pub const BOLT_TORQUE_LIMIT: f64 = 2.7;
 
 /// What the panels edit.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,13 +53,14 @@ pub struct Controls {
 }
 
 impl Controls {
-    /// Controls for a session that runs `scenario` with `config`.
-    pub fn new(scenario: &str, config: &RunnerConfig) -> Self {
+    /// Controls for a session that runs `scenario` on `runner`.
+    pub fn new(scenario: &str, runner: &Runner) -> Self {
+        let config = runner.config();
         let terrain = config.sim.terrain.map_or(0.0, |t| t.amplitude);
         Self {
             gait: config.gait,
             stepper: config.stepper,
-            torque_limit: config.sim.torque_limit.unwrap_or(BOLT_TORQUE_LIMIT),
+            torque_limit: runner.torque_limit(),
             paused: false,
             single_step: false,
             speed: 1.0,

@@ -10,12 +10,14 @@
 
 use super::scene::PushMark;
 use crate::gait::GaitParams;
-use crate::headless::{EventSchedule, TickSink, apply_event};
+use crate::headless::{TickSink, apply_event};
 use crate::record::Recorder;
 use crate::robot::RobotDescription;
-use crate::runner::{ConstraintError, Runner, RunnerConfig, TickRecord};
+use crate::runner::{ConstraintError, Footsteps, Runner, RunnerConfig, TickRecord};
+use crate::scenario::EventSchedule;
 use crate::scenario::{EventSpec, Expectations, GaitSpec, Scenario, ScenarioFile, SpeedWindow};
-use crate::stepper::{StepEvent, StepperConfig};
+use crate::stats::percentile;
+use crate::stepper::StepperConfig;
 use anyhow::Context;
 use nalgebra::Vector3;
 use std::collections::VecDeque;
@@ -81,7 +83,7 @@ pub struct Session {
     runner: Runner,
     schedule: EventSchedule,
     /// Stance feet so far, oldest first.
-    pub footsteps: Vec<Vector3<f64>>,
+    pub footsteps: Footsteps,
     /// Pushes and the time they were applied.
     pub pushes: Vec<(f64, PushMark)>,
     /// The spring of a drag and the tick it last pulled.
@@ -165,10 +167,7 @@ impl LiveStats {
         if self.recent.is_empty() {
             return None;
         }
-        let p95 = |mut v: Vec<f64>| {
-            v.sort_by(f64::total_cmp);
-            v[((v.len() - 1) as f64 * 0.95).round() as usize]
-        };
+        let p95 = |mut v: Vec<f64>| percentile(&mut v, 0.95).unwrap_or(0.0);
         Some((
             p95(self.recent.iter().map(|e| e.angle_deg).collect()),
             p95(self.recent.iter().map(|e| e.magnitude).collect()),
@@ -186,7 +185,7 @@ impl Session {
             schedule: EventSchedule::new(&scenario),
             scenario,
             runner,
-            footsteps: Vec::new(),
+            footsteps: Footsteps::default(),
             pushes: Vec::new(),
             spring: None,
             last_tick: None,
@@ -209,10 +208,7 @@ impl Session {
     pub fn last_push_mark(&self) -> Option<super::robustness::PushMark> {
         let j = self.last_push?;
         let mass = self.runner.robot().model.total_mass();
-        let heading = self
-            .last_tick
-            .as_ref()
-            .map_or(0.0, |f| f.state.world_T_base.rotation.euler_angles().2);
+        let heading = self.last_tick.as_ref().map_or(0.0, |f| f.state.heading());
         Some(super::robustness::PushMark {
             dv: j.xy().norm() / mass,
             direction_deg: (j.y.atan2(j.x) - heading).to_degrees().rem_euclid(360.0),
@@ -256,7 +252,7 @@ impl Session {
                 max_impulse: 2.0,
                 resolution: 0.25,
                 after: Some(3.0),
-                window: 3.0,
+                window: crate::sweep::push::WINDOW,
             },
         ))
     }
@@ -474,9 +470,7 @@ impl Session {
         {
             self.abandon_recording(e);
         }
-        if frame.stepper.event == Some(StepEvent::Touchdown) || self.footsteps.is_empty() {
-            self.footsteps.push(frame.stepper.stance_position);
-        }
+        self.footsteps.add(&frame);
         Ok(self.last_tick.insert(frame))
     }
 

@@ -3,9 +3,10 @@
 
 use gaitlab::controller::Controller;
 use gaitlab::gait::Mode;
-use gaitlab::headless::{EventSchedule, apply_event};
+use gaitlab::headless::apply_event;
 use gaitlab::robot::{JointVector, RobotDescription};
 use gaitlab::runner::Runner;
+use gaitlab::scenario::EventSchedule;
 use gaitlab::scenario::{EventSpec, Scenario};
 use gaitlab::stepper::SolveMethod;
 

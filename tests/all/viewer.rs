@@ -120,7 +120,7 @@ fn scene_at(name: &str, at: f64) -> (Session, Scene) {
         session.runner(),
         &mut kin,
         &frame,
-        &session.footsteps,
+        session.footsteps.positions(),
         &session.recent_pushes(),
     );
     (session, scene)
@@ -340,7 +340,7 @@ fn session_commands_reset_load_and_change_the_terrain() {
     s.run_until(0.2).unwrap();
     s.apply(Command::Reset).unwrap();
     assert_eq!(s.time(), 0.0);
-    assert!(s.footsteps.is_empty());
+    assert!(s.footsteps.positions().is_empty());
     s.apply(Command::SetTerrain(0.02)).unwrap();
     let t = s.runner().sim().terrain().expect("terrain on");
     let peak = t.heights.iter().fold(0.0f64, |a, h| a.max(h.abs()));
@@ -393,10 +393,14 @@ fn gait_harness(gait: GaitParams) -> egui_kittest::Harness<'static, PanelState> 
     let state = PanelState {
         controls: Controls::new(
             "walk-in-place",
-            &gaitlab::runner::RunnerConfig {
-                gait,
-                ..Default::default()
-            },
+            &gaitlab::runner::Runner::new(
+                gaitlab::robot::RobotDescription::bolt(),
+                gaitlab::runner::RunnerConfig {
+                    gait,
+                    ..Default::default()
+                },
+            )
+            .expect("the gait under test runs"),
         ),
         sent: Vec::new(),
     };
