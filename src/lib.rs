@@ -23,6 +23,7 @@
 #![allow(rustdoc::broken_intra_doc_links)]
 
 pub mod centroidal;
+pub mod config;
 pub mod controller;
 pub mod gait;
 pub mod headless;

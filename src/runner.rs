@@ -32,6 +32,27 @@ pub struct RunnerConfig {
 }
 
 impl RunnerConfig {
+    /// Checks everything that needs no robot: each section's ranges, and that the parts agree
+    /// on the values they share (the control period, gravity). The gait and the stepper's
+    /// own settings are checked by the stepper, which refuses them with their ranges.
+    pub fn validate(&self) -> Result<(), RunnerError> {
+        self.sim.validate()?;
+        if (self.stepper.dt - self.sim.dt).abs() > 1e-12 {
+            return Err(RunnerError::Periods {
+                control: self.stepper.dt,
+                sim: self.sim.dt,
+            });
+        }
+        if (self.sim.gravity - self.wbc.gravity).abs() > 1e-12 {
+            return Err(RunnerError::Gravity {
+                sim: self.sim.gravity,
+                controller: self.wbc.gravity,
+            });
+        }
+        self.controller().validate()?;
+        Ok(())
+    }
+
     /// The controller's part.
     pub fn controller(&self) -> ControllerConfig {
         ControllerConfig {
@@ -251,18 +272,7 @@ impl Runner {
     /// Places the robot at rest with its CoM at the gait's touchdown height above the feet, the
     /// feet at ±l_p/2 under it, and the right foot as the first stance foot.
     pub fn new(robot: RobotDescription, config: RunnerConfig) -> Result<Self, RunnerError> {
-        if (config.stepper.dt - config.sim.dt).abs() > 1e-12 {
-            return Err(RunnerError::Periods {
-                control: config.stepper.dt,
-                sim: config.sim.dt,
-            });
-        }
-        if (config.sim.gravity - config.wbc.gravity).abs() > 1e-12 {
-            return Err(RunnerError::Gravity {
-                sim: config.sim.gravity,
-                controller: config.wbc.gravity,
-            });
-        }
+        config.validate()?;
         let model = &robot.model;
         let layout = BipedLayout::bolt(model, &robot.source)?;
         let half_width = 0.5 * config.gait.pelvis_width;

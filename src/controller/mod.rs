@@ -7,6 +7,7 @@
 //! and what it decided. It never sees the simulator.
 
 use crate::centroidal::CentroidalState;
+use crate::config::{Checker, RangeError};
 use crate::gait::{Foot, GaitParams};
 use crate::robot::{Kinematics, RobotModel, RobotState};
 use crate::stepper::{
@@ -35,6 +36,21 @@ pub struct TrimConfig {
     /// clamped and integrated), it acted as position feedback and walked the robot back to where
     /// a 0.1 kg ball had pushed it from, for seconds. A steady bias above it is not corrected.
     pub error_limit: f64,
+}
+
+impl TrimConfig {
+    /// Checks gain ≥ 0, limit ≥ 0 and error_limit > 0, all finite.
+    pub fn validate(&self) -> Result<(), RangeError> {
+        let trim = Checker::new("trim");
+        trim.check("gain", self.gain, "finite and ≥ 0", self.gain >= 0.0)?;
+        trim.check("limit", self.limit, "finite and ≥ 0", self.limit >= 0.0)?;
+        trim.check(
+            "error_limit",
+            self.error_limit,
+            "finite and > 0",
+            self.error_limit > 0.0,
+        )
+    }
 }
 
 impl Default for TrimConfig {
@@ -70,8 +86,8 @@ pub enum ControllerError {
     #[error(transparent)]
     Wbc(#[from] WbcError),
     /// The velocity trim's settings are out of range.
-    #[error("the velocity trim needs gain ≥ 0, limit ≥ 0 and error_limit > 0, all finite: {0:?}")]
-    Trim(TrimConfig),
+    #[error(transparent)]
+    Trim(#[from] RangeError),
     /// Two parts of the configuration disagree on a value they must share.
     #[error("{what} must agree: {values}")]
     Disagree {
@@ -86,14 +102,8 @@ impl ControllerConfig {
     /// Checks what no single part can: the trim's ranges, and that the gait and the
     /// whole-body controller assume the same gravity.
     pub fn validate(&self) -> Result<(), ControllerError> {
-        let t = &self.trim;
-        let legal = [t.gain, t.limit].iter().all(|v| v.is_finite() && *v >= 0.0)
-            && t.error_limit.is_finite()
-            && t.error_limit > 0.0;
-        if !legal {
-            return Err(ControllerError::Trim(*t));
-        }
-        self.wbc.validate()?;
+        self.trim.validate()?;
+        self.wbc.validate().map_err(WbcError::from)?;
         if (self.gait.gravity - self.wbc.gravity).abs() > 1e-12 {
             return Err(ControllerError::Disagree {
                 what: "gravity [m/s²]",

@@ -1,6 +1,7 @@
 //! Gait parameters: raw input, validation, presets.
 
 use super::{Foot, Mode, NominalStep};
+use crate::config::{Checker, RangeError};
 use serde::{Deserialize, Serialize};
 
 /// Relative band |ω/ω0 − 1| within which an unlabelled gait counts as LIPM walking.
@@ -92,15 +93,8 @@ impl GaitParams {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GaitError {
     /// A parameter is out of its legal range or not finite.
-    #[error("gait parameter `{name}` = {value} is invalid: it must be {range}")]
-    OutOfRange {
-        /// The parameter's name as in [`GaitParams`].
-        name: &'static str,
-        /// The value given.
-        value: f64,
-        /// The legal range, in words.
-        range: &'static str,
-    },
+    #[error(transparent)]
+    OutOfRange(#[from] RangeError),
     /// The mode asked for does not fit ω.
     #[error("mode {mode} needs ω {needs} ω0 = √(g/z0) = {omega0:.6} rad/s, but ω = {omega} rad/s")]
     ModeMismatch {
@@ -122,17 +116,14 @@ pub struct Gait {
     mode: Mode,
 }
 
+/// A gait parameter's range check.
 fn check(
     name: &'static str,
     value: f64,
     range: &'static str,
     ok: impl Fn(f64) -> bool,
 ) -> Result<(), GaitError> {
-    if value.is_finite() && ok(value) {
-        Ok(())
-    } else {
-        Err(GaitError::OutOfRange { name, value, range })
-    }
+    Ok(Checker::new("gait").check(name, value, range, ok(value))?)
 }
 
 impl TryFrom<GaitParams> for Gait {

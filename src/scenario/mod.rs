@@ -437,6 +437,10 @@ impl Scenario {
         file.stepper
             .validate()
             .map_err(|e| invalid(format!("[stepper]: {e}")))?;
+        // [sim], [wbc], [trim] and what they must agree on, before any robot is built.
+        Self::runner_config_of(&file)
+            .validate()
+            .map_err(|e| invalid(e.to_string()))?;
         for (k, e) in file.events.iter().enumerate() {
             let t = e.time();
             if !(t.is_finite() && t >= 0.0) {
@@ -453,6 +457,12 @@ impl Scenario {
                     stepper
                         .validate()
                         .map_err(|err| invalid(format!("events[{k}].stepper: {err}")))?;
+                    if (stepper.dt - file.sim.dt).abs() > 1e-12 {
+                        return Err(invalid(format!(
+                            "events[{k}].stepper: dt = {} s must equal the simulation's {} s",
+                            stepper.dt, file.sim.dt
+                        )));
+                    }
                 }
                 EventSpec::SetTorqueLimit { limit, .. } => {
                     if !(limit.is_finite() && *limit > 0.0) {
@@ -506,12 +516,16 @@ impl Scenario {
 
     /// The runner configuration of this scenario.
     pub fn runner_config(&self) -> RunnerConfig {
+        Self::runner_config_of(&self.file)
+    }
+
+    fn runner_config_of(file: &ScenarioFile) -> RunnerConfig {
         RunnerConfig {
-            trim: self.file.trim,
-            sim: self.file.sim,
-            stepper: self.file.stepper,
-            wbc: self.file.wbc,
-            gait: self.file.gait.params(),
+            trim: file.trim,
+            sim: file.sim,
+            stepper: file.stepper,
+            wbc: file.wbc,
+            gait: file.gait.params(),
         }
     }
 

@@ -1,6 +1,7 @@
 //! The rapier world that holds Bolt, the ground and the balls.
 
 use super::terrain::{Terrain, TerrainConfig};
+use crate::config::{Checker, RangeError};
 use crate::robot::{JointKind, JointVector, RobotDescription, RobotModel, RobotState};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use rapier3d::glamx::{Pose3, Quat, Vec3};
@@ -9,6 +10,9 @@ use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::path::Path;
+
+/// The simulation section's range checks.
+const SIM: Checker = Checker::new("simulation");
 
 /// Simulation settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -55,15 +59,8 @@ impl Default for SimConfig {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
     /// A setting is out of range.
-    #[error("simulation parameter `{name}` = {value} is invalid: it must be {range}")]
-    Config {
-        /// The parameter.
-        name: &'static str,
-        /// Its value.
-        value: f64,
-        /// The legal range.
-        range: &'static str,
-    },
+    #[error(transparent)]
+    Config(#[from] RangeError),
     /// The URDF produced no rapier body for a link.
     #[error("URDF `{source_name}`: link \"{link}\" has no rigid body in the simulation")]
     MissingLink {
@@ -189,7 +186,7 @@ impl Sim {
         let mut world = PhysicsWorld::new();
         world.gravity = Vec3::new(0.0, 0.0, -config.gravity as f32);
         world.integration_parameters.dt = config.dt as f32;
-        world.integration_parameters.num_solver_iterations = config.solver_iterations.clamp(1, 64);
+        world.integration_parameters.num_solver_iterations = config.solver_iterations;
 
         let (bodies, link_offsets, link_of_collider) =
             insert_robot(&mut world, robot, &config, initial)?;
@@ -248,13 +245,7 @@ impl Sim {
     /// Enforces `limit` [N·m] on every joint from the next step; a limit that is not positive
     /// and finite is refused and the old ones kept.
     pub fn set_torque_limit(&mut self, limit: f64) -> Result<(), SimError> {
-        if !(limit.is_finite() && limit > 0.0) {
-            return Err(SimError::Config {
-                name: "torque_limit",
-                value: limit,
-                range: "positive",
-            });
-        }
+        SIM.check("torque_limit", limit, "positive", limit > 0.0)?;
         self.torque_limits.fill(limit);
         self.config.torque_limit = Some(limit);
         Ok(())
@@ -513,13 +504,7 @@ impl Sim {
 impl SimConfig {
     /// Refuses settings out of range, naming the field and its range.
     pub fn validate(&self) -> Result<(), SimError> {
-        let check = |name, value: f64, range, ok: bool| {
-            if value.is_finite() && ok {
-                Ok(())
-            } else {
-                Err(SimError::Config { name, value, range })
-            }
-        };
+        let check = |name, value, range, ok| SIM.check(name, value, range, ok);
         check(
             "dt",
             self.dt,
@@ -553,6 +538,13 @@ impl SimConfig {
         if let Some(t) = self.torque_limit {
             check("torque_limit", t, "positive", t > 0.0)?;
         }
+        let iterations = self.solver_iterations;
+        check(
+            "solver_iterations",
+            iterations as f64,
+            "in [1, 64]",
+            (1..=64).contains(&iterations),
+        )?;
         if let Some(t) = &self.terrain {
             check(
                 "terrain.amplitude",

@@ -1,5 +1,6 @@
 //! Stepper configuration: bounds of (24)–(30f) and the weights of the cost (30a).
 
+use crate::config::{Checker, RangeError};
 use serde::{Deserialize, Serialize};
 
 /// Weights of the QP cost (30a). The stance-time weight is given per second² and converted to the
@@ -87,28 +88,10 @@ impl Default for StepperConfig {
     }
 }
 
-/// An invalid stepper configuration, named with its legal range.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("stepper parameter `{name}` = {value} is invalid: it must be {range}")]
-pub struct ConfigError {
-    /// The parameter's name as in [`StepperConfig`].
-    pub name: &'static str,
-    /// The value given.
-    pub value: f64,
-    /// The legal range, in words.
-    pub range: &'static str,
-}
-
 impl StepperConfig {
     /// Checks every field; the stepper refuses a configuration that fails.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        let check = |name, value: f64, range, ok: bool| {
-            if value.is_finite() && ok {
-                Ok(())
-            } else {
-                Err(ConfigError { name, value, range })
-            }
-        };
+    pub fn validate(&self) -> Result<(), RangeError> {
+        let check = |name, value, range, ok| Checker::new("stepper").check(name, value, range, ok);
         check(
             "dt",
             self.dt,

@@ -13,10 +13,11 @@
 //! A QP that fails leaves the robot with the last feasible plan of this step, else the nominal
 //! step, and the output says so.
 
+use super::StepperConfig;
 use super::bounds::{PhaseClock, StepBounds, predict_and_bound};
 use super::qp::{QpError, QpSolution, StepQp};
-use super::{ConfigError, StepperConfig};
 use crate::centroidal::CentroidalState;
+use crate::config::RangeError;
 use crate::gait::{Foot, Gait, GaitError, GaitParams, NominalStep};
 use nalgebra::{Rotation3, Vector2, Vector3};
 use serde::Serialize;
@@ -74,7 +75,7 @@ pub enum StepperError {
     Gait(#[from] GaitError),
     /// The stepper configuration is invalid.
     #[error(transparent)]
-    Config(#[from] ConfigError),
+    Config(#[from] RangeError),
     /// The gait's own nominal step breaks the stepper's bounds.
     #[error("the nominal {foot}-stance step breaks {bound}: {detail}")]
     NominalOutsideBounds {

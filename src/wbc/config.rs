@@ -1,7 +1,11 @@
 //! The whole-body controller's configuration: gains, weights and limits, validated once.
 
 use super::inverse_dynamics::WbcError;
+use crate::config::{Checker, RangeError};
 use serde::{Deserialize, Serialize};
+
+/// The whole-body controller's range checks.
+const WBC: Checker = Checker::new("wbc");
 
 /// Gains and limits of the whole-body controller.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -140,7 +144,8 @@ pub(super) fn check_torque_limits(limits: &[f64]) -> Result<(), WbcError> {
 impl WbcConfig {
     /// Checks every gain, weight and limit: finite, non-negative where a sign matters,
     /// positive where it divides, f_min ≤ f_max.
-    pub fn validate(&self) -> Result<(), WbcError> {
+    pub fn validate(&self) -> Result<(), RangeError> {
+        let check = |name, value, range, ok| WBC.check(name, value, range, ok);
         let c = self;
         let i = &c.inverse_dynamics;
         let non_negative = [
@@ -180,11 +185,7 @@ impl WbcConfig {
             ("inverse_dynamics.contact_grace", i.contact_grace),
         ];
         for (name, v) in non_negative {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(WbcError::Config(format!(
-                    "wbc.{name} = {v} must be finite and ≥ 0"
-                )));
-            }
+            check(name, v, "finite and ≥ 0", v >= 0.0)?;
         }
         let positive = [
             ("gravity", c.gravity),
@@ -196,23 +197,21 @@ impl WbcConfig {
             ("inverse_dynamics.normal_max", i.normal_max),
         ];
         for (name, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(WbcError::Config(format!(
-                    "wbc.{name} = {v} must be finite and > 0"
-                )));
-            }
+            check(name, v, "finite and > 0", v > 0.0)?;
         }
-        if i.normal_min > i.normal_max {
-            return Err(WbcError::Config(format!(
-                "wbc.inverse_dynamics.normal_min ({}) must not exceed normal_max ({})",
-                i.normal_min, i.normal_max
-            )));
-        }
-        if !c.inverse_dynamics.contact_force.is_finite() || !c.touchdown_depth.is_finite() {
-            return Err(WbcError::Config(
-                "wbc.inverse_dynamics.contact_force and wbc.touchdown_depth must be finite".into(),
-            ));
-        }
+        check(
+            "inverse_dynamics.normal_min",
+            i.normal_min,
+            "at most inverse_dynamics.normal_max",
+            i.normal_min <= i.normal_max,
+        )?;
+        check(
+            "inverse_dynamics.contact_force",
+            i.contact_force,
+            "finite",
+            true,
+        )?;
+        check("touchdown_depth", c.touchdown_depth, "finite", true)?;
         Ok(())
     }
 }

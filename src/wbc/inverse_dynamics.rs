@@ -237,7 +237,10 @@ pub enum WbcError {
     /// A datum was NaN or infinite.
     #[error("the inverse-dynamics QP got a non-finite input")]
     NonFiniteInput,
-    /// A setting or a limit is out of its range, or sized for another robot.
+    /// A setting is out of its range.
+    #[error(transparent)]
+    Range(#[from] crate::config::RangeError),
+    /// A limit or the posture is sized for another robot, or not positive.
     #[error("whole-body control: {0}")]
     Config(String),
 }

@@ -334,7 +334,7 @@ fn invalid_parameters_are_named_with_their_range() {
     ];
     for (p, name) in cases {
         match Gait::try_from(p) {
-            Err(e @ GaitError::OutOfRange { name: n, .. }) => {
+            Err(e @ GaitError::OutOfRange(gaitlab::config::RangeError { name: n, .. })) => {
                 assert_eq!(n, name);
                 let msg = e.to_string();
                 assert!(msg.contains(name) && msg.contains("must be"), "{msg}");

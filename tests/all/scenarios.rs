@@ -102,6 +102,28 @@ fn malformed_scenarios_are_clear_errors() {
             "description = \"x\"\nduration = 1.0\n[sim]\ndt = \"fast\"\n",
             "dt",
         ),
+        // Every section is checked when the file is read, not when a run starts, and nothing
+        // is clamped silently.
+        (
+            "description = \"x\"\nduration = 1.0\n[sim]\nsolver_iterations = 0\n",
+            "simulation parameter `solver_iterations` = 0",
+        ),
+        (
+            "description = \"x\"\nduration = 1.0\n[wbc]\nheight_kp = -1.0\n",
+            "wbc parameter `height_kp` = -1",
+        ),
+        (
+            "description = \"x\"\nduration = 1.0\n[wbc.inverse_dynamics]\nnormal_min = 90.0\n",
+            "at most inverse_dynamics.normal_max",
+        ),
+        (
+            "description = \"x\"\nduration = 1.0\n[trim]\nerror_limit = 0.0\n",
+            "trim parameter `error_limit` = 0",
+        ),
+        (
+            "description = \"x\"\nduration = 1.0\n[sim]\ngravity = 9.7\n",
+            "gravity",
+        ),
     ];
     for (text, needle) in cases {
         let err = Scenario::parse(text, "bad.toml").unwrap_err();

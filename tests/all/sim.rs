@@ -202,7 +202,10 @@ fn bad_settings_and_missing_feet_are_errors() {
     };
     assert!(matches!(
         Sim::new(&robot, bad, &state, "FL_FOOT", "FR_FOOT"),
-        Err(SimError::Config { name: "dt", .. })
+        Err(SimError::Config(gaitlab::config::RangeError {
+            name: "dt",
+            ..
+        }))
     ));
     let err = Sim::new(&robot, SimConfig::default(), &state, "LEFT", "FR_FOOT")
         .err()

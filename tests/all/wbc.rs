@@ -415,7 +415,7 @@ fn bad_controller_settings_and_limits_are_refused() {
     config.wbc.inverse_dynamics.normal_max = 1.0;
     assert!(matches!(
         build(config, &actuation),
-        Err(ControllerError::Wbc(WbcError::Config(_)))
+        Err(ControllerError::Wbc(WbcError::Range(_)))
     ));
     let mut config = scenario.runner_config().controller();
     config.wbc.inverse_dynamics.joint_limit_horizon = 0.0;
