@@ -19,22 +19,19 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 /// The velocity trim: an integrator on the velocity error over the last two steps adjusts the
-/// velocity the nominal gait is computed for. It absorbed what the Jacobian-transpose controller
-/// lost against the template model (the legs' inertia, the attitude moment). Off by default: on
-/// the inverse-dynamics controller every scenario meets its speed without it, and with it
-/// paper-fig2 falls after its second ball.
+/// velocity the nominal gait is computed for. A mechanism beyond the paper, off by default: the
+/// inverse-dynamics controller meets every scenario's speed without it (docs/measurements.md).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrimConfig {
     /// Fraction of the two-step velocity error added to the trim at each touchdown; 0 turns it
-    /// off (default: 0.0; 0.3 is what the Jacobian-transpose controller needed).
+    /// off (default: 0.0).
     pub gain: f64,
     /// Largest trim, per axis [m/s] (default: 0.2).
     pub limit: f64,
-    /// Largest two-step velocity error that is integrated, per axis [m/s] (default: 0.1). A
-    /// larger one is a push or a new command, a transient the stepper absorbs: integrated (or
-    /// clamped and integrated), it acted as position feedback and walked the robot back to where
-    /// a 0.1 kg ball had pushed it from, for seconds. A steady bias above it is not corrected.
+    /// Largest two-step velocity error that is integrated, per axis [m/s] (default: 0.1): a
+    /// larger one is a push or a new command, which the stepper absorbs. A steady bias above it
+    /// is not corrected.
     pub error_limit: f64,
 }
 

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 pub const LIPM_TOLERANCE: f64 = 1e-4;
 
 /// The user's description of a gait, as read from a file or the command line. Validate it into a
-/// [`Gait`] before use. Defaults are Bolt's running preset.
+/// [`Gait`] before use. Defaults are the paper's running ([`GaitParams::paper_running`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct GaitParams {
@@ -40,8 +40,7 @@ impl Default for GaitParams {
 
 impl GaitParams {
     /// Bolt running in place, as in the authors' demos: ω 10.18, Ts 0.1, z0 0.3 (Tf ≈ 0.2 s).
-    /// Its stance needs about 5 N·m at the knee on the inverse-dynamics controller, twice
-    /// Bolt's 2.7 N·m.
+    /// Its stance needs about twice Bolt's 2.7 N·m (docs/measurements.md, "paper-running").
     pub fn paper_running() -> Self {
         Self {
             vx: 0.0,
@@ -55,14 +54,8 @@ impl GaitParams {
         }
     }
 
-    /// Bolt running in place within its 2.7 N·m: ω 7.75, Ts 0.14, z0 0.36 (Tf ≈ 0.15 s).
-    ///
-    /// Chosen from the torques the inverse-dynamics controller asks for (`gaitlab run`): at
-    /// z0 0.3 every ω and Ts with a flight of at least 0.1 s held a torque bound on 1000-2500
-    /// ticks in 5 s and realised the stance force 20-60 % short; a higher CoM straightens the
-    /// knee. ω 8 at z0 0.35-0.36 still binds (600-1100 ticks); ω 7.5 binds nowhere but drifts
-    /// 0.03 m/s in place and makes 0.45 of 0.5 m/s. ω 7.75, Ts 0.14 at z0 0.36 flies 0.16 s,
-    /// peaks at 2.65 N·m in place and binds on 130 ticks at 0.5 m/s.
+    /// Bolt running in place within its 2.7 N·m: ω 7.75, Ts 0.14, z0 0.36 (Tf ≈ 0.15 s); a
+    /// higher CoM straightens the knee (the search: docs/measurements.md, "running").
     pub fn hardware_running() -> Self {
         Self {
             omega: 7.75,

@@ -34,9 +34,8 @@ pub struct SimConfig {
     pub joint_damping: f64,
     /// Uneven ground; `None` is flat (default: none).
     pub terrain: Option<TerrainConfig>,
-    /// rapier's `num_solver_iterations`, which in rapier 0.36 are substeps of dt (default: 1).
-    /// Each substep rebuilds the multibody's mass matrix: rapier's default of 4 cost 4× the
-    /// time and changed no scenario's outcome at dt = 1 ms.
+    /// rapier's `num_solver_iterations`, which in rapier 0.36 are substeps of dt, in [1, 64]
+    /// (default: 1; rapier's 4 cost 4× the time for the same outcomes: docs/measurements.md).
     pub solver_iterations: usize,
 }
 

@@ -14,18 +14,15 @@ pub struct Weights {
     /// α2 on the stance-time deviation, (Ts − Ts_nom)² ≈ (Γ − Γ_nom)²/(ωΓ_nom)², when walking
     /// [1/s²] (default: 1.0).
     pub stance_time: f64,
-    /// α2 in the ballistic modes, running and sneaking [1/s²] (default: 100.0). There a shorter stance
-    /// takes off slower: with 1/s² the QP traded stance time for lateral balance and Bolt's
-    /// flights came out at 50–70 % of nominal. The authors' α2 = 5 on Γ itself is ≈ 4000/s²
-    /// when running, which all but freezes the stance time.
+    /// α2 in the ballistic modes, running and sneaking [1/s²] (default: 100.0): there a shorter
+    /// stance takes off slower (docs/measurements.md).
     pub stance_time_flight: f64,
-    /// α3 on (Tf − Tf_target)² [1/s²] (default: 100.0). T_f steers the touchdown height; a cheap
-    /// T_f lets the QP stretch flights for reach and land crouched.
+    /// α3 on (Tf − Tf_target)² [1/s²] (default: 100.0): T_f steers the touchdown height.
     pub flight_time: f64,
     /// α4 on ‖b − b_nom‖² [1/m²] (default: 1000.0).
     pub dcm_offset: f64,
     /// Quadratic weight on the slacks that soften the viability bounds (30f) [1/m²]
-    /// (default: 1e4; 1e6 left clarabel stalling on some ticks).
+    /// (default: 1e4; docs/measurements.md).
     pub slack: f64,
     /// Linear weight on the same slacks [1/m], which makes the soft bounds exact penalties
     /// (default: 100.0).
@@ -52,10 +49,8 @@ impl Default for Weights {
 pub struct StepperConfig {
     /// Control period dt [s] (default: 0.001).
     pub dt: f64,
-    /// Shortest stance T_min the swing leg needs (24) [s] (default: 0.08). In the walking modes
-    /// the swing lasts one stance: at 0.05 s the paper's second ball (0.55 m/s sideways) cut
-    /// Bolt's steps to 50 ms, the swing foot could not reach the 0.25 m step, and the robot fell
-    /// on the inverse-dynamics controller; at 0.08 s it recovers.
+    /// Shortest stance T_min the swing leg needs (24) [s] (default: 0.08, the shortest walking
+    /// swing that reaches the paper's recovery steps: docs/measurements.md).
     pub min_stance_time: f64,
     /// Longest stance [s] (default: 0.65).
     pub max_stance_time: f64,

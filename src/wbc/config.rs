@@ -19,9 +19,8 @@ pub struct WbcConfig {
     /// (default: roll/pitch 6.0 and 0.3, no momentum damping, yaw 3.0 and 0.4).
     pub attitude: AttitudeGains,
     /// Base attitude gains in running (default: roll/pitch 6.0 and 0.3, momentum damping 0.6,
-    /// yaw 1.0 and 0.1). A yaw moment needs a stance force across the lever from the foot to
-    /// the CoM; in a 0.1 s running stance that force is large and upsets the CoM: the walking
-    /// yaw gains made Bolt fall within 30 s of running.
+    /// yaw 1.0 and 0.1): a yaw moment costs a large stance force in a short stance
+    /// (docs/measurements.md).
     pub attitude_running: AttitudeGains,
     /// Weight of the attitude moment against the virtual-constraint force in the stance-force
     /// least squares [1/m²] (default: 20.0).
@@ -78,14 +77,10 @@ pub struct InverseDynamicsConfig {
     pub momentum_gain: f64,
     /// Weight of the base roll, pitch and heading task on ω̇_B in the modes without flight
     /// [s⁴/rad²] (default: 0.0015): 1 rad/s² of the base is about 0.05 N of tilted stance
-    /// force. At 0.02 the walking scenarios realised the constraint's direction within
-    /// 6.6-9.7° (p95), at 0.001-0.003 within 3-6°. paper-fig2's recovery from its second ball
-    /// is sensitive to it: in a sweep of 0.0005, 0.001, 0.0015, 0.002, 0.003 and 0.02 its DCM
-    /// offset returned within 1 cm in 5 steps only at 0.0015 and 0.02.
+    /// force (its sweep: docs/measurements.md).
     pub attitude_weight: f64,
-    /// The same in running [s⁴/rad²] (default: 0.02). The tilt it asks for moves the CoM:
-    /// running in place drifted +0.057 m/s at 0.001, +0.029 at 0.01, +0.014 at 0.02, +0.003 at
-    /// 0.03 and −0.104 at 0.1; paper-fig2 falls after its second ball at 0.03.
+    /// The same in running [s⁴/rad²] (default: 0.02): the tilt it asks for moves the CoM
+    /// (its sweep: docs/measurements.md).
     pub attitude_weight_running: f64,
     /// Base roll and pitch stiffness [1/s²] (default: 100.0).
     pub attitude_kp: f64,
@@ -254,10 +249,9 @@ pub struct AttitudeGains {
     pub kp: f64,
     /// Roll and pitch damping on the base's own angular velocity [N·m·s/rad].
     pub kd: f64,
-    /// Roll and pitch damping on the robot's average angular velocity I_c⁻¹L [N·m·s/rad]. The
-    /// ground's moment is the only thing that changes L, and whatever L is left at take-off
-    /// spins the light base through the whole flight: with base-rate damping alone the base
-    /// rolled ±1 rad per flight.
+    /// Roll and pitch damping on the robot's average angular velocity I_c⁻¹L [N·m·s/rad]:
+    /// whatever L is left at take-off spins the light base through the flight
+    /// (docs/measurements.md).
     pub momentum_kd: f64,
     /// Base yaw stiffness toward the starting heading [N·m/rad]. Bolt has no hip yaw joint and
     /// point feet: only the stance force's lever about the CoM can turn it.
