@@ -2,6 +2,7 @@
 
 mod all {
     pub mod alloc;
+    pub mod browser;
     pub mod centroidal;
     pub mod cli;
     pub mod dynamics;

@@ -9,12 +9,14 @@
 //!   footstep); `world/contacts/left|right`: Arrows3D of the ground force, friction included (`style::FORCE_SCALE`, 0.01 m/N);
 //! - `plots/com/x|y|z`, `plots/dcm/x|y|z`, `plots/vrp/x|y|z`, `plots/step_time` (planned T),
 //!   `plots/contact/left|right` (1 in contact, 0 not), `plots/stepper/gamma`,
-//!   `plots/stepper/flight_time`, `plots/stepper/dcm_offset/x|y`, `plots/stepper/qp_time_us`;
+//!   `plots/stepper/ballistic_time`, `plots/stepper/dcm_offset/x|y`, `plots/stepper/qp_time_us`;
 //! - `plots/constraint/angle|magnitude` (the realised stance force against the commanded one,
 //!   stance ticks 20 ms after touchdown), `plots/momentum/angular` (‖L‖),
 //!   `plots/torque/<joint>/commanded|applied|limit`;
-//! - `events`: TextLog of pushes, balls and gait changes (also `plots/events` as a marker);
-//! - a blueprint: a 3D view that follows the base, and the time series of the paper's Figs. 2–3.
+//! - `events`: TextLog of pushes, balls and gait changes;
+//! - a blueprint ([`blueprint`]): a 3D view that follows the base beside the events, and a grid
+//!   of time series, one unit each: the paper's Figs. 2–3, the stepper, the constraint as
+//!   realised, a view per joint's torque with its limit.
 
 use crate::headless::TickSink;
 use crate::robot::{RobotModel, Shape};
@@ -23,7 +25,8 @@ use crate::style::{FORCE_SCALE, colors, srgb8};
 use anyhow::Context;
 use nalgebra::{Isometry3, Vector3};
 use rerun::blueprint::{
-    Blueprint, ContainerLike, Horizontal, Spatial3DView, TimeSeriesView, Vertical,
+    Blueprint, BlueprintPanel, ContainerLike, Grid, Horizontal, SelectionPanel, Spatial3DView,
+    TextLogView, TimePanel, TimeSeriesView, Vertical, components::PanelState,
 };
 use std::path::Path;
 
@@ -47,8 +50,6 @@ pub mod paths {
     pub const EVENTS: &str = "events";
     /// Planned step time T.
     pub const STEP_TIME: &str = "plots/step_time";
-    /// Event markers in the plots.
-    pub const EVENT_MARKERS: &str = "plots/events";
     /// Angle between the realised and the commanded stance force [°].
     pub const CONSTRAINT_ANGLE: &str = "plots/constraint/angle";
     /// Relative magnitude error of the realised stance force.
@@ -67,7 +68,7 @@ pub mod paths {
     pub const VRP_PLOT: &str = "plots/vrp";
     /// Per foot `left|right`: 1 in contact, 0 not.
     pub const CONTACT_PLOT: &str = "plots/contact";
-    /// The stepper's QP: `gamma`, `flight_time`, `dcm_offset/x|y`, `qp_time_us`.
+    /// The stepper's QP: `gamma`, `ballistic_time`, `dcm_offset/x|y`, `qp_time_us`.
     pub const STEPPER: &str = "plots/stepper";
     /// The feet, as the paths name them.
     pub const FEET: [&str; 2] = ["left", "right"];
@@ -76,7 +77,7 @@ pub mod paths {
     /// The stepper's plotted quantities under [`STEPPER`].
     pub const STEPPER_PLOTS: [&str; 5] = [
         "gamma",
-        "flight_time",
+        "ballistic_time",
         "dcm_offset/x",
         "dcm_offset/y",
         "qp_time_us",
@@ -92,7 +93,6 @@ pub mod paths {
             FOOTSTEPS_PAST,
             FOOTSTEPS_PLANNED,
             EVENTS,
-            EVENT_MARKERS,
             STEP_TIME,
             CONSTRAINT_ANGLE,
             CONSTRAINT_MAGNITUDE,
@@ -148,48 +148,93 @@ fn quaternion(p: &Isometry3<f64>) -> rerun::Quaternion {
     rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32])
 }
 
-/// The default blueprint: the robot in 3D, following the base, and the paper's plots.
-pub fn blueprint() -> Blueprint {
-    let axis = |a: &str| {
-        ContainerLike::from(
-            TimeSeriesView::new(format!("CoM, DCM, VRP — {a}")).with_contents([
-                format!("/{}/{a}", paths::COM_PLOT),
-                format!("/{}/{a}", paths::DCM_PLOT),
-                format!("/{}/{a}", paths::VRP_PLOT),
-                format!("/{}", paths::EVENT_MARKERS),
-            ]),
+/// The default blueprint, one screen with no view mixing units:
+///
+/// ```text
+/// ┌──────────────┬─ Fig. 2: CoM, DCM, VRP ── x ─┬──── y ────┬──── z ────┐
+/// │ Bolt (3D,    ├─ step time T (Fig. 3) ─┬─ Γ ─┬─ T_f ─┬─ b ─┬─ QP time ┤
+/// │ follows the  ├─ constraint angle ─┬─ magnitude ─┬─ ‖L‖ ─┬─ contacts ──┤
+/// │ base)        ├─ torque per joint, left leg: HAA │ HFE │ KFE ──────────┤
+/// ├──────────────┤                    right leg: HAA │ HFE │ KFE          │
+/// │ events (log) │                                                        │
+/// └──────────────┴────────────────────────────────────────────────────────┘
+/// ```
+///
+/// Each title leads with its unit, so that it still reads in a narrow view.
+pub fn blueprint(model: &RobotModel) -> Blueprint {
+    let series = |name: String, contents: Vec<String>| {
+        ContainerLike::from(TimeSeriesView::new(name).with_contents(contents))
+    };
+    let one = |name: &str, path: &str| series(name.into(), vec![format!("/{path}")]);
+    let fig2 = paths::AXES.map(|a| {
+        series(
+            format!("{a} [m]: CoM, DCM, VRP (Fig. 2)"),
+            [paths::COM_PLOT, paths::DCM_PLOT, paths::VRP_PLOT]
+                .iter()
+                .map(|p| format!("/{p}/{a}"))
+                .collect(),
+        )
+    });
+    let stepper = |name: &str, plots: &[&str]| {
+        series(
+            name.into(),
+            plots
+                .iter()
+                .map(|p| format!("/{}/{p}", paths::STEPPER))
+                .collect(),
         )
     };
-    let step = TimeSeriesView::new("Step time T (Fig. 3)").with_contents([
-        format!("/{}", paths::STEP_TIME),
-        format!("/{}", paths::EVENT_MARKERS),
+    let steps = Horizontal::new([
+        one("T [s]: step time (Fig. 3)", paths::STEP_TIME),
+        stepper("Γ = e^(ωTs)", &["gamma"]),
+        stepper("T_f [s]: ballistic time", &["ballistic_time"]),
+        stepper("b [m]: DCM offset", &["dcm_offset/x", "dcm_offset/y"]),
+        stepper("[µs]: QP time", &["qp_time_us"]),
     ]);
-    let stepper = TimeSeriesView::new("Stepper").with_contents([
-        format!("/{}/**", paths::STEPPER),
-        format!("/{}/**", paths::CONTACT_PLOT),
+    let constraint = Horizontal::new([
+        one("[°]: stance force angle error", paths::CONSTRAINT_ANGLE),
+        one(
+            "[1]: stance force magnitude error",
+            paths::CONSTRAINT_MAGNITUDE,
+        ),
+        one("[kg·m²/s]: ‖L‖", paths::ANGULAR_MOMENTUM),
+        series(
+            "[1]: foot on the ground".into(),
+            vec![format!("/{}/**", paths::CONTACT_PLOT)],
+        ),
     ]);
-    let constraint = TimeSeriesView::new("Virtual constraint as realised").with_contents([
-        format!("/{}", paths::CONSTRAINT_ANGLE),
-        format!("/{}", paths::CONSTRAINT_MAGNITUDE),
-        format!("/{}", paths::ANGULAR_MOMENTUM),
-    ]);
-    let torques = TimeSeriesView::new("Joint torques: commanded, applied, limit")
-        .with_contents([format!("/{}/**", paths::TORQUE)]);
+    let torques = Grid::new((0..model.dof_count()).map(|d| {
+        let joint = &model.dof_joint(d).name;
+        series(
+            format!("{joint} [N·m]: torque"),
+            vec![format!("/{}/{joint}/**", paths::TORQUE)],
+        )
+    }))
+    .with_grid_columns(3);
+    // The ground is left out of the 3D view: its extent would frame the camera on it, and
+    // the view draws a grid of its own.
     let robot = Spatial3DView::new("Bolt")
         .with_origin(format!("/{}/base_link", paths::BOLT))
-        .with_contents(["/world/**"]);
-    Blueprint::new(Horizontal::new([
+        .with_contents(["/world/**".to_string(), format!("- /{}", paths::GROUND)]);
+    let left = Vertical::new([
         ContainerLike::from(robot),
-        ContainerLike::from(Vertical::new([
-            axis("x"),
-            axis("y"),
-            axis("z"),
-            step.into(),
-            stepper.into(),
-            constraint.into(),
-            torques.into(),
-        ])),
-    ]))
+        TextLogView::new("Events")
+            .with_contents([format!("/{}", paths::EVENTS)])
+            .into(),
+    ])
+    .with_row_shares([3.0, 1.0]);
+    let plots = Vertical::new([
+        Horizontal::new(fig2).into(),
+        steps.into(),
+        constraint.into(),
+        torques.into(),
+    ])
+    .with_row_shares([1.3, 1.0, 1.0, 1.6]);
+    // rerun's own panels start collapsed: the views get the screen.
+    Blueprint::new(Horizontal::new([left.into(), plots.into()]).with_column_shares([1.0, 1.6]))
+        .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
+        .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
+        .with_time_panel(TimePanel::new().with_state(PanelState::Collapsed))
 }
 
 /// Frames kept per control tick in a recording: one in 10, 100 Hz.
@@ -208,7 +253,7 @@ impl Recorder {
     /// `every` ticks.
     pub fn create(path: &Path, model: &RobotModel, every: usize) -> anyhow::Result<Self> {
         let rec = rerun::RecordingStreamBuilder::new("gaitlab")
-            .with_blueprint(blueprint())
+            .with_blueprint(blueprint(model))
             .save(path)
             .with_context(|| format!("cannot create recording {}", path.display()))?;
         for link in model.links() {
@@ -404,8 +449,6 @@ impl TickSink for Recorder {
             paths::EVENTS,
             &rerun::TextLog::new(what.to_string()).with_level(rerun::TextLogLevel::INFO),
         )?;
-        self.rec
-            .log(paths::EVENT_MARKERS, &rerun::Scalars::single(1.0))?;
         Ok(())
     }
 }

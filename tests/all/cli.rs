@@ -127,7 +127,7 @@ fn run_records_a_readable_rrd_and_writes_a_json_summary() {
         "plots/contact/left",
         "plots/contact/right",
         "plots/stepper/gamma",
-        "plots/stepper/flight_time",
+        "plots/stepper/ballistic_time",
         "plots/stepper/dcm_offset/x",
         "plots/stepper/qp_time_us",
         "plots/constraint/angle",
