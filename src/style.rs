@@ -22,18 +22,6 @@ pub mod colors {
     pub const BALL: [f32; 4] = [0.85, 0.85, 0.9, 1.0];
 }
 
-/// The colours of a gait map's outcomes, 8-bit sRGB (the sweep's pictures and the viewer's gait
-/// explorer).
-pub fn outcome_color(outcome: &str) -> [u8; 3] {
-    match outcome {
-        "walks" => [90, 170, 90],
-        "runs" => [70, 120, 210],
-        "falls" => [215, 70, 60],
-        "nominal" => [200, 200, 120],
-        _ => [185, 185, 185],
-    }
-}
-
 /// Length of a force arrow per newton [m/N]: Bolt's weight, 12.3 N, is 12 cm.
 pub const FORCE_SCALE: f64 = 0.01;
 

@@ -151,7 +151,7 @@ pub struct NominalSummary {
 }
 
 /// The closed-loop run of a cell.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
     /// Whether it fell.
     pub fell: bool,
@@ -167,12 +167,69 @@ pub struct RunSummary {
     pub constraint_angle_p95_deg: Option<f64>,
     /// The worst mode's p95 relative magnitude error.
     pub constraint_magnitude_p95: Option<f64>,
-    /// The whole summary.
-    pub summary: Summary,
+    /// The whole summary, as the cell's file holds it (not read back: it is `None` in a cell
+    /// read from a file).
+    #[serde(skip_deserializing)]
+    pub summary: Option<Summary>,
+}
+
+/// What became of a cell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Outcome {
+    /// The gait or the stepper refused the parameters.
+    Refused,
+    /// Accepted, not run (`--nominal-only`).
+    Nominal,
+    /// The robot fell.
+    Falls,
+    /// It walked: no flight in the steps of the last 2 s.
+    Walks,
+    /// It ran: flights in the steps of the last 2 s, from the simulator's contacts.
+    Runs,
+}
+
+impl Outcome {
+    /// Every outcome, in the order of a map's legend.
+    pub const ALL: [Outcome; 5] = [
+        Outcome::Walks,
+        Outcome::Runs,
+        Outcome::Falls,
+        Outcome::Refused,
+        Outcome::Nominal,
+    ];
+
+    /// Its name, as the cells' files write it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Refused => "refused",
+            Outcome::Nominal => "nominal",
+            Outcome::Falls => "falls",
+            Outcome::Walks => "walks",
+            Outcome::Runs => "runs",
+        }
+    }
+
+    /// Its colour in the maps, the pictures' and the viewer's explorer, 8-bit sRGB.
+    pub fn color(self) -> [u8; 3] {
+        match self {
+            Outcome::Walks => [90, 170, 90],
+            Outcome::Runs => [70, 120, 210],
+            Outcome::Falls => [215, 70, 60],
+            Outcome::Nominal => [200, 200, 120],
+            Outcome::Refused => [185, 185, 185],
+        }
+    }
+}
+
+impl std::fmt::Display for Outcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 /// One cell of the map.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GaitCell {
     /// ω [rad/s].
     pub omega: f64,
@@ -182,14 +239,21 @@ pub struct GaitCell {
     pub vx: f64,
     /// vy [m/s].
     pub vy: f64,
-    /// `refused`, `falls`, `walks`, `runs`, or `nominal` (accepted, not run).
-    pub outcome: String,
+    /// What became of it.
+    pub outcome: Outcome,
     /// Why it was refused, in words.
     pub refused: Option<String>,
     /// The nominal gait, when the parameters make one.
     pub nominal: Option<NominalSummary>,
     /// The closed-loop run, when the stepper accepts the gait.
     pub run: Option<RunSummary>,
+}
+
+impl GaitCell {
+    /// Its value on axis `a` of [`AXES`].
+    pub fn axis(&self, a: usize) -> f64 {
+        [self.omega, self.stance_time, self.vx, self.vy][a]
+    }
 }
 
 impl Prepared {
@@ -234,7 +298,7 @@ impl Prepared {
             stance_time: params.stance_time,
             vx: params.vx,
             vy: params.vy,
-            outcome: "refused".into(),
+            outcome: Outcome::Refused,
             refused: None,
             nominal: None,
             run: None,
@@ -258,7 +322,7 @@ impl Prepared {
             return Ok(cell);
         }
         if self.spec.nominal_only {
-            cell.outcome = "nominal".into();
+            cell.outcome = Outcome::Nominal;
             return Ok(cell);
         }
         let scenario = self.scenario(&params)?;
@@ -269,13 +333,12 @@ impl Prepared {
             summary.constraint.iter().map(f).reduce(f64::max)
         };
         cell.outcome = if summary.fell {
-            "falls"
+            Outcome::Falls
         } else if summary.flight_time[0] > 0.02 {
-            "runs"
+            Outcome::Runs
         } else {
-            "walks"
-        }
-        .into();
+            Outcome::Walks
+        };
         cell.run = Some(RunSummary {
             fell: summary.fell,
             speed_error,
@@ -284,7 +347,7 @@ impl Prepared {
             torque_limit: self.spec.torque_limit,
             constraint_angle_p95_deg: worst(|c| c.angle_p95_deg),
             constraint_magnitude_p95: worst(|c| c.magnitude_p95),
-            summary,
+            summary: Some(summary),
         });
         Ok(cell)
     }

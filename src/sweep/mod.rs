@@ -435,6 +435,25 @@ pub fn run(spec: &SweepSpec, dir: &Path, options: &RunOptions) -> anyhow::Result
     })
 }
 
+/// A cell as a sweep's files hold it: the cell of its kind ([`push::PushCell`],
+/// [`gait::GaitCell`]), its index and the wall time it took. The files and the shards carry
+/// cells as JSON; whatever reads one reads it as this.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Record<C> {
+    /// Its index in the sweep.
+    pub index: usize,
+    /// The wall time it took [s].
+    pub wall_s: f64,
+    /// The cell.
+    #[serde(flatten)]
+    pub cell: C,
+}
+
+/// A cell's JSON as the typed record of its kind.
+pub fn record<C: serde::de::DeserializeOwned>(value: &Value) -> anyhow::Result<Record<C>> {
+    serde_json::from_value(value.clone()).context("a sweep cell of another kind or version")
+}
+
 /// The merged result: the spec and every cell in index order.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Merged {
@@ -442,6 +461,18 @@ pub struct Merged {
     pub spec: SweepSpec,
     /// Every cell, in index order.
     pub cells: Vec<Value>,
+}
+
+impl Merged {
+    /// The cells of a push sweep.
+    pub fn push_cells(&self) -> anyhow::Result<Vec<Record<push::PushCell>>> {
+        self.cells.iter().map(record).collect()
+    }
+
+    /// The cells of a gait map.
+    pub fn gait_cells(&self) -> anyhow::Result<Vec<Record<gait::GaitCell>>> {
+        self.cells.iter().map(record).collect()
+    }
 }
 
 /// Merges the cells of one sweep from the shards' folders `dirs` into `out`: `sweep.json`,

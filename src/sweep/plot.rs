@@ -8,10 +8,12 @@
 //!   of (ω, Ts, vx, vy) that vary, ω down and vx across in the usual case, at each combination
 //!   of the other axes' values; each cell coloured by its outcome.
 
+use super::Record;
+use super::gait::{GaitCell, Outcome};
+use super::push::PushCell;
 use super::{Merged, SweepSpec};
 use anyhow::{Context, anyhow};
 use plotters::prelude::*;
-use serde_json::Value;
 use std::path::Path;
 
 /// Writes the pictures of `merged` into `out`.
@@ -22,11 +24,11 @@ pub fn pictures(merged: &Merged, out: &Path) -> anyhow::Result<()> {
                 "Push recovery: {} ({:?}), largest Δv of the CoM [m/s]",
                 spec.scenario, spec.model
             );
-            let svg = push_envelope(&merged.cells, spec.phases, &title, None)?;
+            let svg = push_envelope(&merged.push_cells()?, spec.phases, &title, None)?;
             write(&svg, &out.join("push-envelope"))
         }
         SweepSpec::Gait(spec) => {
-            for (k, svg) in gait_maps(&merged.cells, spec)?.iter().enumerate() {
+            for (k, svg) in gait_maps(&merged.gait_cells()?, spec)?.iter().enumerate() {
                 write(svg, &out.join(format!("gait-map-{k}")))?;
             }
             Ok(())
@@ -76,10 +78,6 @@ pub fn rasterise(svg: &str) -> anyhow::Result<Vec<u8>> {
     Ok(png)
 }
 
-fn num(cell: &Value, key: &str) -> f64 {
-    cell.get(key).and_then(Value::as_f64).unwrap_or(f64::NAN)
-}
-
 /// Plot coordinates of a Δv `r` at `deg` from forward: forward up, left to the left.
 pub fn polar(r: f64, deg: f64) -> (f64, f64) {
     let a = deg.to_radians();
@@ -87,12 +85,8 @@ pub fn polar(r: f64, deg: f64) -> (f64, f64) {
 }
 
 /// The minimum over the phases of a push sweep's Δv, per direction, in direction order.
-pub fn envelope_minimum(cells: &[Value]) -> Vec<(f64, f64)> {
-    minimum_by_direction(
-        cells
-            .iter()
-            .map(|c| (num(c, "direction_deg"), num(c, "max_dv"))),
-    )
+pub fn envelope_minimum(cells: &[Record<PushCell>]) -> Vec<(f64, f64)> {
+    minimum_by_direction(cells.iter().map(|c| (c.cell.direction_deg, c.cell.max_dv)))
 }
 
 /// The smallest Δv per direction of (direction [°], Δv) pairs, in direction order.
@@ -126,16 +120,16 @@ pub fn compare(first: &Merged, second: &Merged) -> anyhow::Result<String> {
     );
     let label = format!("{:?}: minimum over the phases", b.model);
     push_envelope(
-        &first.cells,
+        &first.push_cells()?,
         a.phases,
         &title,
-        Some((&label, envelope_minimum(&second.cells))),
+        Some((&label, envelope_minimum(&second.push_cells()?))),
     )
 }
 
 /// The polar plot of a push sweep, with a reference curve (direction [°], Δv) when given.
 pub fn push_envelope(
-    cells: &[Value],
+    cells: &[Record<PushCell>],
     phases: usize,
     title: &str,
     reference: Option<(&str, Vec<(f64, f64)>)>,
@@ -143,7 +137,7 @@ pub fn push_envelope(
     let err = |e: &dyn std::fmt::Display| anyhow!("cannot draw the envelope: {e}");
     let rmax = cells
         .iter()
-        .map(|c| num(c, "max_dv"))
+        .map(|c| c.cell.max_dv)
         .chain(reference.iter().flat_map(|(_, r)| r.iter().map(|p| p.1)))
         .filter(|v| v.is_finite())
         .fold(0.1, f64::max)
@@ -210,21 +204,15 @@ pub fn push_envelope(
         for k in 0..phases {
             let mut values: Vec<(f64, f64)> = cells
                 .iter()
-                .filter(|c| cell_phase(c, phases) == k)
-                .map(|c| (num(c, "direction_deg"), num(c, "max_dv")))
+                .filter(|c| c.index % phases == k)
+                .map(|c| (c.cell.direction_deg, c.cell.max_dv))
                 .collect();
             values.sort_by(|a, b| a.0.total_cmp(&b.0));
             let color = Palette99::pick(k).to_rgba();
             let phase = values
                 .first()
-                .and_then(|_| cells.iter().find(|c| cell_phase(c, phases) == k))
-                .map(|c| {
-                    format!(
-                        "phase {:.2} ({})",
-                        num(c, "phase"),
-                        c.get("part").and_then(Value::as_str).unwrap_or("?")
-                    )
-                })
+                .and_then(|_| cells.iter().find(|c| c.index % phases == k))
+                .map(|c| format!("phase {:.2} ({})", c.cell.phase, c.cell.part))
                 .unwrap_or_default();
             chart
                 .draw_series(LineSeries::new(curve(&values), color.stroke_width(2)))
@@ -237,8 +225,8 @@ pub fn push_envelope(
         // Cells recovered at the largest impulse tried: the envelope lies beyond them.
         let beyond: Vec<(f64, f64)> = cells
             .iter()
-            .filter(|c| c.get("beyond_range").and_then(Value::as_bool) == Some(true))
-            .map(|c| polar(num(c, "max_dv"), num(c, "direction_deg")))
+            .filter(|c| c.cell.beyond_range)
+            .map(|c| polar(c.cell.max_dv, c.cell.direction_deg))
             .collect();
         if !beyond.is_empty() {
             chart
@@ -280,25 +268,18 @@ pub fn push_envelope(
     Ok(svg)
 }
 
-/// The phase index of a push cell.
-fn cell_phase(cell: &Value, phases: usize) -> usize {
-    cell.get("index")
-        .and_then(Value::as_u64)
-        .map_or(usize::MAX, |i| i as usize % phases)
-}
-
 /// The map's axes, with their units, in the order of [`super::gait::AXES`].
 const AXIS_LABELS: [&str; 4] = ["ω [rad/s]", "Ts [s]", "vx [m/s]", "vy [m/s]"];
 
 /// The colour of a gait-map outcome.
-fn outcome_color(outcome: &str) -> RGBColor {
-    let [r, g, b] = crate::style::outcome_color(outcome);
+fn outcome_color(outcome: Outcome) -> RGBColor {
+    let [r, g, b] = outcome.color();
     RGBColor(r, g, b)
 }
 
 /// The heat maps of a gait sweep, one per 2-D slice.
 pub fn gait_maps(
-    cells: &[Value],
+    cells: &[Record<GaitCell>],
     spec: &super::gait::GaitSweepSpec,
 ) -> anyhow::Result<Vec<String>> {
     use super::gait::AXES;
@@ -315,8 +296,8 @@ pub fn gait_maps(
     let others: Vec<usize> = (0..4)
         .filter(|a| *a != row_axis && *a != col_axis)
         .collect();
-    let value = |c: &Value, a: usize| num(c, AXES[a]);
-    let mut slices = std::collections::BTreeMap::<Vec<i64>, Vec<&Value>>::new();
+    let value = |c: &Record<GaitCell>, a: usize| c.cell.axis(a);
+    let mut slices = std::collections::BTreeMap::<Vec<i64>, Vec<&Record<GaitCell>>>::new();
     for c in cells {
         let key = others
             .iter()
@@ -387,15 +368,17 @@ pub fn gait_maps(
                     index_of(&cols, value(c, col_axis)) as f64,
                     index_of(&rows, value(c, row_axis)) as f64,
                 );
-                let outcome = c.get("outcome").and_then(Value::as_str).unwrap_or("?");
+                let outcome = c.cell.outcome;
                 chart
                     .draw_series(std::iter::once(Rectangle::new(
                         [(i - 0.48, j - 0.48), (i + 0.48, j + 0.48)],
                         outcome_color(outcome).filled(),
                     )))
                     .map_err(|e| err(&e))?;
-                let text = match c.pointer("/run/speed_error").and_then(Value::as_f64) {
-                    Some(e) if outcome != "falls" => format!("{outcome} {e:.3}"),
+                let text = match &c.cell.run {
+                    Some(run) if outcome != Outcome::Falls => {
+                        format!("{outcome} {:.3}", run.speed_error)
+                    }
                     _ => outcome.to_string(),
                 };
                 chart
@@ -407,17 +390,14 @@ pub fn gait_maps(
                     .map_err(|e| err(&e))?;
             }
             // The legend, right of the map.
-            for (k, outcome) in ["walks", "runs", "falls", "refused", "nominal"]
-                .into_iter()
-                .enumerate()
-            {
+            for (k, outcome) in Outcome::ALL.into_iter().enumerate() {
                 let (x, y) = (w as i32 - 125, 80 + 26 * k as i32);
                 root.draw(&Rectangle::new(
                     [(x, y), (x + 16, y + 16)],
                     outcome_color(outcome).filled(),
                 ))
                 .map_err(|e| err(&e))?;
-                root.draw(&Text::new(outcome, (x + 22, y), ("sans-serif", 14)))
+                root.draw(&Text::new(outcome.name(), (x + 22, y), ("sans-serif", 14)))
                     .map_err(|e| err(&e))?;
             }
             root.draw(&Text::new(

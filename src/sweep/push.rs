@@ -224,6 +224,25 @@ pub struct TrialRecord {
     pub why: String,
 }
 
+/// The part of the step a push falls in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Part {
+    /// The stance phase.
+    Stance,
+    /// After the take-off: the ballistic phase.
+    Flight,
+}
+
+impl std::fmt::Display for Part {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Part::Stance => "stance",
+            Part::Flight => "flight",
+        })
+    }
+}
+
 /// One cell: a direction and a phase.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PushCell {
@@ -231,8 +250,8 @@ pub struct PushCell {
     pub direction_deg: f64,
     /// The fraction of the step from its touchdown.
     pub phase: f64,
-    /// `stance` or `flight`.
-    pub part: String,
+    /// The part of the step the push fell in.
+    pub part: Part,
     /// When the push happened [s].
     pub push_time: f64,
     /// The bisection's boundary: the largest impulse recovered next to one that is not [N·s].
@@ -470,15 +489,15 @@ impl Prepared {
     }
 
     /// Phase `k`: its time, its part of the step, and its fraction of the step.
-    fn phase(&self, k: usize) -> (f64, &'static str, f64) {
+    fn phase(&self, k: usize) -> (f64, Part, f64) {
         let s = self.step;
         let p = k as f64 / self.spec.phases as f64;
         let dt = self.scenario.file.stepper.dt;
         // On a control tick, so that the push falls where the first run's events say.
         let time = ((s.touchdown + p * (s.next_touchdown - s.touchdown)) / dt).round() * dt;
         let part = match s.takeoff {
-            Some(t) if time >= t => "flight",
-            _ => "stance",
+            Some(t) if time >= t => Part::Flight,
+            _ => Part::Stance,
         };
         (time, part, p)
     }
@@ -607,7 +626,7 @@ impl Prepared {
         Ok(PushCell {
             direction_deg: angle.to_degrees(),
             phase,
-            part: part.into(),
+            part,
             push_time: time,
             max_impulse,
             max_dv: max_impulse / self.mass,

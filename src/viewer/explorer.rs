@@ -6,9 +6,10 @@
 use super::background::SweepJob;
 use crate::gait::GaitParams;
 use crate::sweep::gait::GaitSweepSpec;
+use crate::sweep::gait::{GaitCell, Outcome};
+use crate::sweep::record;
 use crate::sweep::{Range, SweepSpec};
 use egui::{Color32, Sense, Ui};
-use serde_json::Value;
 
 /// A slider of the gait panel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -75,7 +76,7 @@ pub struct Map {
     /// Its columns.
     pub cols: Axis,
     /// Its cells, by index.
-    pub cells: std::collections::BTreeMap<usize, Value>,
+    pub cells: std::collections::BTreeMap<usize, GaitCell>,
 }
 
 /// The explorer's state.
@@ -164,7 +165,10 @@ impl Explorer {
         let nominal = self.spec(gait, stepper, torque_limit, true);
         let cells = match SweepSpec::Gait(nominal.clone()).prepare() {
             Ok(p) => (0..nominal.cell_count())
-                .map(|i| p.run_cell(i).map(|c| (i, c)))
+                .map(|i| {
+                    let cell = p.run_cell(i)?;
+                    Ok((i, record::<GaitCell>(&cell)?.cell))
+                })
                 .collect::<anyhow::Result<std::collections::BTreeMap<_, _>>>(),
             Err(e) => Err(e),
         };
@@ -177,7 +181,7 @@ impl Explorer {
         };
         let accepted: Vec<usize> = cells
             .iter()
-            .filter(|(_, c)| c["outcome"] == "nominal")
+            .filter(|(_, c)| c.outcome == Outcome::Nominal)
             .map(|(i, _)| *i)
             .collect();
         let run = self.spec(gait, stepper, torque_limit, false);
@@ -196,7 +200,12 @@ impl Explorer {
         job.poll();
         if let Some(map) = &mut self.map {
             for (i, c) in std::mem::take(&mut job.cells) {
-                map.cells.insert(i, c);
+                match record::<GaitCell>(&c) {
+                    Ok(r) => {
+                        map.cells.insert(i, r.cell);
+                    }
+                    Err(e) => self.error = Some(format!("cell {i}: {e:#}")),
+                }
             }
         }
         if job.finished() {
@@ -212,8 +221,8 @@ impl Explorer {
 }
 
 /// The colour of an outcome, as the sweep's heat maps have it.
-fn color(outcome: &str) -> Color32 {
-    let [r, g, b] = crate::style::outcome_color(outcome);
+fn color(outcome: Outcome) -> Color32 {
+    let [r, g, b] = outcome.color();
     Color32::from_rgb(r, g, b)
 }
 
@@ -281,53 +290,35 @@ pub fn explorer_panel(
     let mut picked = None;
     let hover = response.hover_pos();
     for (i, cell) in cells {
+        let at = |values: &[f64], v: f64| values.iter().position(|x| (x - v).abs() < 1e-9);
         let (Some(r), Some(c)) = (
-            cell[match row_axis {
-                Axis::Omega => "omega",
-                Axis::StanceTime => "stance_time",
-                Axis::Vx => "vx",
-                Axis::Vy => "vy",
-            }]
-            .as_f64()
-            .and_then(|v| rows.iter().position(|x| (x - v).abs() < 1e-9)),
-            cell[match col_axis {
-                Axis::Omega => "omega",
-                Axis::StanceTime => "stance_time",
-                Axis::Vx => "vx",
-                Axis::Vy => "vy",
-            }]
-            .as_f64()
-            .and_then(|v| cols.iter().position(|x| (x - v).abs() < 1e-9)),
+            at(&rows, cell.axis(index(row_axis))),
+            at(&cols, cell.axis(index(col_axis))),
         ) else {
             continue;
         };
         // ω grows upwards, vx to the right.
         let min = origin + egui::vec2(size * c as f32, size * (rows.len() - 1 - r) as f32);
         let rect = egui::Rect::from_min_size(min, egui::vec2(size - 2.0, size - 2.0));
-        let outcome = cell["outcome"].as_str().unwrap_or("?");
+        let outcome = cell.outcome;
         painter.rect_filled(rect, 2.0, color(outcome));
         if hover.is_some_and(|p| rect.contains(p)) {
             let mut g = *gait;
             row_axis.set(&mut g, rows[r]);
             col_axis.set(&mut g, cols[c]);
-            let text = match cell["refused"].as_str() {
-                Some(why) => format!("refused: {why}"),
-                None => {
-                    let num = |k: &str| cell.pointer(k).and_then(Value::as_f64);
-                    let nominal = format!(
-                        "nominal {}, flight {:.3} s, step {:.3} m",
-                        cell.pointer("/nominal/mode")
-                            .and_then(Value::as_str)
-                            .unwrap_or("?"),
-                        num("/nominal/ballistic_time").unwrap_or(f64::NAN),
-                        num("/nominal/step_length").unwrap_or(f64::NAN)
-                    );
-                    match num("/run/speed_error") {
-                        Some(err) => format!(
-                            "{outcome}: speed error {err:.3} m/s, flight {:.3} s, peak torque {:.2}/{:.2} N·m; {nominal}",
-                            num("/run/flight_time").unwrap_or(f64::NAN),
-                            num("/run/peak_torque").unwrap_or(f64::NAN),
-                            num("/run/torque_limit").unwrap_or(f64::NAN)
+            let text = match (&cell.refused, &cell.nominal) {
+                (Some(why), _) => format!("refused: {why}"),
+                (None, nominal) => {
+                    let nominal = nominal.as_ref().map_or(String::new(), |n| {
+                        format!(
+                            "nominal {}, T_f {:.3} s, step {:.3} m",
+                            n.mode, n.ballistic_time, n.step_length
+                        )
+                    });
+                    match &cell.run {
+                        Some(run) => format!(
+                            "{outcome}: speed error {:.3} m/s, flight {:.3} s, peak torque {:.2}/{:.2} N·m; {nominal}",
+                            run.speed_error, run.flight_time, run.peak_torque, run.torque_limit
                         ),
                         None => format!("{outcome}; {nominal}"),
                     }

@@ -3,10 +3,11 @@
 //! user's last click push marked on it: inside the envelope or beyond it.
 
 use super::background::SweepJob;
+use crate::sweep::push::PushCell;
 use crate::sweep::{Merged, SweepSpec};
+use crate::sweep::{Record, record};
 use egui::{Color32, Ui};
 use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
-use serde_json::Value;
 
 /// One cell of an envelope.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -31,16 +32,14 @@ pub struct Envelope {
 }
 
 impl Envelope {
-    /// The envelope of push-sweep cells (JSON as the sweep writes them).
-    pub fn from_cells(source: String, phases: usize, cells: &[Value]) -> Self {
+    /// The envelope of push-sweep cells.
+    pub fn from_cells(source: String, phases: usize, cells: &[Record<PushCell>]) -> Self {
         let cells = cells
             .iter()
-            .filter_map(|c| {
-                Some(EnvelopeCell {
-                    direction_deg: c.get("direction_deg")?.as_f64()?,
-                    phase: c.get("index")?.as_u64()? as usize % phases.max(1),
-                    max_dv: c.get("max_dv")?.as_f64()?,
-                })
+            .map(|c| EnvelopeCell {
+                direction_deg: c.cell.direction_deg,
+                phase: c.index % phases.max(1),
+                max_dv: c.cell.max_dv,
             })
             .collect();
         Self {
@@ -63,7 +62,7 @@ impl Envelope {
         Ok(Self::from_cells(
             format!("{} ({:?}, {})", spec.scenario, spec.model, path.display()),
             spec.phases,
-            &merged.cells,
+            &merged.push_cells()?,
         ))
     }
 
@@ -152,7 +151,12 @@ impl Robustness {
         };
         if job.poll() || job.finished() {
             let (done, total) = job.progress();
-            let cells: Vec<Value> = job.cells.values().cloned().collect();
+            let cells: anyhow::Result<Vec<Record<PushCell>>> =
+                job.cells.values().map(record).collect();
+            let cells = cells.unwrap_or_else(|e| {
+                job.error.get_or_insert(format!("{e:#}"));
+                Vec::new()
+            });
             // A failed preparation leaves the envelope shown before.
             if !cells.is_empty() {
                 let label = if done < total {

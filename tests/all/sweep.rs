@@ -62,6 +62,11 @@ fn the_robot_recovers_small_pushes_and_falls_past_its_envelope() {
     let m = merged(&dir);
     let left = &m["cells"][1];
     assert_eq!(left["direction_deg"], 90.0);
+    let text = std::fs::read_to_string(dir.join("sweep.json")).unwrap();
+    let typed: gaitlab::sweep::Merged = serde_json::from_str(&text).unwrap();
+    let cells = typed.push_cells().unwrap();
+    assert_eq!((cells[1].index, cells[1].cell.direction_deg), (1, 90.0));
+    assert_eq!(cells[1].cell.part, gaitlab::sweep::push::Part::Stance);
     let max = left["max_impulse"].as_f64().unwrap();
     assert!((0.3..1.2).contains(&max), "{left}");
     assert_eq!(left["beyond_range"], false);
@@ -265,6 +270,19 @@ fn the_gait_map_names_the_refusing_bound_and_runs_the_accepted_gaits() {
     }
     let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
     assert!(csv.lines().nth(1).unwrap().contains("\"walks\""), "{csv}");
+    // Read back as typed cells, as the explorer and the pictures read them.
+    let text = std::fs::read_to_string(dir.join("sweep.json")).unwrap();
+    let typed: gaitlab::sweep::Merged = serde_json::from_str(&text).unwrap();
+    let cells = typed.gait_cells().unwrap();
+    assert_eq!(cells.len(), 2);
+    for c in &cells {
+        assert_eq!(c.cell.outcome, gaitlab::sweep::gait::Outcome::Walks);
+        assert!(c.cell.run.as_ref().unwrap().speed_error < 0.05);
+    }
+    assert!(
+        typed.push_cells().is_err(),
+        "a gait map's cells are not push cells"
+    );
 }
 
 /// A one-node Slurm cluster in a temporary folder: munged on its own key and socket, slurmctld

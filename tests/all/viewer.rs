@@ -5,6 +5,7 @@ use gaitlab::gait::GaitParams;
 use gaitlab::gait::Preset;
 use gaitlab::robot::Kinematics;
 use gaitlab::scenario::Scenario;
+use gaitlab::sweep::gait::Outcome;
 use gaitlab::viewer::mesh::{MeshKind, Vertex};
 use gaitlab::viewer::panels::{self, Controls};
 use gaitlab::viewer::renderer::{CameraUniform, InstanceRaw, PRELUDE, SHADERS};
@@ -545,14 +546,14 @@ fn the_gait_explorer_shows_refusals_at_once_and_runs_the_accepted_gaits() {
         // vx 1.5 m/s is out of the stepper's reach at once.
         let refused: Vec<_> = cells
             .values()
-            .filter(|c| c["outcome"] == "refused")
+            .filter(|c| c.outcome == Outcome::Refused)
             .collect();
         assert!(!refused.is_empty());
         assert!(
             refused
                 .iter()
-                .all(|c| c["refused"].as_str().unwrap().contains("bound")
-                    || c["refused"].as_str().unwrap().starts_with("gait"))
+                .all(|c| c.refused.as_ref().unwrap().contains("bound")
+                    || c.refused.as_ref().unwrap().starts_with("gait"))
         );
     }
     let start = std::time::Instant::now();
@@ -567,8 +568,8 @@ fn the_gait_explorer_shows_refusals_at_once_and_runs_the_accepted_gaits() {
     assert_eq!((map.rows, map.cols), (Axis::Omega, Axis::Vx));
     let cells = &map.cells;
     for c in cells.values() {
-        let o = c["outcome"].as_str().unwrap();
-        assert!(["refused", "falls", "walks", "runs"].contains(&o), "{c}");
+        // Every accepted cell was run: none is left nominal.
+        assert_ne!(c.outcome, Outcome::Nominal, "{c:?}");
     }
-    assert!(cells.values().any(|c| c["outcome"] != "refused"));
+    assert!(cells.values().any(|c| c.outcome != Outcome::Refused));
 }
