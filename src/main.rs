@@ -309,138 +309,162 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         quit_after: None,
     }));
     match command {
-        Command::View(args) => {
-            let scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
-            if let Some(s) = args.quit_after
-                && !(s.is_finite() && s >= 0.0)
-            {
-                anyhow::bail!("--quit-after {s} must be a non-negative number of seconds");
-            }
-            gaitlab::viewer::app::run(scenario, args.quit_after)?;
+        Command::View(args) => view(args),
+        Command::Render(args) => render(args),
+        Command::Sweep(SweepCommand::Push(args)) => sweep_push(args),
+        Command::Sweep(SweepCommand::Gait(args)) => sweep_gait(args),
+        Command::Sweep(SweepCommand::Compare(args)) => sweep_compare(args),
+        Command::Sweep(SweepCommand::Merge(args)) => sweep_merge(args),
+        Command::Gait(args) => gait(args),
+        Command::Run(args) => run_headless(args),
+    }
+}
+
+/// `gaitlab view`: the viewer on a scenario.
+fn view(args: ViewArgs) -> anyhow::Result<()> {
+    let scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
+    if let Some(s) = args.quit_after
+        && !(s.is_finite() && s >= 0.0)
+    {
+        anyhow::bail!("--quit-after {s} must be a non-negative number of seconds");
+    }
+    gaitlab::viewer::app::run(scenario, args.quit_after)?;
+    Ok(())
+}
+
+/// `gaitlab render`: one instant of a scenario to a PNG.
+fn render(args: RenderArgs) -> anyhow::Result<()> {
+    let scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
+    let start = std::time::Instant::now();
+    let (image, _, _, adapter) =
+        gaitlab::viewer::render_scenario(scenario, args.at, args.size.0, args.size.1)?;
+    image.save_png(&args.out)?;
+    eprintln!(
+        "wrote {} ({}x{}, {adapter}, {:.1} s with the simulation)",
+        args.out.display(),
+        image.width,
+        image.height,
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// `gaitlab sweep push`: a push-recovery envelope.
+fn sweep_push(args: PushSweepArgs) -> anyhow::Result<()> {
+    let scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
+    let spec = gaitlab::sweep::SweepSpec::Push(gaitlab::sweep::push::PushSpec {
+        scenario: args.scenario.clone(),
+        scenario_toml: toml::to_string(&scenario.file)?,
+        model: args.model,
+        directions: args.directions,
+        phases: args.phases,
+        max_impulse: args.max_impulse,
+        resolution: args.resolution,
+        after: args.after,
+        window: gaitlab::sweep::push::WINDOW,
+    });
+    args.run.run(&spec)?;
+    Ok(())
+}
+
+/// `gaitlab sweep gait`: a gait map.
+fn sweep_gait(args: GaitSweepArgs) -> anyhow::Result<()> {
+    let spec = gaitlab::sweep::SweepSpec::Gait(gaitlab::sweep::gait::GaitSweepSpec {
+        omega: args.omega,
+        stance_time: args.stance_time,
+        vx: args.vx,
+        vy: args.vy,
+        com_height: args.com_height,
+        pelvis_width: gaitlab::gait::Preset::LipmWalking.gait().pelvis_width,
+        mode: None,
+        stepper: Default::default(),
+        torque_limit: match args.torque_limit {
+            Some(limit) => limit,
+            None => gaitlab::robot::RobotDescription::bolt()
+                .model
+                .effort_limit()
+                .context("the URDF gives its joints no effort limit")?,
+        },
+        switch_at: gaitlab::sweep::gait::SWITCH_AT,
+        run_for: gaitlab::sweep::gait::RUN_FOR,
+        nominal_only: args.nominal_only,
+    });
+    args.run.run(&spec)?;
+    Ok(())
+}
+
+/// `gaitlab sweep compare`: two push sweeps in one picture.
+fn sweep_compare(args: CompareArgs) -> anyhow::Result<()> {
+    let read = |dir: &std::path::Path| -> anyhow::Result<gaitlab::sweep::Merged> {
+        let path = dir.join("sweep.json");
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        serde_json::from_str(&text)
+            .with_context(|| format!("{} is not a merged sweep", path.display()))
+    };
+    let svg = gaitlab::sweep::plot::compare(&read(&args.first)?, &read(&args.second)?)?;
+    gaitlab::sweep::plot::write(&svg, &args.out.with_extension(""))?;
+    eprintln!(
+        "wrote {} and {}",
+        args.out.with_extension("png").display(),
+        args.out.with_extension("svg").display()
+    );
+    Ok(())
+}
+
+/// `gaitlab sweep merge`: the shards of one sweep into one result.
+fn sweep_merge(args: MergeArgs) -> anyhow::Result<()> {
+    let out = args.out.clone().unwrap_or_else(|| args.dirs[0].clone());
+    let merged = gaitlab::sweep::merge(&args.dirs, &out)?;
+    eprintln!(
+        "merged {} cells into {}/sweep.json",
+        merged.cells.len(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// `gaitlab gait`: the nominal gait of a parameter set.
+fn gait(args: GaitArgs) -> anyhow::Result<()> {
+    let gait = Gait::try_from(args.params()).context("invalid gait")?;
+    let step = gait.nominal(args.stance_foot);
+    let text = if args.json {
+        serde_json::to_string_pretty(&report::GaitJson::from(&step))?
+    } else {
+        report::gait_table(&step)
+    };
+    println!("{text}");
+    Ok(())
+}
+
+/// `gaitlab run`: a scenario headless, its summary, and a recording with `--rrd`.
+fn run_headless(args: RunArgs) -> anyhow::Result<()> {
+    let scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
+    let summary = match &args.rrd {
+        Some(path) => {
+            let model = gaitlab::robot::RobotDescription::bolt().model;
+            let mut recorder =
+                gaitlab::record::Recorder::create(path, &model, gaitlab::record::FRAME_EVERY)?;
+            let summary =
+                gaitlab::headless::run_scenario(&scenario, args.duration, &mut recorder, true)?;
+            recorder.finish()?;
+            summary
         }
-        Command::Render(args) => {
-            let scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
-            let start = std::time::Instant::now();
-            let (image, _, _, adapter) =
-                gaitlab::viewer::render_scenario(scenario, args.at, args.size.0, args.size.1)?;
-            image.save_png(&args.out)?;
-            eprintln!(
-                "wrote {} ({}x{}, {adapter}, {:.1} s with the simulation)",
-                args.out.display(),
-                image.width,
-                image.height,
-                start.elapsed().as_secs_f64()
-            );
-        }
-        Command::Sweep(SweepCommand::Push(args)) => {
-            let scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
-            let spec = gaitlab::sweep::SweepSpec::Push(gaitlab::sweep::push::PushSpec {
-                scenario: args.scenario.clone(),
-                scenario_toml: toml::to_string(&scenario.file)?,
-                model: args.model,
-                directions: args.directions,
-                phases: args.phases,
-                max_impulse: args.max_impulse,
-                resolution: args.resolution,
-                after: args.after,
-                window: gaitlab::sweep::push::WINDOW,
-            });
-            args.run.run(&spec)?;
-        }
-        Command::Sweep(SweepCommand::Gait(args)) => {
-            let spec = gaitlab::sweep::SweepSpec::Gait(gaitlab::sweep::gait::GaitSweepSpec {
-                omega: args.omega,
-                stance_time: args.stance_time,
-                vx: args.vx,
-                vy: args.vy,
-                com_height: args.com_height,
-                pelvis_width: gaitlab::gait::Preset::LipmWalking.gait().pelvis_width,
-                mode: None,
-                stepper: Default::default(),
-                torque_limit: match args.torque_limit {
-                    Some(limit) => limit,
-                    None => gaitlab::robot::RobotDescription::bolt()
-                        .model
-                        .effort_limit()
-                        .context("the URDF gives its joints no effort limit")?,
-                },
-                switch_at: gaitlab::sweep::gait::SWITCH_AT,
-                run_for: gaitlab::sweep::gait::RUN_FOR,
-                nominal_only: args.nominal_only,
-            });
-            args.run.run(&spec)?;
-        }
-        Command::Sweep(SweepCommand::Compare(args)) => {
-            let read = |dir: &std::path::Path| -> anyhow::Result<gaitlab::sweep::Merged> {
-                let path = dir.join("sweep.json");
-                let text = std::fs::read_to_string(&path)
-                    .with_context(|| format!("cannot read {}", path.display()))?;
-                serde_json::from_str(&text)
-                    .with_context(|| format!("{} is not a merged sweep", path.display()))
-            };
-            let svg = gaitlab::sweep::plot::compare(&read(&args.first)?, &read(&args.second)?)?;
-            gaitlab::sweep::plot::write(&svg, &args.out.with_extension(""))?;
-            eprintln!(
-                "wrote {} and {}",
-                args.out.with_extension("png").display(),
-                args.out.with_extension("svg").display()
-            );
-        }
-        Command::Sweep(SweepCommand::Merge(args)) => {
-            let out = args.out.clone().unwrap_or_else(|| args.dirs[0].clone());
-            let merged = gaitlab::sweep::merge(&args.dirs, &out)?;
-            eprintln!(
-                "merged {} cells into {}/sweep.json",
-                merged.cells.len(),
-                out.display()
-            );
-        }
-        Command::Gait(args) => {
-            let gait = Gait::try_from(args.params()).context("invalid gait")?;
-            let step = gait.nominal(args.stance_foot);
-            let text = if args.json {
-                serde_json::to_string_pretty(&report::GaitJson::from(&step))?
-            } else {
-                report::gait_table(&step)
-            };
-            println!("{text}");
-        }
-        Command::Run(args) => {
-            let scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
-            let summary = match &args.rrd {
-                Some(path) => {
-                    let model = gaitlab::robot::RobotDescription::bolt().model;
-                    let mut recorder = gaitlab::record::Recorder::create(
-                        path,
-                        &model,
-                        gaitlab::record::FRAME_EVERY,
-                    )?;
-                    let summary = gaitlab::headless::run_scenario(
-                        &scenario,
-                        args.duration,
-                        &mut recorder,
-                        true,
-                    )?;
-                    recorder.finish()?;
-                    summary
-                }
-                None => gaitlab::headless::run_scenario(
-                    &scenario,
-                    args.duration,
-                    &mut gaitlab::headless::NoSink,
-                    true,
-                )?,
-            };
-            println!("{}", summary.report());
-            if let Some(path) = &args.summary {
-                let json = serde_json::to_string_pretty(&summary)?;
-                std::fs::write(path, json + "\n")
-                    .with_context(|| format!("cannot write {}", path.display()))?;
-            }
-            if !summary.passed() {
-                anyhow::bail!("scenario `{}` did not meet its expectations", scenario.name);
-            }
-        }
+        None => gaitlab::headless::run_scenario(
+            &scenario,
+            args.duration,
+            &mut gaitlab::headless::NoSink,
+            true,
+        )?,
+    };
+    println!("{}", summary.report());
+    if let Some(path) = &args.summary {
+        let json = serde_json::to_string_pretty(&summary)?;
+        std::fs::write(path, json + "\n")
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if !summary.passed() {
+        anyhow::bail!("scenario `{}` did not meet its expectations", scenario.name);
     }
     Ok(())
 }

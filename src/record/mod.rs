@@ -339,15 +339,31 @@ impl Recorder {
 
 impl TickSink for Recorder {
     fn tick(&mut self, runner: &Runner, f: &TickRecord) -> anyhow::Result<()> {
-        let s = &f.stepper;
         self.footsteps.add(f);
         self.count += 1;
         if !(self.count - 1).is_multiple_of(self.every) {
             return Ok(());
         }
-        let rec = &self.rec;
-        rec.set_duration_secs("sim_time", f.time);
+        self.rec.set_duration_secs("sim_time", f.time);
         let model = &runner.robot().model;
+        self.log_world(model, f)?;
+        self.log_plots(model, f)
+    }
+
+    fn event(&mut self, time: f64, what: &str) -> anyhow::Result<()> {
+        self.rec.set_duration_secs("sim_time", time);
+        self.rec.log(
+            paths::EVENTS,
+            &rerun::TextLog::new(what.to_string()).with_level(rerun::TextLogLevel::INFO),
+        )?;
+        Ok(())
+    }
+}
+
+impl Recorder {
+    /// The 3D entities of one kept tick: the links, CoM, DCM, VRP, footsteps, contact forces.
+    fn log_world(&mut self, model: &RobotModel, f: &TickRecord) -> anyhow::Result<()> {
+        let (rec, s) = (&self.rec, &f.stepper);
         for (link, pose) in model.links().iter().zip(&f.link_poses) {
             rec.log(format!("{}/{}", paths::BOLT, link.name), &transform(pose))?;
         }
@@ -401,6 +417,19 @@ impl TickSink for Recorder {
                 )?,
                 None => rec.log(path, &rerun::Clear::flat())?,
             }
+        }
+        Ok(())
+    }
+
+    /// The time series of one kept tick: Figs. 2–3, the contacts, the stepper, the constraint
+    /// as realised, the torques.
+    fn log_plots(&mut self, model: &RobotModel, f: &TickRecord) -> anyhow::Result<()> {
+        let s = &f.stepper;
+        let (com, dcm) = (f.com.com, s.dcm);
+        for (name, contact) in paths::FEET
+            .into_iter()
+            .zip([f.contacts.left, f.contacts.right])
+        {
             self.scalar(
                 &format!("{}/{name}", paths::CONTACT_PLOT),
                 f64::from(u8::from(contact.is_some())),
@@ -440,15 +469,6 @@ impl TickSink for Recorder {
             )?;
             self.scalar(&format!("{}/{joint}/limit", paths::TORQUE), *limit)?;
         }
-        Ok(())
-    }
-
-    fn event(&mut self, time: f64, what: &str) -> anyhow::Result<()> {
-        self.rec.set_duration_secs("sim_time", time);
-        self.rec.log(
-            paths::EVENTS,
-            &rerun::TextLog::new(what.to_string()).with_level(rerun::TextLogLevel::INFO),
-        )?;
         Ok(())
     }
 }
