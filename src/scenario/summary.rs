@@ -170,10 +170,25 @@ impl Summary {
         self.failures.is_empty()
     }
 
-    /// A readable report.
+    /// A readable report: the motion, what the controller and the simulator cost, how the
+    /// control went, and the expectations.
     pub fn report(&self) -> String {
-        use std::fmt::Write;
         let mut s = String::new();
+        self.report_motion(&mut s);
+        self.report_cost(&mut s);
+        self.report_control(&mut s);
+        if self.failures.is_empty() {
+            s.push_str("expectations        all met");
+        } else {
+            s.push_str("expectations        FAILED:\n  - ");
+            s.push_str(&self.failures.join("\n  - "));
+        }
+        s
+    }
+
+    /// Where the robot went and how it stepped.
+    fn report_motion(&self, s: &mut String) {
+        use std::fmt::Write;
         let _ = writeln!(s, "scenario            {}", self.scenario);
         let _ = writeln!(
             s,
@@ -223,6 +238,11 @@ impl Summary {
             .map(|((j, t), l)| format!("{j} {t:.2}/{l:.1}"))
             .collect();
         let _ = writeln!(s, "peak torque [N·m]   {}", torques.join(", "));
+    }
+
+    /// The controller's and the simulator's time per tick.
+    fn report_cost(&self, s: &mut String) {
+        use std::fmt::Write;
         let _ = writeln!(
             s,
             "controller per tick median {:.1} µs, p99 {:.1} µs (kinematics, stepper, whole-body control)",
@@ -238,6 +258,12 @@ impl Summary {
             "stepper per tick    median {:.1} µs, p99 {:.1} µs, {} fallbacks",
             self.stepper_tick_median_us, self.stepper_tick_p99_us, self.stepper_fallbacks
         );
+    }
+
+    /// The stepper's and the whole-body controller's fallbacks, and the virtual constraint as
+    /// realised.
+    fn report_control(&self, s: &mut String) {
+        use std::fmt::Write;
         let first = self
             .wbc_first_fallback
             .as_deref()
@@ -266,16 +292,6 @@ impl Summary {
                 }
             );
         }
-        if self.failures.is_empty() {
-            let _ = write!(s, "expectations        all met");
-        } else {
-            let _ = write!(
-                s,
-                "expectations        FAILED:\n  - {}",
-                self.failures.join("\n  - ")
-            );
-        }
-        s
     }
 }
 
