@@ -234,6 +234,66 @@ fn ball_mass() -> f64 {
 }
 
 impl EventSpec {
+    /// Checks its values, with a set-stepper event's period against the simulation's
+    /// `sim_dt` [s]; the error names the field, from its `.`.
+    fn validate(&self, sim_dt: f64) -> Result<(), String> {
+        let t = self.time();
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(format!(
+                ": time = {t} must be a non-negative number of seconds"
+            ));
+        }
+        match self {
+            EventSpec::SetGait { gait, .. } => {
+                Gait::try_from(gait.params()).map_err(|err| format!(".gait: {err}"))?;
+            }
+            EventSpec::SetStepper { stepper, .. } => {
+                stepper
+                    .validate()
+                    .map_err(|err| format!(".stepper: {err}"))?;
+                if (stepper.dt - sim_dt).abs() > 1e-12 {
+                    return Err(format!(
+                        ".stepper: dt = {} s must equal the simulation's {} s",
+                        stepper.dt, sim_dt
+                    ));
+                }
+            }
+            EventSpec::SetTorqueLimit { limit, .. } => {
+                if !(limit.is_finite() && *limit > 0.0) {
+                    return Err(format!(": limit = {limit} must be a positive torque [N·m]"));
+                }
+            }
+            EventSpec::Push {
+                impulse, offset, ..
+            } => {
+                if !impulse.iter().chain(offset).all(|v| v.is_finite()) {
+                    return Err(": impulse and offset must be finite".into());
+                }
+            }
+            EventSpec::Ball {
+                direction,
+                speed,
+                mass,
+                ..
+            } => {
+                let n = nalgebra::Vector3::from(*direction).norm();
+                if !(n.is_finite()
+                    && n > 1e-9
+                    && speed.is_finite()
+                    && *speed > 0.0
+                    && mass.is_finite()
+                    && *mass > 0.0)
+                {
+                    return Err(
+                        ": a ball needs a non-zero direction, a positive speed and a positive mass"
+                            .into(),
+                    );
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// When the event happens [s].
     pub fn time(&self) -> f64 {
         match self {
@@ -442,64 +502,8 @@ impl Scenario {
             .validate()
             .map_err(|e| invalid(e.to_string()))?;
         for (k, e) in file.events.iter().enumerate() {
-            let t = e.time();
-            if !(t.is_finite() && t >= 0.0) {
-                return Err(invalid(format!(
-                    "events[{k}]: time = {t} must be a non-negative number of seconds"
-                )));
-            }
-            match e {
-                EventSpec::SetGait { gait, .. } => {
-                    Gait::try_from(gait.params())
-                        .map_err(|err| invalid(format!("events[{k}].gait: {err}")))?;
-                }
-                EventSpec::SetStepper { stepper, .. } => {
-                    stepper
-                        .validate()
-                        .map_err(|err| invalid(format!("events[{k}].stepper: {err}")))?;
-                    if (stepper.dt - file.sim.dt).abs() > 1e-12 {
-                        return Err(invalid(format!(
-                            "events[{k}].stepper: dt = {} s must equal the simulation's {} s",
-                            stepper.dt, file.sim.dt
-                        )));
-                    }
-                }
-                EventSpec::SetTorqueLimit { limit, .. } => {
-                    if !(limit.is_finite() && *limit > 0.0) {
-                        return Err(invalid(format!(
-                            "events[{k}]: limit = {limit} must be a positive torque [N·m]"
-                        )));
-                    }
-                }
-                EventSpec::Push {
-                    impulse, offset, ..
-                } => {
-                    if !impulse.iter().chain(offset).all(|v| v.is_finite()) {
-                        return Err(invalid(format!(
-                            "events[{k}]: impulse and offset must be finite"
-                        )));
-                    }
-                }
-                EventSpec::Ball {
-                    direction,
-                    speed,
-                    mass,
-                    ..
-                } => {
-                    let n = nalgebra::Vector3::from(*direction).norm();
-                    if !(n.is_finite()
-                        && n > 1e-9
-                        && speed.is_finite()
-                        && *speed > 0.0
-                        && mass.is_finite()
-                        && *mass > 0.0)
-                    {
-                        return Err(invalid(format!(
-                            "events[{k}]: a ball needs a non-zero direction, a positive speed and a positive mass"
-                        )));
-                    }
-                }
-            }
+            e.validate(file.sim.dt)
+                .map_err(|m| invalid(format!("events[{k}]{m}")))?;
         }
         let x = &file.expect;
         let positive = |v: f64| v.is_finite() && v > 0.0;

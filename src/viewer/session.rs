@@ -489,16 +489,7 @@ impl Session {
         let now = self.time();
         match command {
             Command::Reset => self.restart()?,
-            Command::Load(name) => {
-                // Both the file and its runner first: a refused scenario leaves this one running.
-                let scenario = Scenario::load(&name)?;
-                let runner = Runner::new(RobotDescription::bolt(), scenario.runner_config())
-                    .with_context(|| format!("scenario `{}` cannot start", scenario.name))?;
-                self.scenario = scenario;
-                self.terrain = None;
-                self.torque_limit = None;
-                self.restart_with(runner);
-            }
+            Command::Load(name) => self.load(&name)?,
             Command::SetGait(gait) => {
                 let spec = GaitSpec::exact(&gait)
                     .context("the viewer's gait matches no preset's mode and gravity")?;
@@ -528,64 +519,9 @@ impl Session {
                 link,
                 point,
                 impulse,
-            } => {
-                let event = self.push_event(link, &point, &impulse)?;
-                self.apply_now(event)?;
-                self.last_push = Some(impulse);
-                self.pushes.push((
-                    now,
-                    PushMark {
-                        point,
-                        vector: impulse,
-                    },
-                ));
-                self.note(format!(
-                    "push {}: [{:+.2}, {:+.2}, {:+.2}] N·s (click)",
-                    self.runner.robot().model.links()[link].name,
-                    impulse.x,
-                    impulse.y,
-                    impulse.z
-                ));
-                self.push_times.push(now);
-            }
-            Command::Pull { link, point, force } => {
-                let dt = self.runner.config().sim.dt;
-                let event = self.push_event(link, &point, &(force * dt))?;
-                self.apply_now(event)?;
-                let mark = PushMark {
-                    point,
-                    vector: force * 0.05,
-                };
-                self.spring = Some((now, mark));
-                match &mut self.drag {
-                    Some((_, peak)) => *peak = peak.max(force.norm()),
-                    None => {
-                        self.drag = Some((now, force.norm()));
-                        self.note(format!(
-                            "spring drag on {}",
-                            self.runner.robot().model.links()[link].name
-                        ));
-                        self.push_times.push(now);
-                    }
-                }
-            }
-            Command::Ball { direction, speed } => {
-                let dir = direction
-                    .try_normalize(1e-9)
-                    .filter(|d| d.iter().all(|v| v.is_finite()))
-                    .context("a ball needs a non-zero, finite direction")?;
-                if !(speed.is_finite() && speed > 0.0) {
-                    anyhow::bail!("a ball needs a positive speed, not {speed}");
-                }
-                let what = self.apply_now(EventSpec::Ball {
-                    time: now,
-                    direction: dir.into(),
-                    speed,
-                    mass: 0.1,
-                })?;
-                self.note(what);
-                self.push_times.push(now);
-            }
+            } => self.click_push(link, point, impulse)?,
+            Command::Pull { link, point, force } => self.pull(link, point, force)?,
+            Command::Ball { direction, speed } => self.ball(direction, speed)?,
             Command::SaveScenario(path) => {
                 self.save_scenario(&path)?;
                 self.log.push((now, format!("saved {}", path.display())));
@@ -593,6 +529,99 @@ impl Session {
             Command::StartRecording(path) => self.start_recording(&path)?,
             Command::StopRecording => self.stop_recording()?,
         }
+        Ok(())
+    }
+
+    /// Loads a scenario: the file and its runner first, so that a refused scenario leaves
+    /// this one running.
+    fn load(&mut self, name: &str) -> anyhow::Result<()> {
+        let scenario = Scenario::load(name)?;
+        let runner = Runner::new(RobotDescription::bolt(), scenario.runner_config())
+            .with_context(|| format!("scenario `{}` cannot start", scenario.name))?;
+        self.scenario = scenario;
+        self.terrain = None;
+        self.torque_limit = None;
+        self.restart_with(runner);
+        Ok(())
+    }
+
+    /// A click's push: an impulse [N·s] at `point` on `link`, marked in the scene.
+    fn click_push(
+        &mut self,
+        link: usize,
+        point: Vector3<f64>,
+        impulse: Vector3<f64>,
+    ) -> anyhow::Result<()> {
+        let now = self.time();
+        let event = self.push_event(link, &point, &impulse)?;
+        self.apply_now(event)?;
+        self.last_push = Some(impulse);
+        self.pushes.push((
+            now,
+            PushMark {
+                point,
+                vector: impulse,
+            },
+        ));
+        self.note(format!(
+            "push {}: [{:+.2}, {:+.2}, {:+.2}] N·s (click)",
+            self.runner.robot().model.links()[link].name,
+            impulse.x,
+            impulse.y,
+            impulse.z
+        ));
+        self.push_times.push(now);
+        Ok(())
+    }
+
+    /// One tick of a spring drag: `force` [N] at `point` on `link` for one control period.
+    fn pull(
+        &mut self,
+        link: usize,
+        point: Vector3<f64>,
+        force: Vector3<f64>,
+    ) -> anyhow::Result<()> {
+        let now = self.time();
+        let dt = self.runner.config().sim.dt;
+        let event = self.push_event(link, &point, &(force * dt))?;
+        self.apply_now(event)?;
+        let mark = PushMark {
+            point,
+            vector: force * 0.05,
+        };
+        self.spring = Some((now, mark));
+        match &mut self.drag {
+            Some((_, peak)) => *peak = peak.max(force.norm()),
+            None => {
+                self.drag = Some((now, force.norm()));
+                self.note(format!(
+                    "spring drag on {}",
+                    self.runner.robot().model.links()[link].name
+                ));
+                self.push_times.push(now);
+            }
+        }
+        Ok(())
+    }
+
+    /// A 0.1 kg ball thrown along `direction` at `speed` [m/s].
+    fn ball(&mut self, direction: Vector3<f64>, speed: f64) -> anyhow::Result<()> {
+        let dir = direction
+            .try_normalize(1e-9)
+            .filter(|d| d.iter().all(|v| v.is_finite()))
+            .context("a ball needs a non-zero, finite direction")?;
+        if !(speed.is_finite() && speed > 0.0) {
+            anyhow::bail!("a ball needs a positive speed, not {speed}");
+        }
+        let now = self.time();
+        let what = self.apply_now(EventSpec::Ball {
+            time: now,
+            direction: dir.into(),
+            speed,
+            mass: 0.1,
+        })?;
+        self.note(what);
+        self.push_times.push(now);
         Ok(())
     }
 
