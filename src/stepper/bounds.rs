@@ -157,6 +157,8 @@ fn descent_through(z: f64, vz: f64, g: f64, level: f64) -> Option<f64> {
 }
 
 /// Prediction and bounds for one tick. `state` is the measured CoM in the stance frame.
+// Over 80 lines by design: the prediction (22)–(23) and the bounds (24)–(30f) in the paper's
+// order, each a few lines on the same prediction, read against §IV in one pass.
 pub fn predict_and_bound(
     nominal: &NominalStep,
     config: &StepperConfig,

@@ -377,6 +377,8 @@ impl Stepper {
     }
 
     /// One control tick: contact transitions, bounds, the QP, the plan.
+    // Over 80 lines by design: the state machine's one tick, in the order the module doc
+    // gives it, with the fallback beside the QP it stands in for.
     pub fn tick(&mut self, input: &StepperInput) -> StepperOutput {
         let event = self.advance_phase(input);
         if let (Phase::Stance, Some(p)) = (self.phase, input.stance_foot)

@@ -731,6 +731,8 @@ struct Presented {
 /// Draws the scene and egui's shapes to the window; `None` when the surface gave no texture
 /// this frame (it is reconfigured when outdated). egui's textures are updated and freed either
 /// way.
+// Over 80 lines by design: one frame's acquire, scene pass, egui pass and present on the same
+// encoder and surface texture.
 fn present(
     gfx: &mut Gfx,
     mut textures: egui::TexturesDelta,

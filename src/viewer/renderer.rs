@@ -198,6 +198,8 @@ fn pipeline(
 
 impl Renderer {
     /// Builds the pipelines for colour targets of `format`.
+    // Over 80 lines by design: every labelled wgpu object, built once in the order the passes
+    // use them; split up, each part would need the others' layouts back as arguments.
     pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
         let camera = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("camera uniform"),
@@ -398,6 +400,8 @@ impl Renderer {
 
     /// Records the scene's draw into `encoder`: clears `target` (of `size` pixels) and draws
     /// into `viewport` (x, y, width, height in pixels; `None` is the whole target).
+    // Over 80 lines by design: the instances grouped once, then one pass drawing the shadow
+    // casters, the solid meshes and the overlays in their order, on the same buffers.
     #[allow(clippy::too_many_arguments)]
     pub fn render(
         &mut self,

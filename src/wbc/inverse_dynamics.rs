@@ -496,6 +496,7 @@ impl Mirror {
     }
 
     /// Fills the constraints of this tick into the dense mirror.
+    // Over 80 lines by design: the rows in the layout's order, as the module doc writes them.
     fn fill_constraints(&mut self, dynamics: &TickDynamics, limits: &InverseDynamicsLimits) {
         let l = self.layout;
         let (nv, f) = (l.velocities(), l.force());
