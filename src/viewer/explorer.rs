@@ -235,6 +235,19 @@ pub fn explorer_panel(
     stepper: &crate::stepper::StepperConfig,
     torque_limit: f64,
 ) -> Option<GaitParams> {
+    explorer_controls(ui, e, gait, stepper, torque_limit);
+    let map = e.map.as_ref()?;
+    map_view(ui, map, gait)
+}
+
+/// The axes' pickers, the map button (or cancel), the progress and the last error.
+fn explorer_controls(
+    ui: &mut Ui,
+    e: &mut Explorer,
+    gait: &GaitParams,
+    stepper: &crate::stepper::StepperConfig,
+    torque_limit: f64,
+) {
     ui.horizontal(|ui| {
         for (id, axis) in [("rows", &mut e.rows), ("columns", &mut e.cols)] {
             egui::ComboBox::from_id_salt(id)
@@ -270,7 +283,34 @@ pub fn explorer_panel(
     if let Some(err) = &e.error {
         ui.colored_label(Color32::from_rgb(220, 60, 60), err);
     }
-    let map = e.map.as_ref()?;
+}
+
+/// What a cell's hover says: why it was refused, or its run and its nominal gait.
+fn cell_text(cell: &GaitCell) -> String {
+    let outcome = cell.outcome;
+    match (&cell.refused, &cell.nominal) {
+        (Some(why), _) => format!("refused: {why}"),
+        (None, nominal) => {
+            let nominal = nominal.as_ref().map_or(String::new(), |n| {
+                format!(
+                    "nominal {}, T_f {:.3} s, step {:.3} m",
+                    n.mode, n.ballistic_time, n.step_length
+                )
+            });
+            match &cell.run {
+                Some(run) => format!(
+                    "{outcome}: speed error {:.3} m/s, flight {:.3} s, peak torque {:.2}/{:.2} N·m; {nominal}",
+                    run.speed_error, run.flight_time, run.peak_torque, run.torque_limit
+                ),
+                None => format!("{outcome}; {nominal}"),
+            }
+        }
+    }
+}
+
+/// The map: a square per cell in its outcome's colour, the hover, the axes' labels; the gait
+/// of a clicked cell.
+fn map_view(ui: &mut Ui, map: &Map, gait: &GaitParams) -> Option<GaitParams> {
     let (spec, cells, row_axis, col_axis) = (&map.spec, &map.cells, map.rows, map.cols);
     let ranges = [&spec.omega, &spec.stance_time, &spec.vx, &spec.vy];
     let index = |a: Axis| Axis::ALL.iter().position(|x| *x == a).unwrap_or(0);
@@ -306,24 +346,7 @@ pub fn explorer_panel(
             let mut g = *gait;
             row_axis.set(&mut g, rows[r]);
             col_axis.set(&mut g, cols[c]);
-            let text = match (&cell.refused, &cell.nominal) {
-                (Some(why), _) => format!("refused: {why}"),
-                (None, nominal) => {
-                    let nominal = nominal.as_ref().map_or(String::new(), |n| {
-                        format!(
-                            "nominal {}, T_f {:.3} s, step {:.3} m",
-                            n.mode, n.ballistic_time, n.step_length
-                        )
-                    });
-                    match &cell.run {
-                        Some(run) => format!(
-                            "{outcome}: speed error {:.3} m/s, flight {:.3} s, peak torque {:.2}/{:.2} N·m; {nominal}",
-                            run.speed_error, run.flight_time, run.peak_torque, run.torque_limit
-                        ),
-                        None => format!("{outcome}; {nominal}"),
-                    }
-                }
-            };
+            let text = cell_text(cell);
             response.clone().on_hover_text(format!(
                 "{} {:.3}, {} {:.3}: {text} (cell {i})",
                 row_axis.label(),
