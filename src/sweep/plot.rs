@@ -283,7 +283,6 @@ pub fn gait_maps(
     spec: &super::gait::GaitSweepSpec,
 ) -> anyhow::Result<Vec<String>> {
     use super::gait::AXES;
-    let err = |e: &dyn std::fmt::Display| anyhow!("cannot draw the gait map: {e}");
     let ranges = [&spec.omega, &spec.stance_time, &spec.vx, &spec.vy];
     let varying: Vec<usize> = (0..4).filter(|&a| ranges[a].count > 1).collect();
     // Rows and columns: the first two axes that vary (a single row or cell when fewer do).
@@ -305,12 +304,6 @@ pub fn gait_maps(
             .collect();
         slices.entry(key).or_default().push(c);
     }
-    let index_of = |values: &[f64], v: f64| {
-        values
-            .iter()
-            .position(|x| (x - v).abs() <= 1e-9 * x.abs().max(1.0))
-            .unwrap_or(0)
-    };
     let mut out = Vec::new();
     for slice in slices.values() {
         let fixed: Vec<String> = others
@@ -323,92 +316,116 @@ pub fn gait_maps(
             spec.com_height,
             fixed.join(", ")
         );
-        let mut svg = String::new();
-        {
-            let (w, h) = (
-                (300 + 90 * cols.len()).clamp(640, 1900) as u32,
-                (200 + 50 * rows.len()).clamp(400, 1400) as u32,
-            );
-            let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-            root.fill(&WHITE).map_err(|e| err(&e))?;
-            let (nc, nr) = (cols.len() as f64, rows.len() as f64);
-            let label = |values: Vec<f64>| {
-                move |v: &f64| {
-                    let i = v.round();
-                    if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < values.len() {
-                        format!("{:.3}", values[i as usize])
-                    } else {
-                        String::new()
-                    }
-                }
-            };
-            let (col_label, row_label) = (label(cols.clone()), label(rows.clone()));
-            let mut chart = ChartBuilder::on(&root)
-                .caption(&title, ("sans-serif", 20))
-                .margin(20)
-                .margin_right(150)
-                .x_label_area_size(45)
-                .y_label_area_size(70)
-                .build_cartesian_2d(-0.5..nc - 0.5, -0.5..nr - 0.5)
-                .map_err(|e| err(&e))?;
-            chart
-                .configure_mesh()
-                .disable_mesh()
-                .x_labels(cols.len() * 2 + 1)
-                .y_labels(rows.len() * 2 + 1)
-                .x_label_formatter(&col_label)
-                .y_label_formatter(&row_label)
-                .x_desc(AXIS_LABELS[col_axis])
-                .y_desc(AXIS_LABELS[row_axis])
-                .label_style(("sans-serif", 14))
-                .draw()
-                .map_err(|e| err(&e))?;
-            for c in slice {
-                let (i, j) = (
-                    index_of(&cols, value(c, col_axis)) as f64,
-                    index_of(&rows, value(c, row_axis)) as f64,
-                );
-                let outcome = c.cell.outcome;
-                chart
-                    .draw_series(std::iter::once(Rectangle::new(
-                        [(i - 0.48, j - 0.48), (i + 0.48, j + 0.48)],
-                        outcome_color(outcome).filled(),
-                    )))
-                    .map_err(|e| err(&e))?;
-                let text = match &c.cell.run {
-                    Some(run) if outcome != Outcome::Falls => {
-                        format!("{outcome} {:.3}", run.speed_error)
-                    }
-                    _ => outcome.to_string(),
-                };
-                chart
-                    .draw_series(std::iter::once(Text::new(
-                        text,
-                        (i - 0.42, j + 0.1),
-                        ("sans-serif", 12),
-                    )))
-                    .map_err(|e| err(&e))?;
-            }
-            // The legend, right of the map.
-            for (k, outcome) in Outcome::ALL.into_iter().enumerate() {
-                let (x, y) = (w as i32 - 125, 80 + 26 * k as i32);
-                root.draw(&Rectangle::new(
-                    [(x, y), (x + 16, y + 16)],
-                    outcome_color(outcome).filled(),
-                ))
-                .map_err(|e| err(&e))?;
-                root.draw(&Text::new(outcome.name(), (x + 22, y), ("sans-serif", 14)))
-                    .map_err(|e| err(&e))?;
-            }
-            root.draw(&Text::new(
-                "in a cell: the speed error [m/s]",
-                (20, h as i32 - 22),
-                ("sans-serif", 13),
-            ))
-            .map_err(|e| err(&e))?;
-            root.present().map_err(|e| err(&e))?;
-        }
-        out.push(svg);
+        out.push(gait_slice(
+            slice,
+            &title,
+            (row_axis, &rows),
+            (col_axis, &cols),
+        )?);
     }
     Ok(out)
+}
+
+/// One 2-D slice of a gait map: a square per cell, its outcome and speed error, the legend.
+/// The rows and columns are (axis, its values).
+fn gait_slice(
+    slice: &[&Record<GaitCell>],
+    title: &str,
+    (row_axis, rows): (usize, &[f64]),
+    (col_axis, cols): (usize, &[f64]),
+) -> anyhow::Result<String> {
+    let err = |e: &dyn std::fmt::Display| anyhow!("cannot draw the gait map: {e}");
+    let value = |c: &Record<GaitCell>, a: usize| c.cell.axis(a);
+    let index_of = |values: &[f64], v: f64| {
+        values
+            .iter()
+            .position(|x| (x - v).abs() <= 1e-9 * x.abs().max(1.0))
+            .unwrap_or(0)
+    };
+    let mut svg = String::new();
+    {
+        let (w, h) = (
+            (300 + 90 * cols.len()).clamp(640, 1900) as u32,
+            (200 + 50 * rows.len()).clamp(400, 1400) as u32,
+        );
+        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let (nc, nr) = (cols.len() as f64, rows.len() as f64);
+        let label = |values: Vec<f64>| {
+            move |v: &f64| {
+                let i = v.round();
+                if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < values.len() {
+                    format!("{:.3}", values[i as usize])
+                } else {
+                    String::new()
+                }
+            }
+        };
+        let (col_label, row_label) = (label(cols.to_vec()), label(rows.to_vec()));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(20)
+            .margin_right(150)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(-0.5..nc - 0.5, -0.5..nr - 0.5)
+            .map_err(|e| err(&e))?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_labels(cols.len() * 2 + 1)
+            .y_labels(rows.len() * 2 + 1)
+            .x_label_formatter(&col_label)
+            .y_label_formatter(&row_label)
+            .x_desc(AXIS_LABELS[col_axis])
+            .y_desc(AXIS_LABELS[row_axis])
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(|e| err(&e))?;
+        for c in slice {
+            let (i, j) = (
+                index_of(cols, value(c, col_axis)) as f64,
+                index_of(rows, value(c, row_axis)) as f64,
+            );
+            let outcome = c.cell.outcome;
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(i - 0.48, j - 0.48), (i + 0.48, j + 0.48)],
+                    outcome_color(outcome).filled(),
+                )))
+                .map_err(|e| err(&e))?;
+            let text = match &c.cell.run {
+                Some(run) if outcome != Outcome::Falls => {
+                    format!("{outcome} {:.3}", run.speed_error)
+                }
+                _ => outcome.to_string(),
+            };
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    text,
+                    (i - 0.42, j + 0.1),
+                    ("sans-serif", 12),
+                )))
+                .map_err(|e| err(&e))?;
+        }
+        // The legend, right of the map.
+        for (k, outcome) in Outcome::ALL.into_iter().enumerate() {
+            let (x, y) = (w as i32 - 125, 80 + 26 * k as i32);
+            root.draw(&Rectangle::new(
+                [(x, y), (x + 16, y + 16)],
+                outcome_color(outcome).filled(),
+            ))
+            .map_err(|e| err(&e))?;
+            root.draw(&Text::new(outcome.name(), (x + 22, y), ("sans-serif", 14)))
+                .map_err(|e| err(&e))?;
+        }
+        root.draw(&Text::new(
+            "in a cell: the speed error [m/s]",
+            (20, h as i32 - 22),
+            ("sans-serif", 13),
+        ))
+        .map_err(|e| err(&e))?;
+        root.present().map_err(|e| err(&e))?;
+    }
+    Ok(svg)
 }
