@@ -13,6 +13,7 @@ use super::gait::{GaitCell, Outcome};
 use super::push::PushCell;
 use super::{Merged, SweepSpec};
 use anyhow::{Context, anyhow};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -142,10 +143,6 @@ pub fn push_envelope(
         .filter(|v| v.is_finite())
         .fold(0.1, f64::max)
         * 1.15;
-    let ring = [0.05, 0.1, 0.2, 0.25, 0.5, 1.0]
-        .into_iter()
-        .find(|s| rmax / s <= 6.0)
-        .unwrap_or(1.0);
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (900, 900)).into_drawing_area();
@@ -155,73 +152,9 @@ pub fn push_envelope(
             .margin(30)
             .build_cartesian_2d(-rmax..rmax, -rmax..rmax)
             .map_err(|e| err(&e))?;
-        let grey = RGBColor(190, 190, 190);
-        let mut r = ring;
-        while r < rmax {
-            let circle: Vec<(f64, f64)> = (0..=120).map(|k| polar(r, 3.0 * k as f64)).collect();
-            chart
-                .draw_series(LineSeries::new(circle, grey.stroke_width(1)))
-                .map_err(|e| err(&e))?;
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    format!("{r:.2} m/s"),
-                    polar(r, 45.0),
-                    ("sans-serif", 14)
-                        .into_font()
-                        .color(&RGBColor(120, 120, 120)),
-                )))
-                .map_err(|e| err(&e))?;
-            r += ring;
-        }
-        for (deg, label) in [
-            (0.0, "forward"),
-            (90.0, "left"),
-            (180.0, "back"),
-            (270.0, "right"),
-        ] {
-            chart
-                .draw_series(LineSeries::new(
-                    [(0.0, 0.0), polar(rmax, deg)],
-                    grey.stroke_width(1),
-                ))
-                .map_err(|e| err(&e))?;
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    label,
-                    polar(0.93 * rmax, deg),
-                    ("sans-serif", 16),
-                )))
-                .map_err(|e| err(&e))?;
-        }
+        polar_grid(&mut chart, rmax)?;
         // Per phase, the directions in order, closed.
-        let curve = |values: &[(f64, f64)]| -> Vec<(f64, f64)> {
-            let mut v: Vec<(f64, f64)> = values.iter().map(|&(d, r)| polar(r, d)).collect();
-            if let Some(&first) = v.first() {
-                v.push(first);
-            }
-            v
-        };
-        for k in 0..phases {
-            let mut values: Vec<(f64, f64)> = cells
-                .iter()
-                .filter(|c| c.index % phases == k)
-                .map(|c| (c.cell.direction_deg, c.cell.max_dv))
-                .collect();
-            values.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let color = Palette99::pick(k).to_rgba();
-            let phase = values
-                .first()
-                .and_then(|_| cells.iter().find(|c| c.index % phases == k))
-                .map(|c| format!("phase {:.2} ({})", c.cell.phase, c.cell.part))
-                .unwrap_or_default();
-            chart
-                .draw_series(LineSeries::new(curve(&values), color.stroke_width(2)))
-                .map_err(|e| err(&e))?
-                .label(phase)
-                .legend(move |(x, y)| {
-                    PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2))
-                });
-        }
+        phase_curves(&mut chart, cells, phases)?;
         // Cells recovered at the largest impulse tried: the envelope lies beyond them.
         let beyond: Vec<(f64, f64)> = cells
             .iter()
@@ -241,14 +174,14 @@ pub fn push_envelope(
         }
         let min = envelope_minimum(cells);
         chart
-            .draw_series(LineSeries::new(curve(&min), BLACK.stroke_width(4)))
+            .draw_series(LineSeries::new(closed_curve(&min), BLACK.stroke_width(4)))
             .map_err(|e| err(&e))?
             .label("minimum over the phases")
             .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.stroke_width(4)));
         if let Some((label, values)) = &reference {
             let color = RGBColor(60, 150, 230);
             chart
-                .draw_series(LineSeries::new(curve(values), color.stroke_width(3)))
+                .draw_series(LineSeries::new(closed_curve(values), color.stroke_width(3)))
                 .map_err(|e| err(&e))?
                 .label(*label)
                 .legend(move |(x, y)| {
@@ -266,6 +199,100 @@ pub fn push_envelope(
         root.present().map_err(|e| err(&e))?;
     }
     Ok(svg)
+}
+
+/// The chart of a polar plot: Δv in x and y [m/s].
+type PolarChart<'a, 'b> =
+    ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A polar plot's rings (labelled in m/s) and its four directions, out to `rmax`.
+fn polar_grid(chart: &mut PolarChart, rmax: f64) -> anyhow::Result<()> {
+    let err = |e: &dyn std::fmt::Display| anyhow!("cannot draw the envelope: {e}");
+    let ring = [0.05, 0.1, 0.2, 0.25, 0.5, 1.0]
+        .into_iter()
+        .find(|s| rmax / s <= 6.0)
+        .unwrap_or(1.0);
+    let grey = RGBColor(190, 190, 190);
+    let mut r = ring;
+    while r < rmax {
+        let circle: Vec<(f64, f64)> = (0..=120).map(|k| polar(r, 3.0 * k as f64)).collect();
+        chart
+            .draw_series(LineSeries::new(circle, grey.stroke_width(1)))
+            .map_err(|e| err(&e))?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                format!("{r:.2} m/s"),
+                polar(r, 45.0),
+                ("sans-serif", 14)
+                    .into_font()
+                    .color(&RGBColor(120, 120, 120)),
+            )))
+            .map_err(|e| err(&e))?;
+        r += ring;
+    }
+    for (deg, label) in [
+        (0.0, "forward"),
+        (90.0, "left"),
+        (180.0, "back"),
+        (270.0, "right"),
+    ] {
+        chart
+            .draw_series(LineSeries::new(
+                [(0.0, 0.0), polar(rmax, deg)],
+                grey.stroke_width(1),
+            ))
+            .map_err(|e| err(&e))?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                label,
+                polar(0.93 * rmax, deg),
+                ("sans-serif", 16),
+            )))
+            .map_err(|e| err(&e))?;
+    }
+    Ok(())
+}
+
+/// Points (direction [°], Δv) in direction order as a closed curve of plot coordinates.
+fn closed_curve(values: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut v: Vec<(f64, f64)> = values.iter().map(|&(d, r)| polar(r, d)).collect();
+    if let Some(&first) = v.first() {
+        v.push(first);
+    }
+    v
+}
+
+/// One closed curve per phase of the step, its directions in order, labelled with the phase
+/// and its part of the step.
+fn phase_curves(
+    chart: &mut PolarChart,
+    cells: &[Record<PushCell>],
+    phases: usize,
+) -> anyhow::Result<()> {
+    let err = |e: &dyn std::fmt::Display| anyhow!("cannot draw the envelope: {e}");
+    for k in 0..phases {
+        let mut values: Vec<(f64, f64)> = cells
+            .iter()
+            .filter(|c| c.index % phases == k)
+            .map(|c| (c.cell.direction_deg, c.cell.max_dv))
+            .collect();
+        values.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let color = Palette99::pick(k).to_rgba();
+        let phase = values
+            .first()
+            .and_then(|_| cells.iter().find(|c| c.index % phases == k))
+            .map(|c| format!("phase {:.2} ({})", c.cell.phase, c.cell.part))
+            .unwrap_or_default();
+        chart
+            .draw_series(LineSeries::new(
+                closed_curve(&values),
+                color.stroke_width(2),
+            ))
+            .map_err(|e| err(&e))?
+            .label(phase)
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
+    }
+    Ok(())
 }
 
 /// The map's axes, with their units, in the order of [`super::gait::AXES`].
