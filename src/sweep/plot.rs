@@ -254,7 +254,7 @@ fn polar_grid(chart: &mut PolarChart, rmax: f64) -> anyhow::Result<()> {
 }
 
 /// Points (direction [°], Δv) in direction order as a closed curve of plot coordinates.
-fn closed_curve(values: &[(f64, f64)]) -> Vec<(f64, f64)> {
+pub fn closed_curve(values: &[(f64, f64)]) -> Vec<(f64, f64)> {
     let mut v: Vec<(f64, f64)> = values.iter().map(|&(d, r)| polar(r, d)).collect();
     if let Some(&first) = v.first() {
         v.push(first);

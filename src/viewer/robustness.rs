@@ -3,6 +3,7 @@
 //! user's last click push marked on it: inside the envelope or beyond it.
 
 use super::background::SweepJob;
+use crate::sweep::plot::closed_curve;
 use crate::sweep::push::PushCell;
 use crate::sweep::{Merged, SweepSpec};
 use crate::sweep::{Record, record};
@@ -186,6 +187,32 @@ pub fn robustness_panel(
     r: &mut Robustness,
     last_push: Option<PushMark>,
 ) -> Option<RobustnessAction> {
+    let action = robustness_controls(ui, r);
+    let Some(env) = &r.envelope else {
+        ui.small("No envelope yet: compute one, or load a sweep.json from `gaitlab sweep push`.");
+        return action;
+    };
+    ui.small(&env.source);
+    let verdict = last_push.map(|p| (p, env.at(p.direction_deg)));
+    envelope_plot(ui, env, verdict);
+    if let Some((p, limit)) = verdict {
+        ui.label(match limit {
+            Some(l) if p.dv <= l => format!(
+                "last push: Δv {:.2} m/s at {:.0}°, inside the envelope ({l:.2})",
+                p.dv, p.direction_deg
+            ),
+            Some(l) => format!(
+                "last push: Δv {:.2} m/s at {:.0}°, beyond the envelope ({l:.2})",
+                p.dv, p.direction_deg
+            ),
+            None => format!("last push: Δv {:.2} m/s at {:.0}°", p.dv, p.direction_deg),
+        });
+    }
+    action
+}
+
+/// The compute (or cancel) and load buttons, the progress and the last error.
+fn robustness_controls(ui: &mut Ui, r: &Robustness) -> Option<RobustnessAction> {
     let mut action = None;
     ui.horizontal(|ui| {
         match &r.job {
@@ -222,19 +249,14 @@ pub fn robustness_panel(
     if let Some(e) = &r.error {
         ui.colored_label(Color32::from_rgb(220, 60, 60), e);
     }
-    let Some(env) = &r.envelope else {
-        ui.small("No envelope yet: compute one, or load a sweep.json from `gaitlab sweep push`.");
-        return action;
-    };
-    ui.small(&env.source);
+    action
+}
+
+/// The envelope per phase, its minimum, and the last push green inside it or red beyond.
+fn envelope_plot(ui: &mut Ui, env: &Envelope, verdict: Option<(PushMark, Option<f64>)>) {
     let closed = |v: &[(f64, f64)]| -> Vec<[f64; 2]> {
-        let mut p: Vec<[f64; 2]> = v.iter().map(|&(d, r)| polar(r, d)).collect();
-        if let Some(&first) = p.first() {
-            p.push(first);
-        }
-        p
+        closed_curve(v).into_iter().map(|(x, y)| [x, y]).collect()
     };
-    let verdict = last_push.map(|p| (p, env.at(p.direction_deg)));
     Plot::new("envelope")
         .data_aspect(1.0)
         .height(220.0)
@@ -269,18 +291,4 @@ pub fn robustness_panel(
                 );
             }
         });
-    if let Some((p, limit)) = verdict {
-        ui.label(match limit {
-            Some(l) if p.dv <= l => format!(
-                "last push: Δv {:.2} m/s at {:.0}°, inside the envelope ({l:.2})",
-                p.dv, p.direction_deg
-            ),
-            Some(l) => format!(
-                "last push: Δv {:.2} m/s at {:.0}°, beyond the envelope ({l:.2})",
-                p.dv, p.direction_deg
-            ),
-            None => format!("last push: Δv {:.2} m/s at {:.0}°", p.dv, p.direction_deg),
-        });
-    }
-    action
 }
