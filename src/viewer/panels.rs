@@ -252,6 +252,19 @@ pub fn simulation_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
         c.scenario = picked.clone();
         out.push(Command::Load(picked));
     }
+    file_buttons(ui, c, &mut out);
+    world_controls(ui, c, &mut out);
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut c.follow, "follow");
+        if ui.button("Reset view").clicked() {
+            c.reset_view = true;
+        }
+    });
+    out
+}
+
+/// Save and load a scenario, start and stop a recording.
+fn file_buttons(ui: &mut Ui, c: &mut Controls, out: &mut Vec<Command>) {
     ui.horizontal(|ui| {
         if ui
             .button("Save scenario…")
@@ -282,7 +295,10 @@ pub fn simulation_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
             out.push(c.toggle_recording());
         }
     });
+}
 
+/// The torque limit and the terrain.
+fn world_controls(ui: &mut Ui, c: &mut Controls, out: &mut Vec<Command>) {
     let limit = ui.add(
         egui::Slider::new(&mut c.torque_limit, 0.5..=10.0)
             .text("torque limit [N·m]")
@@ -305,13 +321,6 @@ pub fn simulation_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
             0.0
         }));
     }
-    ui.horizontal(|ui| {
-        ui.checkbox(&mut c.follow, "follow");
-        if ui.button("Reset view").clicked() {
-            c.reset_view = true;
-        }
-    });
-    out
 }
 
 /// The push panel: click impulse and thrown balls.
