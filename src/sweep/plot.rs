@@ -298,6 +298,31 @@ fn phase_curves(
 /// The map's axes, with their units, in the order of [`super::gait::AXES`].
 const AXIS_LABELS: [&str; 4] = ["ω [rad/s]", "Ts [s]", "vx [m/s]", "vy [m/s]"];
 
+/// A gait map's legend, right of the map in a picture of `size` pixels, and what a cell says.
+fn outcome_legend(
+    root: &DrawingArea<SVGBackend, plotters::coord::Shift>,
+    (w, h): (u32, u32),
+) -> anyhow::Result<()> {
+    let err = |e: &dyn std::fmt::Display| anyhow!("cannot draw the gait map: {e}");
+    for (k, outcome) in Outcome::ALL.into_iter().enumerate() {
+        let (x, y) = (w as i32 - 125, 80 + 26 * k as i32);
+        root.draw(&Rectangle::new(
+            [(x, y), (x + 16, y + 16)],
+            outcome_color(outcome).filled(),
+        ))
+        .map_err(|e| err(&e))?;
+        root.draw(&Text::new(outcome.name(), (x + 22, y), ("sans-serif", 14)))
+            .map_err(|e| err(&e))?;
+    }
+    root.draw(&Text::new(
+        "in a cell: the speed error [m/s]",
+        (20, h as i32 - 22),
+        ("sans-serif", 13),
+    ))
+    .map_err(|e| err(&e))?;
+    Ok(())
+}
+
 /// The colour of a gait-map outcome.
 fn outcome_color(outcome: Outcome) -> RGBColor {
     let [r, g, b] = outcome.color();
@@ -435,23 +460,7 @@ fn gait_slice(
                 )))
                 .map_err(|e| err(&e))?;
         }
-        // The legend, right of the map.
-        for (k, outcome) in Outcome::ALL.into_iter().enumerate() {
-            let (x, y) = (w as i32 - 125, 80 + 26 * k as i32);
-            root.draw(&Rectangle::new(
-                [(x, y), (x + 16, y + 16)],
-                outcome_color(outcome).filled(),
-            ))
-            .map_err(|e| err(&e))?;
-            root.draw(&Text::new(outcome.name(), (x + 22, y), ("sans-serif", 14)))
-                .map_err(|e| err(&e))?;
-        }
-        root.draw(&Text::new(
-            "in a cell: the speed error [m/s]",
-            (20, h as i32 - 22),
-            ("sans-serif", 13),
-        ))
-        .map_err(|e| err(&e))?;
+        outcome_legend(&root, (w, h))?;
         root.present().map_err(|e| err(&e))?;
     }
     Ok(svg)

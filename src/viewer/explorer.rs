@@ -376,6 +376,28 @@ fn map_view(ui: &mut Ui, map: &Map, gait: &GaitParams) -> Option<GaitParams> {
             egui::StrokeKind::Inside,
         );
     }
+    axis_labels(ui, &painter, origin, size, (&rows, &cols));
+    ui.small(format!(
+        "rows {}, columns {}; the white outline is the current setting ({} {:.3}, {} {:.3}); green walks, blue runs, red falls, grey refused (hover for the bound), pale yellow accepted and not yet run",
+        row_axis.label(),
+        col_axis.label(),
+        row_axis.label(),
+        row_axis.get(gait),
+        col_axis.label(),
+        col_axis.get(gait)
+    ));
+    picked
+}
+
+/// The first and last values of the rows (left) and the columns (below) of a map whose
+/// cells of `size` points start at `origin`.
+fn axis_labels(
+    ui: &Ui,
+    painter: &egui::Painter,
+    origin: egui::Pos2,
+    size: f32,
+    (rows, cols): (&[f64], &[f64]),
+) {
     let text = ui.visuals().text_color();
     for (k, v) in [(0, rows[0]), (rows.len() - 1, rows[rows.len() - 1])] {
         painter.text(
@@ -395,14 +417,4 @@ fn map_view(ui: &mut Ui, map: &Map, gait: &GaitParams) -> Option<GaitParams> {
             text,
         );
     }
-    ui.small(format!(
-        "rows {}, columns {}; the white outline is the current setting ({} {:.3}, {} {:.3}); green walks, blue runs, red falls, grey refused (hover for the bound), pale yellow accepted and not yet run",
-        row_axis.label(),
-        col_axis.label(),
-        row_axis.label(),
-        row_axis.get(gait),
-        col_axis.label(),
-        col_axis.get(gait)
-    ));
-    picked
 }
