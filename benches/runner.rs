@@ -19,7 +19,7 @@ fn bench_runner(c: &mut Criterion) {
     ] {
         let scenario = Scenario::load("walk-in-place").expect("built-in scenario");
         let mut config = scenario.runner_config();
-        config.wbc.method = method;
+        config.controller.wbc.method = method;
         let mut runner = Runner::new(RobotDescription::bolt(), config).expect("runner starts");
         for _ in 0..1000 {
             runner.step();

@@ -9,7 +9,7 @@ use crate::gait::{Foot, GaitParams};
 use crate::robot::{JointVector, Kinematics, RobotDescription, RobotError, RobotModel, RobotState};
 use crate::sim::{ContactReport, Sim, SimConfig, SimError};
 use crate::stepper::{Phase, StepEvent, Stepper, StepperConfig, StepperError, StepperOutput};
-use crate::wbc::{Actuation, BipedLayout, WbcConfig, WbcOutput};
+use crate::wbc::{Actuation, BipedLayout, WbcOutput};
 use nalgebra::{Isometry3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -19,16 +19,11 @@ pub use crate::controller::TrimConfig;
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RunnerConfig {
-    /// The velocity trim.
-    pub trim: TrimConfig,
     /// The simulated world.
     pub sim: SimConfig,
-    /// The step-adaptation controller.
-    pub stepper: StepperConfig,
-    /// The whole-body controller.
-    pub wbc: WbcConfig,
-    /// The gait at the start.
-    pub gait: GaitParams,
+    /// What the robot runs: the stepper, the whole-body controller, the gait at the start and
+    /// the velocity trim.
+    pub controller: ControllerConfig,
 }
 
 impl RunnerConfig {
@@ -37,30 +32,21 @@ impl RunnerConfig {
     /// own settings are checked by the stepper, which refuses them with their ranges.
     pub fn validate(&self) -> Result<(), RunnerError> {
         self.sim.validate()?;
-        if (self.stepper.dt - self.sim.dt).abs() > 1e-12 {
+        let c = &self.controller;
+        if (c.stepper.dt - self.sim.dt).abs() > 1e-12 {
             return Err(RunnerError::Periods {
-                control: self.stepper.dt,
+                control: c.stepper.dt,
                 sim: self.sim.dt,
             });
         }
-        if (self.sim.gravity - self.wbc.gravity).abs() > 1e-12 {
+        if (self.sim.gravity - c.wbc.gravity).abs() > 1e-12 {
             return Err(RunnerError::Gravity {
                 sim: self.sim.gravity,
-                controller: self.wbc.gravity,
+                controller: c.wbc.gravity,
             });
         }
-        self.controller().validate()?;
+        c.validate()?;
         Ok(())
-    }
-
-    /// The controller's part.
-    pub fn controller(&self) -> ControllerConfig {
-        ControllerConfig {
-            stepper: self.stepper,
-            wbc: self.wbc,
-            gait: self.gait,
-            trim: self.trim,
-        }
     }
 }
 
@@ -275,7 +261,7 @@ impl Runner {
         config.validate()?;
         let model = &robot.model;
         let layout = BipedLayout::bolt(model, &robot.source)?;
-        let half_width = 0.5 * config.gait.pelvis_width;
+        let half_width = 0.5 * config.controller.gait.pelvis_width;
         let mut q = vec![0.0; model.dof_count()];
         // Knees bent forward, as Bolt stands; the IK below refines this.
         for foot in [Foot::Left, Foot::Right] {
@@ -299,7 +285,7 @@ impl Runner {
             );
             kin.update(model, &RobotState::at_rest(base, q.clone()));
             let com = kin.com(model);
-            base.translation.vector.z += config.gait.com_height - com.z;
+            base.translation.vector.z += config.controller.gait.com_height - com.z;
             foot_x = com.x;
         }
         let initial = RobotState::at_rest(base, q);
@@ -315,7 +301,7 @@ impl Runner {
             armature: config.sim.armature,
             period: config.sim.dt,
         };
-        let controller = Controller::new(model, layout, config.controller(), &actuation, &initial)?;
+        let controller = Controller::new(model, layout, config.controller, &actuation, &initial)?;
         let start_height = base.translation.vector.z
             - sim.ground_height(base.translation.vector.x, base.translation.vector.y);
         Ok(Self {
@@ -374,7 +360,7 @@ impl Runner {
             });
         }
         self.controller.set_stepper_config(config)?;
-        self.config.stepper = config;
+        self.config.controller.stepper = config;
         Ok(())
     }
 

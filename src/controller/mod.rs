@@ -61,7 +61,8 @@ impl Default for TrimConfig {
 }
 
 /// Everything the controller is configured with.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ControllerConfig {
     /// The step-adaptation controller.
     pub stepper: StepperConfig,

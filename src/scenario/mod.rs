@@ -31,6 +31,7 @@ mod summary;
 pub use schedule::EventSchedule;
 pub use summary::{ConstraintStats, SpeedWindow, Summary, SummaryBuilder};
 
+use crate::controller::ControllerConfig;
 use crate::gait::{Gait, GaitParams, Mode, Preset};
 use crate::runner::RunnerConfig;
 use crate::sim::SimConfig;
@@ -525,11 +526,13 @@ impl Scenario {
 
     fn runner_config_of(file: &ScenarioFile) -> RunnerConfig {
         RunnerConfig {
-            trim: file.trim,
             sim: file.sim,
-            stepper: file.stepper,
-            wbc: file.wbc,
-            gait: file.gait.params(),
+            controller: ControllerConfig {
+                stepper: file.stepper,
+                wbc: file.wbc,
+                gait: file.gait.params(),
+                trim: file.trim,
+            },
         }
     }
 

@@ -221,8 +221,8 @@ impl App {
                 self.controls.refused = None;
                 if reloads {
                     let config = self.session.runner().config();
-                    self.controls.gait = config.gait;
-                    self.controls.stepper = config.stepper;
+                    self.controls.gait = config.controller.gait;
+                    self.controls.stepper = config.controller.stepper;
                     self.controls.torque_limit = self.session.runner().torque_limit();
                     self.controls.scenario = self.session.scenario.name.clone();
                     if let Some(t) = config.sim.terrain {
@@ -245,7 +245,7 @@ impl App {
             Err(e) => {
                 // The panels show what runs, not what was refused.
                 let config = self.session.runner().config();
-                self.controls.stepper = config.stepper;
+                self.controls.stepper = config.controller.stepper;
                 self.controls.torque_limit = self.session.runner().torque_limit();
                 self.controls.scenario = self.session.scenario.name.clone();
                 self.controls.refused = Some(format!("{e:#}"));

@@ -58,8 +58,8 @@ impl Controls {
         let config = runner.config();
         let terrain = config.sim.terrain.map_or(0.0, |t| t.amplitude);
         Self {
-            gait: config.gait,
-            stepper: config.stepper,
+            gait: config.controller.gait,
+            stepper: config.controller.stepper,
             torque_limit: runner.torque_limit(),
             paused: false,
             single_step: false,

@@ -235,9 +235,9 @@ impl Session {
                 .copied()
                 .fold(0.0, f64::max),
         );
-        file.stepper = self.runner.config().stepper;
-        file.wbc = self.start.wbc;
-        file.trim = self.start.trim;
+        file.stepper = self.runner.config().controller.stepper;
+        file.wbc = self.start.controller.wbc;
+        file.trim = self.start.controller.trim;
         file.expect = Expectations {
             speed: file.expect.speed,
             ..self.scenario.file.expect
@@ -277,7 +277,7 @@ impl Session {
         if now <= 0.0 {
             anyhow::bail!("nothing to save yet: the session has not run");
         }
-        let start = &self.start;
+        let (sim, start) = (self.start.sim, &self.start.controller);
         let gait = GaitSpec::exact(&start.gait).with_context(|| {
             format!(
                 "the starting gait (mode {:?}, g = {}) matches no preset",
@@ -297,7 +297,7 @@ impl Session {
             ),
             duration: now,
             gait,
-            sim: start.sim,
+            sim,
             stepper: start.stepper,
             wbc: start.wbc,
             trim: start.trim,

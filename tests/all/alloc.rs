@@ -80,7 +80,7 @@ fn the_controller_allocates_only_when_clarabel_runs() {
         let mut twin = Controller::new(
             &robot.model,
             layout,
-            config.controller(),
+            config.controller,
             &actuation,
             &first.state,
         )

@@ -63,7 +63,7 @@ fn tuned_session(track: &mut ComTrack) -> Session {
         track.0.push(s.step().unwrap().com.com);
     }
     run(&mut s, 3.0, track);
-    let mut stepper = s.runner().config().stepper;
+    let mut stepper = s.runner().config().controller.stepper;
     stepper.weights.dcm_offset = 800.0;
     s.apply(Command::SetStepper(stepper)).unwrap();
     s.apply(Command::SetTorqueLimit(2.5)).unwrap();

@@ -334,7 +334,7 @@ fn the_runner_refuses_a_bad_trim_another_period_and_disagreeing_gravity() {
     use gaitlab::runner::{Runner, RunnerError};
     let scenario = Scenario::load("walk-in-place").unwrap();
     let mut config = scenario.runner_config();
-    config.trim.error_limit = f64::NAN;
+    config.controller.trim.error_limit = f64::NAN;
     assert!(matches!(
         Runner::new(RobotDescription::bolt(), config),
         Err(RunnerError::Controller(ControllerError::Trim(_)))
@@ -347,20 +347,20 @@ fn the_runner_refuses_a_bad_trim_another_period_and_disagreeing_gravity() {
         Err(RunnerError::Gravity { .. })
     ));
     let mut config = scenario.runner_config();
-    config.gait.gravity = 9.7;
+    config.controller.gait.gravity = 9.7;
     config.sim.gravity = 9.81;
     assert!(matches!(
         Runner::new(RobotDescription::bolt(), config),
         Err(RunnerError::Controller(ControllerError::Disagree { .. }))
     ));
     let mut runner = Runner::new(RobotDescription::bolt(), scenario.runner_config()).unwrap();
-    let mut stepper = runner.config().stepper;
+    let mut stepper = runner.config().controller.stepper;
     stepper.dt = 0.002;
     assert!(matches!(
         runner.set_stepper_config(stepper),
         Err(RunnerError::Periods { .. })
     ));
-    assert_eq!(runner.config().stepper.dt, 0.001);
+    assert_eq!(runner.config().controller.stepper.dt, 0.001);
 }
 
 /// Per step of a run: touchdown time, the nominal step time, and the DCM offset error at the

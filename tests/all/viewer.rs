@@ -397,7 +397,10 @@ fn gait_harness(gait: GaitParams) -> egui_kittest::Harness<'static, PanelState> 
             &gaitlab::runner::Runner::new(
                 gaitlab::robot::RobotDescription::bolt(),
                 gaitlab::runner::RunnerConfig {
-                    gait,
+                    controller: gaitlab::controller::ControllerConfig {
+                        gait,
+                        ..Default::default()
+                    },
                     ..Default::default()
                 },
             )

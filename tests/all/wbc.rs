@@ -410,17 +410,17 @@ fn bad_controller_settings_and_limits_are_refused() {
     let build = |config: gaitlab::controller::ControllerConfig, actuation: &Actuation| {
         Controller::new(&robot.model, layout(), config, actuation, &state)
     };
-    let mut config = scenario.runner_config().controller();
+    let mut config = scenario.runner_config().controller;
     config.wbc.inverse_dynamics.normal_min = 10.0;
     config.wbc.inverse_dynamics.normal_max = 1.0;
     assert!(matches!(
         build(config, &actuation),
         Err(ControllerError::Wbc(WbcError::Range(_)))
     ));
-    let mut config = scenario.runner_config().controller();
+    let mut config = scenario.runner_config().controller;
     config.wbc.inverse_dynamics.joint_limit_horizon = 0.0;
     assert!(build(config, &actuation).is_err());
-    let config = scenario.runner_config().controller();
+    let config = scenario.runner_config().controller;
     let short = Actuation {
         torque_limits: JointVector::from_slice(&[2.7; 5]),
         ..actuation.clone()
