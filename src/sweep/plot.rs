@@ -380,6 +380,8 @@ pub fn gait_maps(
 
 /// One 2-D slice of a gait map: a square per cell, its outcome and speed error, the legend.
 /// The rows and columns are (axis, its values).
+// Over 80 lines by design: plotters' chart, its mesh and one square and label per cell, in
+// drawing order on the same chart.
 fn gait_slice(
     slice: &[&Record<GaitCell>],
     title: &str,
