@@ -444,7 +444,7 @@ fn run_headless(args: RunArgs) -> anyhow::Result<()> {
         Some(path) => {
             let model = gaitlab::robot::RobotDescription::bolt().model;
             let mut recorder =
-                gaitlab::record::Recorder::create(path, &model, gaitlab::record::FRAME_EVERY)?;
+                gaitlab::record::Recorder::create(path, &model, gaitlab::record::RECORD_EVERY)?;
             let summary =
                 gaitlab::headless::run_scenario(&scenario, args.duration, &mut recorder, true)?;
             recorder.finish()?;

@@ -85,7 +85,7 @@ pub enum ControllerError {
     Wbc(#[from] WbcError),
     /// The velocity trim's settings are out of range.
     #[error(transparent)]
-    Trim(#[from] RangeError),
+    Trim(RangeError),
     /// Two parts of the configuration disagree on a value they must share.
     #[error("{what} must agree: {values}")]
     Disagree {
@@ -100,7 +100,7 @@ impl ControllerConfig {
     /// Checks what no single part can: the trim's ranges, and that the gait and the
     /// whole-body controller assume the same gravity.
     pub fn validate(&self) -> Result<(), ControllerError> {
-        self.trim.validate()?;
+        self.trim.validate().map_err(ControllerError::Trim)?;
         self.wbc.validate().map_err(WbcError::from)?;
         if (self.gait.gravity - self.wbc.gravity).abs() > 1e-12 {
             return Err(ControllerError::Disagree {

@@ -3,7 +3,7 @@
 //!
 //! - timeline `sim_time` [s];
 //! - `world/bolt/<link>`: each link's geometry (static) and its Transform3D at every recorded
-//!   frame (100 Hz by default);
+//!   kept tick (100 Hz by default);
 //! - `world/com`, `world/dcm`, `world/vrp`: Points3D;
 //! - `world/footsteps/past` (stance feet so far) and `world/footsteps/planned` (the adapted next
 //!   footstep); `world/contacts/left|right`: Arrows3D of the ground force, friction included (`style::FORCE_SCALE`, 0.01 m/N);
@@ -237,10 +237,10 @@ pub fn blueprint(model: &RobotModel) -> Blueprint {
         .with_time_panel(TimePanel::new().with_state(PanelState::Collapsed))
 }
 
-/// Frames kept per control tick in a recording: one in 10, 100 Hz.
-pub const FRAME_EVERY: usize = 10;
+/// Ticks kept in a recording: one control tick in 10, 100 Hz.
+pub const RECORD_EVERY: usize = 10;
 
-/// Writes frames to an `.rrd` file.
+/// Writes tick records to an `.rrd` file.
 pub struct Recorder {
     rec: rerun::RecordingStream,
     every: usize,
@@ -249,7 +249,7 @@ pub struct Recorder {
 }
 
 impl Recorder {
-    /// A recording to `path`, with the robot's geometry logged once; a frame is kept every
+    /// A recording to `path`, with the robot's geometry logged once; a tick is kept every
     /// `every` ticks.
     pub fn create(path: &Path, model: &RobotModel, every: usize) -> anyhow::Result<Self> {
         let rec = rerun::RecordingStreamBuilder::new("gaitlab")

@@ -392,7 +392,7 @@ impl SpeedWindow {
     }
 }
 
-/// Accumulates frames into a [`Summary`].
+/// Accumulates tick records into a [`Summary`].
 pub struct SummaryBuilder {
     joints: Vec<String>,
     torque_limit: Vec<f64>,

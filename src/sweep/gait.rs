@@ -142,7 +142,9 @@ pub struct Prepared {
 pub struct NominalSummary {
     /// Its mode.
     pub mode: String,
-    /// T_f (17) [s]: the ballistic phase, a flight in running (sneaking keeps a foot down).
+    /// T_f (17) [s]: the ballistic phase, a flight in running (sneaking keeps a foot down);
+    /// `flight_time` in the files of earlier versions.
+    #[serde(alias = "flight_time")]
     pub ballistic_time: f64,
     /// Step length [m] (right stance).
     pub step_length: f64,
@@ -156,12 +158,16 @@ pub struct RunSummary {
     /// Whether it fell.
     pub fell: bool,
     /// |mean speed − command| over the last 2 s [m/s].
+    #[serde(deserialize_with = "super::f64_or_nan")]
     pub speed_error: f64,
     /// Mean flight per step from the contacts, last 2 s [s].
+    #[serde(deserialize_with = "super::f64_or_nan")]
     pub flight_time: f64,
     /// The largest |τ| of any joint [N·m].
+    #[serde(deserialize_with = "super::f64_or_nan")]
     pub peak_torque: f64,
     /// The limit [N·m].
+    #[serde(deserialize_with = "super::f64_or_nan")]
     pub torque_limit: f64,
     /// The worst mode's p95 angle of the realised stance force [°].
     pub constraint_angle_p95_deg: Option<f64>,

@@ -449,6 +449,12 @@ pub struct Record<C> {
     pub cell: C,
 }
 
+/// Reads a number that JSON may hold as `null`: serde_json writes NaN (a run with no complete
+/// step has no mean flight) as `null`, which comes back as NaN.
+pub fn f64_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
 /// A cell's JSON as the typed record of its kind.
 pub fn record<C: serde::de::DeserializeOwned>(value: &Value) -> anyhow::Result<Record<C>> {
     serde_json::from_value(value.clone()).context("a sweep cell of another kind or version")
@@ -466,12 +472,20 @@ pub struct Merged {
 impl Merged {
     /// The cells of a push sweep.
     pub fn push_cells(&self) -> anyhow::Result<Vec<Record<push::PushCell>>> {
-        self.cells.iter().map(record).collect()
+        self.typed_cells()
     }
 
     /// The cells of a gait map.
     pub fn gait_cells(&self) -> anyhow::Result<Vec<Record<gait::GaitCell>>> {
-        self.cells.iter().map(record).collect()
+        self.typed_cells()
+    }
+
+    fn typed_cells<C: serde::de::DeserializeOwned>(&self) -> anyhow::Result<Vec<Record<C>>> {
+        self.cells
+            .iter()
+            .enumerate()
+            .map(|(k, c)| record(c).with_context(|| format!("cell {k} of the merged sweep")))
+            .collect()
     }
 }
 

@@ -7,7 +7,7 @@
 //!   `after` [s] (default: 2 s after the scenario's last gait change, or 2 s), the next take-off
 //!   and the next touchdown, all from the stepper's own events. Phase k of N is the instant
 //!   k/N of the way from that touchdown to the next; `part` says whether it falls in the
-//!   stance or the flight.
+//!   stance or the ballistic phase after the take-off.
 //! - Direction j of M is the angle 360°·j/M in the horizontal plane from the robot's heading
 //!   (0° forward, 90° to the left), the heading being the base's yaw at the start, which the
 //!   controller keeps (the yaw at any instant swings by ±10° with the gait).
@@ -230,15 +230,17 @@ pub struct TrialRecord {
 pub enum Part {
     /// The stance phase.
     Stance,
-    /// After the take-off: the ballistic phase.
-    Flight,
+    /// After the take-off: the ballistic phase (running's flight, sneaking's unloaded foot);
+    /// `flight` in the files of earlier versions.
+    #[serde(alias = "flight")]
+    Ballistic,
 }
 
 impl std::fmt::Display for Part {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
             Part::Stance => "stance",
-            Part::Flight => "flight",
+            Part::Ballistic => "ballistic",
         })
     }
 }
@@ -496,7 +498,7 @@ impl Prepared {
         // On a control tick, so that the push falls where the first run's events say.
         let time = ((s.touchdown + p * (s.next_touchdown - s.touchdown)) / dt).round() * dt;
         let part = match s.takeoff {
-            Some(t) if time >= t => Part::Flight,
+            Some(t) if time >= t => Part::Ballistic,
             _ => Part::Stance,
         };
         (time, part, p)

@@ -53,7 +53,7 @@ pub fn render_scenario(
     let frame = session
         .last_tick
         .as_ref()
-        .context("no frame was simulated")?;
+        .context("no tick was simulated")?;
     let model = &session.runner().robot().model;
     let mut kin = Kinematics::new(model);
     let scene = Scene::build(

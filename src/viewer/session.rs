@@ -329,8 +329,11 @@ impl Session {
     /// `gaitlab run --rrd`.
     pub fn start_recording(&mut self, path: &Path) -> anyhow::Result<()> {
         self.stop_recording()?;
-        let recorder =
-            Recorder::create(path, &self.runner.robot().model, crate::record::FRAME_EVERY)?;
+        let recorder = Recorder::create(
+            path,
+            &self.runner.robot().model,
+            crate::record::RECORD_EVERY,
+        )?;
         self.recording = Some(Recording {
             recorder,
             path: path.to_path_buf(),

@@ -7,7 +7,7 @@
 use std::process::Command;
 
 /// Where each view of `gaitlab::record::blueprint` sits in a 1600×1000 viewer with rerun's
-/// panels collapsed, as fractions of the screenshot: (name, x0, y0, x1, y1). The rows of the
+/// panels collapsed (rerun 0.36.3's web viewer, the pinned SDK's; a new rerun moves them), as fractions of the screenshot: (name, x0, y0, x1, y1). The rows of the
 /// plot grid, top to bottom, and their columns.
 fn view_boxes() -> Vec<(String, [f64; 4])> {
     let mut boxes = vec![("3d".to_string(), [0.0, 0.052, 0.384, 0.735])];
@@ -45,6 +45,8 @@ fn data_area([x0, y0, x1, y1]: [f64; 4]) -> String {
 #[test]
 fn a_recording_opens_in_rerun_s_web_viewer_and_every_view_draws() {
     let dir = std::env::temp_dir().join(format!("gaitlab-browser-{}", std::process::id()));
+    // A fresh folder: a recording left by an earlier run under the same pid must not pass.
+    let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let rrd = dir.join("paper-fig2.rrd");
     let out = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
@@ -59,7 +61,13 @@ fn a_recording_opens_in_rerun_s_web_viewer_and_every_view_draws() {
         .arg(&rrd)
         .output()
         .unwrap();
-    assert!(rrd.exists(), "{}", String::from_utf8_lossy(&out.stderr));
+    // Four seconds of paper-fig2 miss its 8 s expectations; the run itself must not fail.
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        rrd.exists() && stdout.contains("fell                no"),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let screenshot = dir.join("viewer.png");
     let mut check = Command::new("python3");
     check

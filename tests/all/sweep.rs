@@ -441,3 +441,28 @@ fn a_slurm_job_array_of_shards_merges_to_the_single_process_sweep() {
     assert_eq!(merged(&out), merged(&single));
     drop(cluster);
 }
+
+/// A gait cell as an earlier version wrote it (`flight_time` for the ballistic time), from a
+/// run with no complete step in its window (a NaN flight, written as null), reads back typed.
+#[test]
+fn typed_gait_cells_read_nan_and_earlier_files() {
+    let json = serde_json::json!({
+        "index": 3, "wall_s": 1.5, "omega": 10.0, "stance_time": 0.2, "vx": 0.0, "vy": 0.0,
+        "outcome": "falls", "refused": null,
+        "nominal": {"mode": "running", "flight_time": 0.15, "step_length": 0.0, "step_width": 0.1},
+        "run": {"fell": true, "speed_error": 0.4, "flight_time": null, "peak_torque": 2.7,
+                "torque_limit": 2.7, "constraint_angle_p95_deg": null,
+                "constraint_magnitude_p95": null, "summary": {}}
+    });
+    let r: gaitlab::sweep::Record<gaitlab::sweep::gait::GaitCell> =
+        gaitlab::sweep::record(&json).unwrap();
+    assert_eq!(r.index, 3);
+    assert_eq!(r.cell.outcome, gaitlab::sweep::gait::Outcome::Falls);
+    assert_eq!(r.cell.nominal.unwrap().ballistic_time, 0.15);
+    let run = r.cell.run.unwrap();
+    assert!(run.flight_time.is_nan() && run.summary.is_none());
+    // An outcome the files never hold is refused, not read as something else.
+    let mut bad = json.clone();
+    bad["outcome"] = "flies".into();
+    assert!(gaitlab::sweep::record::<gaitlab::sweep::gait::GaitCell>(&bad).is_err());
+}
