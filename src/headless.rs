@@ -3,7 +3,7 @@
 
 use crate::robot::RobotDescription;
 use crate::runner::{Runner, TickRecord};
-use crate::scenario::{EventSchedule, EventSpec, Scenario, Summary, SummaryBuilder};
+use crate::scenario::{EventSchedule, EventSpec, Scenario, Summary, SummaryBuilder, stepper_in};
 use anyhow::{Context, bail};
 use nalgebra::Vector3;
 use std::io::{IsTerminal, Write};
@@ -24,7 +24,7 @@ pub trait TickSink {
 pub fn apply_event(runner: &mut Runner, event: &EventSpec) -> anyhow::Result<String> {
     match event {
         EventSpec::SetGait { gait, .. } => {
-            let p = gait.params();
+            let p = gait.params_in(&runner.config().sim);
             runner
                 .set_gait(p)
                 .context("the scenario's set-gait event is refused")?;
@@ -35,7 +35,7 @@ pub fn apply_event(runner: &mut Runner, event: &EventSpec) -> anyhow::Result<Str
         }
         EventSpec::SetStepper { stepper, .. } => {
             runner
-                .set_stepper_config(*stepper)
+                .set_stepper_config(stepper_in(stepper, &runner.config().sim))
                 .context("the scenario's set-stepper event is refused")?;
             Ok("stepper settings changed".into())
         }

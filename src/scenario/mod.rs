@@ -8,8 +8,9 @@
 //! preset = "lipm-walking"             # walking, sneaking, running (Bolt's 2.7 N·m gait), paper-running
 //! vx = 0.3
 //!
-//! [sim]                               # SimConfig: torque_limit, friction, terrain, …
-//! torque_limit = 2.7
+//! [sim]                               # SimConfig: dt, gravity, torque_limit, friction, terrain, …
+//! torque_limit = 2.7                  # dt and gravity are given here only: the stepper, the
+//!                                     # whole-body controller and the gait take them from [sim]
 //!
 //! [[events]]                          # set-gait, set-stepper, set-torque-limit, push, ball
 //!                                     # at a time [s]
@@ -129,6 +130,14 @@ impl GaitSpec {
         }
     }
 
+    /// Its parameters in the world of `sim`, which gives gravity.
+    pub fn params_in(&self, sim: &SimConfig) -> GaitParams {
+        GaitParams {
+            gravity: sim.gravity,
+            ..self.params()
+        }
+    }
+
     /// The spec that gives exactly `params`, as a person would write it: the preset closest to
     /// it and the fields that differ. `None` when no preset has its mode and gravity.
     pub fn exact(params: &GaitParams) -> Option<Self> {
@@ -164,6 +173,14 @@ impl GaitSpec {
             .map(spec)
             .filter(|s| s.params() == *params)
             .min_by_key(overrides)
+    }
+}
+
+/// Stepper settings at the period of `sim`, their one source.
+pub fn stepper_in(stepper: &StepperConfig, sim: &SimConfig) -> StepperConfig {
+    StepperConfig {
+        dt: sim.dt,
+        ..*stepper
     }
 }
 
@@ -235,9 +252,9 @@ fn ball_mass() -> f64 {
 }
 
 impl EventSpec {
-    /// Checks its values, with a set-stepper event's period against the simulation's
-    /// `sim_dt` [s]; the error names the field, from its `.`.
-    fn validate(&self, sim_dt: f64) -> Result<(), String> {
+    /// Checks its values in the world of `sim` (its period and gravity); the error names the
+    /// field, from its `.`.
+    fn validate(&self, sim: &SimConfig) -> Result<(), String> {
         let t = self.time();
         if !(t.is_finite() && t >= 0.0) {
             return Err(format!(
@@ -246,18 +263,12 @@ impl EventSpec {
         }
         match self {
             EventSpec::SetGait { gait, .. } => {
-                Gait::try_from(gait.params()).map_err(|err| format!(".gait: {err}"))?;
+                Gait::try_from(gait.params_in(sim)).map_err(|err| format!(".gait: {err}"))?;
             }
             EventSpec::SetStepper { stepper, .. } => {
-                stepper
+                stepper_in(stepper, sim)
                     .validate()
                     .map_err(|err| format!(".stepper: {err}"))?;
-                if (stepper.dt - sim_dt).abs() > 1e-12 {
-                    return Err(format!(
-                        ".stepper: dt = {} s must equal the simulation's {} s",
-                        stepper.dt, sim_dt
-                    ));
-                }
             }
             EventSpec::SetTorqueLimit { limit, .. } => {
                 if !(limit.is_finite() && *limit > 0.0) {
@@ -494,16 +505,16 @@ impl Scenario {
                 file.duration
             )));
         }
-        Gait::try_from(file.gait.params()).map_err(|e| invalid(format!("[gait]: {e}")))?;
-        file.stepper
+        let config = Self::runner_config_of(&file);
+        let c = &config.controller;
+        Gait::try_from(c.gait).map_err(|e| invalid(format!("[gait]: {e}")))?;
+        c.stepper
             .validate()
             .map_err(|e| invalid(format!("[stepper]: {e}")))?;
         // [sim], [wbc], [trim] and what they must agree on, before any robot is built.
-        Self::runner_config_of(&file)
-            .validate()
-            .map_err(|e| invalid(e.to_string()))?;
+        config.validate().map_err(|e| invalid(e.to_string()))?;
         for (k, e) in file.events.iter().enumerate() {
-            e.validate(file.sim.dt)
+            e.validate(&file.sim)
                 .map_err(|m| invalid(format!("events[{k}]{m}")))?;
         }
         let x = &file.expect;
@@ -524,13 +535,19 @@ impl Scenario {
         Self::runner_config_of(&self.file)
     }
 
+    /// `[sim]` is the one source of the control period and gravity: the stepper, the
+    /// whole-body controller and the gait take them from it.
     fn runner_config_of(file: &ScenarioFile) -> RunnerConfig {
+        let sim = file.sim;
         RunnerConfig {
-            sim: file.sim,
+            sim,
             controller: ControllerConfig {
-                stepper: file.stepper,
-                wbc: file.wbc,
-                gait: file.gait.params(),
+                stepper: stepper_in(&file.stepper, &sim),
+                wbc: WbcConfig {
+                    gravity: sim.gravity,
+                    ..file.wbc
+                },
+                gait: file.gait.params_in(&sim),
                 trim: file.trim,
             },
         }

@@ -47,7 +47,9 @@ impl Default for Weights {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct StepperConfig {
-    /// Control period dt [s] (default: 0.001).
+    /// Control period dt [s] (default: 0.001). Not a scenario key: a scenario's runner takes
+    /// it from `[sim] dt`, its one source.
+    #[serde(skip)]
     pub dt: f64,
     /// Shortest stance T_min the swing leg needs (24) [s] (default: 0.08, the shortest walking
     /// swing that reaches the paper's recovery steps: docs/measurements.md).

@@ -494,7 +494,7 @@ impl Prepared {
     fn phase(&self, k: usize) -> (f64, Part, f64) {
         let s = self.step;
         let p = k as f64 / self.spec.phases as f64;
-        let dt = self.scenario.file.stepper.dt;
+        let dt = self.scenario.file.sim.dt;
         // On a control tick, so that the push falls where the first run's events say.
         let time = ((s.touchdown + p * (s.next_touchdown - s.touchdown)) / dt).round() * dt;
         let part = match s.takeoff {
@@ -505,8 +505,8 @@ impl Prepared {
     }
 
     fn template(&self) -> anyhow::Result<TemplateSim> {
-        let file = &self.scenario.file;
-        TemplateSim::new(TemplateConfig::default(), file.stepper, file.gait.params())
+        let c = self.scenario.runner_config().controller;
+        TemplateSim::new(TemplateConfig::default(), c.stepper, c.gait)
             .context("the template model refuses the scenario's gait")
     }
 
@@ -517,10 +517,10 @@ impl Prepared {
         sim: &mut TemplateSim,
         schedule: &mut EventSchedule,
     ) -> anyhow::Result<()> {
-        let dt = self.scenario.file.stepper.dt;
+        let dt = self.scenario.file.sim.dt;
         while let Some(e) = schedule.next_due(sim.time(), dt) {
             if let EventSpec::SetGait { gait, .. } = e {
-                sim.set_gait(gait.params())
+                sim.set_gait(gait.params_in(&self.scenario.file.sim))
                     .context("the template model refuses a gait change")?;
             }
         }
@@ -549,7 +549,7 @@ impl Prepared {
             Model::Template => {
                 let mut sim = self.template()?;
                 let mut schedule = EventSchedule::new(&self.scenario);
-                let dt = self.scenario.file.stepper.dt;
+                let dt = self.scenario.file.sim.dt;
                 let mut pushed = false;
                 while sim.time() < end - 0.5 * dt {
                     self.template_events(&mut sim, &mut schedule)?;

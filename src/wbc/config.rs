@@ -41,7 +41,9 @@ pub struct WbcConfig {
     /// Rate λ at which the height reference joins (13) after a touchdown that deviates from the
     /// nominal one, (δz + (δż + λδz)t)·e^{−λt} [1/s] (default: 20.0).
     pub landing_rate: f64,
-    /// Gravity g [m/s²] (default: 9.81).
+    /// Gravity g [m/s²] (default: 9.81). Not a scenario key: a scenario's runner takes it
+    /// from `[sim] gravity`, its one source.
+    #[serde(skip)]
     pub gravity: f64,
     /// How the references become joint torques (default: `inverse-dynamics`).
     pub method: WbcMethod,

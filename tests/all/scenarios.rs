@@ -120,9 +120,15 @@ fn malformed_scenarios_are_clear_errors() {
             "description = \"x\"\nduration = 1.0\n[trim]\nerror_limit = 0.0\n",
             "trim parameter `error_limit` = 0",
         ),
+        // The period and gravity have one source, [sim]: the stepper and the whole-body
+        // controller take them from it.
         (
-            "description = \"x\"\nduration = 1.0\n[sim]\ngravity = 9.7\n",
-            "gravity",
+            "description = \"x\"\nduration = 1.0\n[stepper]\ndt = 0.002\n",
+            "unknown field `dt`",
+        ),
+        (
+            "description = \"x\"\nduration = 1.0\n[wbc]\ngravity = 9.7\n",
+            "unknown field `gravity`",
         ),
     ];
     for (text, needle) in cases {
@@ -134,6 +140,16 @@ fn malformed_scenarios_are_clear_errors() {
         Scenario::load("no-such-scenario"),
         Err(ScenarioError::Unknown(_))
     ));
+    // [sim] gives the period and gravity to the stepper, the whole-body controller and the gait.
+    let text = "description = \"x\"\nduration = 1.0\n[sim]\ndt = 0.002\ngravity = 9.7\n";
+    let c = Scenario::parse(text, "moon.toml")
+        .unwrap()
+        .runner_config()
+        .controller;
+    assert_eq!(
+        (c.stepper.dt, c.wbc.gravity, c.gait.gravity),
+        (0.002, 9.7, 9.7)
+    );
 }
 
 #[test]
