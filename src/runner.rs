@@ -155,7 +155,7 @@ pub struct Footsteps {
 
 impl Footsteps {
     /// Adds the stance foot of `tick` when it landed then (or is the first).
-    pub fn add(&mut self, tick: &TickRecord) {
+    pub(crate) fn add(&mut self, tick: &TickRecord) {
         if tick.stepper.event == Some(StepEvent::Touchdown) || self.positions.is_empty() {
             self.positions.push(tick.stepper.stance_position);
         }
@@ -181,14 +181,14 @@ impl TickRecord {
     /// A settled stance tick on which the controller found its stance foot off the ground (a
     /// late landing, a bounce) and reached down for it instead of asking for the force. Such
     /// ticks have no [`constraint_error`](Self::constraint_error); the summary counts them.
-    pub fn reaching_for_ground(&self) -> bool {
+    pub(crate) fn reaching_for_ground(&self) -> bool {
         self.settled_stance() && self.fall.is_none() && self.wbc.constraint_force.is_none()
     }
 
     /// The realised ground force (both feet, from the simulator's contacts) against the
     /// commanded m·λ·(x − r_cop), on stance ticks more than 20 ms after the touchdown (the
     /// landing impact is not the constraint's) and before a fall; `None` on other ticks.
-    pub fn constraint_error(&self) -> Option<ConstraintError> {
+    pub(crate) fn constraint_error(&self) -> Option<ConstraintError> {
         let commanded = self.wbc.constraint_force?;
         let settled = self.settled_stance();
         let norm = commanded.norm();
@@ -366,7 +366,7 @@ impl Runner {
 
     /// Enforces `limit` [N·m] on every joint, in the simulator and in the controller, from the
     /// next tick; an invalid one is refused and the old kept.
-    pub fn set_torque_limit(&mut self, limit: f64) -> Result<(), RunnerError> {
+    pub(crate) fn set_torque_limit(&mut self, limit: f64) -> Result<(), RunnerError> {
         self.sim.set_torque_limit(limit)?;
         // The simulator checked the value; the controller takes one per joint of it.
         self.controller

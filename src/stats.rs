@@ -12,6 +12,6 @@ pub fn percentile(values: &mut [f64], q: f64) -> Option<f64> {
 }
 
 /// The root mean square of `values`; 0 when there are none.
-pub fn rms(values: &[f64]) -> f64 {
+pub(crate) fn rms(values: &[f64]) -> f64 {
     (values.iter().map(|v| v * v).sum::<f64>() / values.len().max(1) as f64).sqrt()
 }

@@ -26,7 +26,7 @@ pub mod colors {
 pub const FORCE_SCALE: f64 = 0.01;
 
 /// A linear RGBA colour as 8-bit sRGB, as rerun takes it.
-pub fn srgb8(c: [f32; 4]) -> [u8; 4] {
+pub(crate) fn srgb8(c: [f32; 4]) -> [u8; 4] {
     let encode = |v: f32| {
         let v = v.clamp(0.0, 1.0);
         let s = if v <= 0.003_130_8 {

@@ -43,7 +43,7 @@ impl CentroidalState {
     }
 
     /// The state whose CoM is `com` and whose DCM is `dcm`: ẋ = ω(ξ − x) (11b).
-    pub fn from_com_dcm(com: Vector3<f64>, dcm: Vector3<f64>, omega: f64) -> Self {
+    pub(crate) fn from_com_dcm(com: Vector3<f64>, dcm: Vector3<f64>, omega: f64) -> Self {
         Self {
             com,
             com_vel: omega * (dcm - com),
@@ -65,6 +65,6 @@ pub fn vrp_from_cop(cop: &Vector3<f64>, omega: f64, gravity: f64) -> Vector3<f64
 }
 
 /// The gravity vector g = [0, 0, −g] for a gravity magnitude g [m/s²].
-pub fn gravity_vector(gravity: f64) -> Vector3<f64> {
+pub(crate) fn gravity_vector(gravity: f64) -> Vector3<f64> {
     Vector3::new(0.0, 0.0, -gravity)
 }

@@ -26,7 +26,7 @@ impl Foot {
 
     /// +1 for the left foot, −1 for the right: the side of the body the foot is on along y.
     /// This is the paper's (−1)^n, with n = 1 for right stance and n = 2 for left stance (18).
-    pub fn lateral_sign(self) -> f64 {
+    pub(crate) fn lateral_sign(self) -> f64 {
         match self {
             Foot::Left => 1.0,
             Foot::Right => -1.0,

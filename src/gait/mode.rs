@@ -53,7 +53,7 @@ impl Mode {
     }
 
     /// True for the modes with a flight phase: both feet leave the ground.
-    pub fn has_flight(self) -> bool {
+    pub(crate) fn has_flight(self) -> bool {
         self == Mode::Running
     }
 
@@ -65,7 +65,7 @@ impl Mode {
 
     /// What the ballistic phase is called in the viewer: "flight", or, in sneaking, "ballistic,
     /// foot down" (walking has none; it reads "flight" with a zero time).
-    pub fn ballistic_label(self) -> &'static str {
+    pub(crate) fn ballistic_label(self) -> &'static str {
         if self == Mode::Sneaking {
             "ballistic, foot down"
         } else {

@@ -7,7 +7,11 @@ use nalgebra::DMatrix;
 
 /// Solves S·z = r in place for the leading `m` × `m` block of the symmetric S, whose lower
 /// triangle is filled, by Cholesky; false unless S is positive definite there.
-pub fn cholesky_solve<const M: usize>(s: &mut [[f64; M]; M], r: &mut [f64; M], m: usize) -> bool {
+pub(crate) fn cholesky_solve<const M: usize>(
+    s: &mut [[f64; M]; M],
+    r: &mut [f64; M],
+    m: usize,
+) -> bool {
     for j in 0..m {
         let diagonal = s[j][j];
         let d = diagonal - (0..j).map(|k| s[j][k] * s[j][k]).sum::<f64>();
@@ -33,7 +37,7 @@ pub fn cholesky_solve<const M: usize>(s: &mut [[f64; M]; M], r: &mut [f64; M], m
 /// Solves the leading `k` × `k` system of `a`·x = `b` in place by Gaussian elimination with
 /// partial pivoting; x is left in `b`. False when the system is singular. The elimination runs
 /// down columns, in the matrix's own (column-major) order.
-pub fn lu_solve_in_place(a: &mut DMatrix<f64>, b: &mut [f64], k: usize) -> bool {
+pub(crate) fn lu_solve_in_place(a: &mut DMatrix<f64>, b: &mut [f64], k: usize) -> bool {
     let ld = a.nrows();
     let m = a.as_mut_slice();
     for c in 0..k {

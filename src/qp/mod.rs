@@ -155,7 +155,7 @@ impl WarmQp {
 
     /// Drops the active set, so the next tick starts with clarabel (after an answer its caller
     /// refused).
-    pub fn forget(&mut self) {
+    pub(crate) fn forget(&mut self) {
         self.has_active = false;
     }
 
@@ -214,7 +214,7 @@ impl WarmQp {
 }
 
 /// A CSC matrix with the non-zeros `values` at `order`, which is sorted by column, then row.
-pub fn csc_from(
+pub(crate) fn csc_from(
     order: &[(usize, usize)],
     values: &[f64],
     rows: usize,

@@ -117,7 +117,7 @@ impl Dynamics {
     }
 
     /// Number of generalized velocities, 6 + joints.
-    pub fn velocity_count(&self) -> usize {
+    pub(crate) fn velocity_count(&self) -> usize {
         self.subspace.len()
     }
 
@@ -312,11 +312,6 @@ impl Dynamics {
         let r = point - kin.pose(link).translation.vector;
         let w = kin.angular_velocity(link);
         self.drift.linear[link] + self.drift.angular[link].cross(&r) + w.cross(&w.cross(&r))
-    }
-
-    /// The angular acceleration of `link` at ν̇ = 0, its velocity-product part [rad/s²].
-    pub fn angular_drift(&self, link: usize) -> Vector3<f64> {
-        self.drift.angular[link]
     }
 }
 

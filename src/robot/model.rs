@@ -228,12 +228,12 @@ impl RobotModel {
     }
 
     /// The joint of a degree of freedom.
-    pub fn dof_joint(&self, dof: usize) -> &JointModel {
+    pub(crate) fn dof_joint(&self, dof: usize) -> &JointModel {
         &self.joints[self.dofs[dof]]
     }
 
     /// Index (in [`joints`](Self::joints)) of the joint of a degree of freedom.
-    pub fn dof_joint_index(&self, dof: usize) -> usize {
+    pub(crate) fn dof_joint_index(&self, dof: usize) -> usize {
         self.dofs[dof]
     }
 
@@ -272,7 +272,7 @@ impl RobotModel {
     }
 
     /// True when joint `j` lies on the path from the root to `link`.
-    pub fn is_ancestor(&self, j: usize, mut link: usize) -> bool {
+    pub(crate) fn is_ancestor(&self, j: usize, mut link: usize) -> bool {
         while let Some(p) = self.links[link].parent_joint {
             if p == j {
                 return true;
@@ -390,7 +390,7 @@ impl Kinematics {
 
     /// [`centroidal_momentum`](Self::centroidal_momentum) with the CoM `c` and its velocity
     /// `cd` already known.
-    pub fn centroidal_momentum_about(
+    pub(crate) fn centroidal_momentum_about(
         &self,
         model: &RobotModel,
         c: &Vector3<f64>,

@@ -84,7 +84,7 @@ impl RobotModel {
     /// Builds the model from a parsed URDF: revolute, continuous and fixed joints, one root.
     // Over 80 lines by design: one check per URDF rule, each with the error that names the
     // element, in the order a reader of the file meets them.
-    pub fn from_urdf(robot: &urdf_rs::Robot, file: &str) -> Result<Self, RobotError> {
+    pub(crate) fn from_urdf(robot: &urdf_rs::Robot, file: &str) -> Result<Self, RobotError> {
         let err = |element: String, message: String| RobotError::Element {
             file: file.into(),
             element,

@@ -131,7 +131,7 @@ impl GaitSpec {
     }
 
     /// Its parameters in the world of `sim`, which gives gravity.
-    pub fn params_in(&self, sim: &SimConfig) -> GaitParams {
+    pub(crate) fn params_in(&self, sim: &SimConfig) -> GaitParams {
         GaitParams {
             gravity: sim.gravity,
             ..self.params()
@@ -177,7 +177,7 @@ impl GaitSpec {
 }
 
 /// Stepper settings at the period of `sim`, their one source.
-pub fn stepper_in(stepper: &StepperConfig, sim: &SimConfig) -> StepperConfig {
+pub(crate) fn stepper_in(stepper: &StepperConfig, sim: &SimConfig) -> StepperConfig {
     StepperConfig {
         dt: sim.dt,
         ..*stepper
@@ -397,7 +397,7 @@ impl ScenarioFile {
     /// CoM height and pelvis width (ω = √(g/z0)), and switches to `gait` at `switch_at` [s];
     /// `duration` [s] in all, expecting `gait`'s velocity, with default settings otherwise.
     /// `None` when no preset has `gait`'s gravity.
-    pub fn switching_to(
+    pub(crate) fn switching_to(
         gait: &GaitParams,
         switch_at: f64,
         duration: f64,

@@ -351,7 +351,7 @@ impl SpeedWindow {
     }
 
     /// Adds one tick.
-    pub fn add(&mut self, f: &TickRecord) {
+    pub(crate) fn add(&mut self, f: &TickRecord) {
         self.add_sample(
             f.time,
             f.com.com,
@@ -360,7 +360,7 @@ impl SpeedWindow {
     }
 
     /// Adds one tick of any model: its time [s], the CoM [m], and whether it touched down.
-    pub fn add_sample(&mut self, time: f64, com: Vector3<f64>, touchdown: bool) {
+    pub(crate) fn add_sample(&mut self, time: f64, com: Vector3<f64>, touchdown: bool) {
         // As in the summary, the first tick is the start from rest, even when it touches down.
         if self.started && touchdown {
             self.touchdowns.push_back((time, com));
@@ -468,7 +468,7 @@ impl SummaryBuilder {
     }
 
     /// Adds one tick.
-    pub fn add(&mut self, f: &TickRecord) {
+    pub(crate) fn add(&mut self, f: &TickRecord) {
         let com = f.com.com;
         self.start.get_or_insert(com);
         self.last = com;

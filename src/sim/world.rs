@@ -243,7 +243,7 @@ impl Sim {
 
     /// Enforces `limit` [N·m] on every joint from the next step; a limit that is not positive
     /// and finite is refused and the old ones kept.
-    pub fn set_torque_limit(&mut self, limit: f64) -> Result<(), SimError> {
+    pub(crate) fn set_torque_limit(&mut self, limit: f64) -> Result<(), SimError> {
         SIM.check("torque_limit", limit, "positive", limit > 0.0)?;
         self.torque_limits.fill(limit);
         self.config.torque_limit = Some(limit);

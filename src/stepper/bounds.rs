@@ -70,7 +70,7 @@ impl Interval {
     }
 
     /// True when lo = hi: the variable is fixed.
-    pub fn is_pinned(&self) -> bool {
+    pub(crate) fn is_pinned(&self) -> bool {
         self.hi <= self.lo
     }
 

@@ -264,7 +264,7 @@ impl StepQp {
     }
 
     /// Sets the cost weights (30a); they apply from the next solve.
-    pub fn set_weights(&mut self, weights: &Weights, nominal: &NominalStep) {
+    pub(crate) fn set_weights(&mut self, weights: &Weights, nominal: &NominalStep) {
         self.data.set_weights(weights, nominal);
     }
 
@@ -433,7 +433,7 @@ impl ActiveSet for QpData {
 impl QpData {
     /// Sets the cost weights for the mode of `nominal`; the stance-time weight is scaled to Γ
     /// with dΓ/dTs = ωΓ_nom.
-    pub fn set_weights(&mut self, weights: &Weights, nominal: &NominalStep) {
+    pub(crate) fn set_weights(&mut self, weights: &Weights, nominal: &NominalStep) {
         self.weights = *weights;
         self.gamma_scale = nominal.omega * nominal.gamma;
         use var::*;

@@ -217,7 +217,7 @@ impl Outcome {
     }
 
     /// Its colour in the maps, the pictures' and the viewer's explorer, 8-bit sRGB.
-    pub fn color(self) -> [u8; 3] {
+    pub(crate) fn color(self) -> [u8; 3] {
         match self {
             Outcome::Walks => [90, 170, 90],
             Outcome::Runs => [70, 120, 210],
@@ -297,7 +297,7 @@ impl Prepared {
     }
 
     /// Cell `index`.
-    pub fn run_cell(&self, index: usize) -> anyhow::Result<GaitCell> {
+    pub(crate) fn run_cell(&self, index: usize) -> anyhow::Result<GaitCell> {
         let params = self.params(index);
         let mut cell = GaitCell {
             omega: params.omega,

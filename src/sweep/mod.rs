@@ -82,7 +82,7 @@ pub enum Prepared {
 
 impl Prepared {
     /// Cell `index`, with its index and wall time [s] added.
-    pub fn run_cell(&self, index: usize) -> anyhow::Result<Value> {
+    pub(crate) fn run_cell(&self, index: usize) -> anyhow::Result<Value> {
         let t = Instant::now();
         let mut cell = match self {
             Prepared::Push(p) => serde_json::to_value(p.run_cell(index)?),
@@ -451,7 +451,7 @@ pub struct Record<C> {
 
 /// Reads a number that JSON may hold as `null`: serde_json writes NaN (a run with no complete
 /// step has no mean flight) as `null`, which comes back as NaN.
-pub fn f64_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+pub(crate) fn f64_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 

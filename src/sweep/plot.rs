@@ -86,12 +86,12 @@ pub fn polar(r: f64, deg: f64) -> (f64, f64) {
 }
 
 /// The minimum over the phases of a push sweep's Δv, per direction, in direction order.
-pub fn envelope_minimum(cells: &[Record<PushCell>]) -> Vec<(f64, f64)> {
+pub(crate) fn envelope_minimum(cells: &[Record<PushCell>]) -> Vec<(f64, f64)> {
     minimum_by_direction(cells.iter().map(|c| (c.cell.direction_deg, c.cell.max_dv)))
 }
 
 /// The smallest Δv per direction of (direction [°], Δv) pairs, in direction order.
-pub fn minimum_by_direction(points: impl Iterator<Item = (f64, f64)>) -> Vec<(f64, f64)> {
+pub(crate) fn minimum_by_direction(points: impl Iterator<Item = (f64, f64)>) -> Vec<(f64, f64)> {
     let mut by = std::collections::BTreeMap::<i64, f64>::new();
     for (d, r) in points {
         let e = by.entry((d * 1e6).round() as i64).or_insert(f64::INFINITY);
@@ -129,7 +129,7 @@ pub fn compare(first: &Merged, second: &Merged) -> anyhow::Result<String> {
 }
 
 /// The polar plot of a push sweep, with a reference curve (direction [°], Δv) when given.
-pub fn push_envelope(
+pub(crate) fn push_envelope(
     cells: &[Record<PushCell>],
     phases: usize,
     title: &str,
@@ -254,7 +254,7 @@ fn polar_grid(chart: &mut PolarChart, rmax: f64) -> anyhow::Result<()> {
 }
 
 /// Points (direction [°], Δv) in direction order as a closed curve of plot coordinates.
-pub fn closed_curve(values: &[(f64, f64)]) -> Vec<(f64, f64)> {
+pub(crate) fn closed_curve(values: &[(f64, f64)]) -> Vec<(f64, f64)> {
     let mut v: Vec<(f64, f64)> = values.iter().map(|&(d, r)| polar(r, d)).collect();
     if let Some(&first) = v.first() {
         v.push(first);
@@ -330,7 +330,7 @@ fn outcome_color(outcome: Outcome) -> RGBColor {
 }
 
 /// The heat maps of a gait sweep, one per 2-D slice.
-pub fn gait_maps(
+pub(crate) fn gait_maps(
     cells: &[Record<GaitCell>],
     spec: &super::gait::GaitSweepSpec,
 ) -> anyhow::Result<Vec<String>> {

@@ -580,7 +580,7 @@ impl Prepared {
     }
 
     /// Cell `index`: bisection for the largest recovered impulse, then the ladder below it.
-    pub fn run_cell(&self, index: usize) -> anyhow::Result<PushCell> {
+    pub(crate) fn run_cell(&self, index: usize) -> anyhow::Result<PushCell> {
         let (j, k) = (index / self.spec.phases, index % self.spec.phases);
         let angle = std::f64::consts::TAU * j as f64 / self.spec.directions as f64;
         let (time, part, phase) = self.phase(k);

@@ -101,7 +101,7 @@ impl SweepJob {
     }
 
     /// Asks the thread to stop after the cell in flight.
-    pub fn cancel(&self) {
+    pub(crate) fn cancel(&self) {
         self.cancel.store(true, Ordering::SeqCst);
     }
 

@@ -79,7 +79,7 @@ impl OrbitCamera {
     }
 
     /// World → clip for a viewport of `width`×`height` pixels.
-    pub fn view_projection(&self, width: u32, height: u32) -> Matrix4<f32> {
+    pub(crate) fn view_projection(&self, width: u32, height: u32) -> Matrix4<f32> {
         self.projection(width as f32 / height.max(1) as f32) * self.view()
     }
 
@@ -117,7 +117,7 @@ impl OrbitCamera {
     }
 
     /// Moves the target in the view plane by a drag of (dx, dy) pixels; stops following.
-    pub fn pan(&mut self, dx: f32, dy: f32, height: u32) {
+    pub(crate) fn pan(&mut self, dx: f32, dy: f32, height: u32) {
         let per_pixel = 2.0 * self.distance * (self.fovy / 2.0).tan() / height.max(1) as f32;
         let forward = (self.target - self.eye()).normalize();
         let right = forward.cross(&Vector3::z()).normalize();

@@ -228,7 +228,7 @@ fn color(outcome: Outcome) -> Color32 {
 
 /// The explorer panel; a click on a cell returns its gait (the current gait with the two
 /// axes' values).
-pub fn explorer_panel(
+pub(crate) fn explorer_panel(
     ui: &mut Ui,
     e: &mut Explorer,
     gait: &GaitParams,

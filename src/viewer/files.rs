@@ -35,7 +35,7 @@ fn stem(scenario: &str) -> String {
 impl FileDialogs {
     /// Opens the dialog for `action`, in the working directory; a save proposes
     /// `<scenario>-tuned.toml`.
-    pub fn request(&mut self, action: FileAction, scenario: &str) {
+    pub(crate) fn request(&mut self, action: FileAction, scenario: &str) {
         let extension = if action == FileAction::LoadEnvelope {
             "json"
         } else {
@@ -88,7 +88,7 @@ pub fn command(action: FileAction, path: PathBuf) -> Option<Command> {
 
 /// A new recording's file: `gaitlab-<scenario>-<unix milliseconds>.rrd` in the working
 /// directory, with a suffix when that exists (Ctrl+R twice in a millisecond).
-pub fn recording_path(scenario: &str) -> PathBuf {
+pub(crate) fn recording_path(scenario: &str) -> PathBuf {
     let ms = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_millis());

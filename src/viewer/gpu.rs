@@ -52,7 +52,7 @@ impl Gpu {
     }
 
     /// A GPU for `instance`, able to draw to `surface` when one is given.
-    pub fn with_instance(
+    pub(crate) fn with_instance(
         instance: wgpu::Instance,
         surface: Option<&wgpu::Surface<'_>>,
     ) -> Result<Self, ViewerError> {

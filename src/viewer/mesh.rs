@@ -171,7 +171,7 @@ fn cone(n: usize) -> Mesh {
 
 /// A height map as a lit triangle mesh, world frame: `heights[i * samples + j]` at
 /// x = −size/2 + j·cell, y = −size/2 + i·cell.
-pub fn height_map(heights: &[f64], samples: usize, cell: f64, size: f64) -> Mesh {
+pub(crate) fn height_map(heights: &[f64], samples: usize, cell: f64, size: f64) -> Mesh {
     let mut m = Mesh::default();
     let half = size / 2.0;
     let last = samples - 1;

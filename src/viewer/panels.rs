@@ -79,7 +79,7 @@ impl Controls {
     }
 
     /// Starts a recording, or stops the one in progress (the Record button, Ctrl+R).
-    pub fn toggle_recording(&self) -> Command {
+    pub(crate) fn toggle_recording(&self) -> Command {
         match self.recording {
             Some(_) => Command::StopRecording,
             None => Command::StartRecording(recording_path(&self.scenario)),
@@ -193,7 +193,7 @@ pub fn gait_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
 }
 
 /// The stepper panel: cost weights and bounds of the QP (30).
-pub fn stepper_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
+pub(crate) fn stepper_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
     let before = c.stepper;
     let s = &mut c.stepper;
     ui.heading("Stepper");
@@ -223,7 +223,7 @@ pub fn stepper_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
 }
 
 /// The simulation panel: pause, step, speed, reset, scenario, terrain.
-pub fn simulation_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
+pub(crate) fn simulation_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
     let mut out = Vec::new();
     ui.heading("Simulation");
     ui.horizontal(|ui| {
@@ -324,7 +324,7 @@ fn world_controls(ui: &mut Ui, c: &mut Controls, out: &mut Vec<Command>) {
 }
 
 /// The push panel: click impulse and thrown balls.
-pub fn push_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
+pub(crate) fn push_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
     let mut out = Vec::new();
     ui.heading("Push");
     ui.add(egui::Slider::new(&mut c.push_impulse, 0.01..=0.5).text("click impulse [N·s]"));
@@ -349,7 +349,7 @@ pub fn push_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
 }
 
 /// The status panel; returns `Reset` when the fall's reset button is pressed.
-pub fn status_panel(ui: &mut Ui, s: &Status) -> Vec<Command> {
+pub(crate) fn status_panel(ui: &mut Ui, s: &Status) -> Vec<Command> {
     let mut out = Vec::new();
     ui.heading("Status");
     ui.label(format!("t = {:.3} s", s.time));
@@ -462,7 +462,7 @@ impl History {
 }
 
 /// Splits a series at its non-finite points.
-pub fn finite_runs(points: impl Iterator<Item = [f64; 2]>) -> Vec<Vec<[f64; 2]>> {
+pub(crate) fn finite_runs(points: impl Iterator<Item = [f64; 2]>) -> Vec<Vec<[f64; 2]>> {
     let mut runs = vec![Vec::new()];
     for p in points {
         if p[0].is_finite() && p[1].is_finite() {
@@ -552,7 +552,7 @@ pub const SHORTCUTS: [(&str, &str); 12] = [
 ];
 
 /// The help overlay.
-pub fn help_window(ctx: &egui::Context, open: &mut bool) {
+pub(crate) fn help_window(ctx: &egui::Context, open: &mut bool) {
     egui::Window::new("Help")
         .open(open)
         .collapsible(false)

@@ -34,7 +34,7 @@ pub struct Envelope {
 
 impl Envelope {
     /// The envelope of push-sweep cells.
-    pub fn from_cells(source: String, phases: usize, cells: &[Record<PushCell>]) -> Self {
+    pub(crate) fn from_cells(source: String, phases: usize, cells: &[Record<PushCell>]) -> Self {
         let cells = cells
             .iter()
             .map(|c| EnvelopeCell {
@@ -182,7 +182,7 @@ fn polar(r: f64, deg: f64) -> [f64; 2] {
 }
 
 /// The panel; returns what the window must do.
-pub fn robustness_panel(
+pub(crate) fn robustness_panel(
     ui: &mut Ui,
     r: &mut Robustness,
     last_push: Option<PushMark>,

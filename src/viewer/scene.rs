@@ -95,7 +95,7 @@ impl Scene {
     }
 
     /// A flat disc on the ground at `p`.
-    pub fn disc(&mut self, p: &Vector3<f64>, r: f64, color: [f32; 4]) {
+    pub(crate) fn disc(&mut self, p: &Vector3<f64>, r: f64, color: [f32; 4]) {
         let pose = Isometry3::translation(p.x, p.y, p.z + 0.002);
         self.add(
             MeshKind::Cylinder,

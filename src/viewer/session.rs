@@ -272,7 +272,7 @@ impl Session {
     /// The session since the last reset as a scenario: the start's gait and settings, every
     /// event applied since, and expectations from what happened (no fall; the speed over the
     /// last 2 s). Replayed headless, it gives this session's trajectory.
-    pub fn scenario_file(&self) -> anyhow::Result<ScenarioFile> {
+    pub(crate) fn scenario_file(&self) -> anyhow::Result<ScenarioFile> {
         let now = self.time();
         if now <= 0.0 {
             anyhow::bail!("nothing to save yet: the session has not run");
@@ -313,7 +313,7 @@ impl Session {
 
     /// Writes [`Self::scenario_file`] to `path` as TOML, once it has read back as a valid
     /// scenario.
-    pub fn save_scenario(&self, path: &Path) -> anyhow::Result<()> {
+    pub(crate) fn save_scenario(&self, path: &Path) -> anyhow::Result<()> {
         let file = self.scenario_file()?;
         let text = toml::to_string(&file).context("the session cannot be written as TOML")?;
         let text = format!(
@@ -327,7 +327,7 @@ impl Session {
 
     /// Records from now on to `path`, with the recording's entity paths and blueprint of
     /// `gaitlab run --rrd`.
-    pub fn start_recording(&mut self, path: &Path) -> anyhow::Result<()> {
+    pub(crate) fn start_recording(&mut self, path: &Path) -> anyhow::Result<()> {
         self.stop_recording()?;
         let recorder = Recorder::create(
             path,
@@ -344,7 +344,7 @@ impl Session {
     }
 
     /// Closes the recording, if one runs, flushing it to its file.
-    pub fn stop_recording(&mut self) -> anyhow::Result<()> {
+    pub(crate) fn stop_recording(&mut self) -> anyhow::Result<()> {
         let Some(r) = self.recording.take() else {
             return Ok(());
         };

@@ -142,7 +142,7 @@ impl WholeBodyController {
     }
 
     /// The contact point of a foot: its sphere's lowest point [m].
-    pub fn foot_contact(&self, kin: &Kinematics, foot: Foot) -> Vector3<f64> {
+    pub(crate) fn foot_contact(&self, kin: &Kinematics, foot: Foot) -> Vector3<f64> {
         self.layout.foot_contact(kin, foot)
     }
 

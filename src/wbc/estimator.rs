@@ -122,7 +122,7 @@ impl FootForceEstimator {
     }
 
     /// Keeps the torques commanded this tick, for the next tick's estimate [N·m].
-    pub fn set_commanded(&mut self, torques: &JointVector) {
+    pub(crate) fn set_commanded(&mut self, torques: &JointVector) {
         self.last_torques = *torques;
     }
 }

@@ -56,7 +56,7 @@ impl InverseDynamicsLayout {
         self.velocities() + 3
     }
     /// Number of variables.
-    pub fn variables(&self) -> usize {
+    pub(crate) fn variables(&self) -> usize {
         self.velocities() + if self.relaxed { 6 } else { 3 }
     }
     /// First of the six floating-base rows.
@@ -72,19 +72,19 @@ impl InverseDynamicsLayout {
     /// f_z ≤ f_max.
     pub const NORMAL_MAX: usize = 14;
     /// First of the rows τ_k ≤ τ_max.
-    pub fn torque_hi(&self) -> usize {
+    pub(crate) fn torque_hi(&self) -> usize {
         15
     }
     /// First of the rows −τ_k ≤ τ_max.
-    pub fn torque_lo(&self) -> usize {
+    pub(crate) fn torque_lo(&self) -> usize {
         15 + self.joints
     }
     /// First of the rows q̈_k ≤ upper joint-limit bound.
-    pub fn limit_hi(&self) -> usize {
+    pub(crate) fn limit_hi(&self) -> usize {
         15 + 2 * self.joints
     }
     /// First of the rows −q̈_k ≤ −lower joint-limit bound.
-    pub fn limit_lo(&self) -> usize {
+    pub(crate) fn limit_lo(&self) -> usize {
         15 + 3 * self.joints
     }
     /// Number of rows.
@@ -209,7 +209,7 @@ impl TaskCost {
     }
 
     /// Adds w‖A·x − b‖² (`a`: k × (variables of the exact layout), or wider).
-    pub fn add(&mut self, a: &DMatrix<f64>, b: &[f64], weight: f64) {
+    pub(crate) fn add(&mut self, a: &DMatrix<f64>, b: &[f64], weight: f64) {
         let b = nalgebra::DVectorView::from_slice(b, b.len());
         // ½xᵀ(2wAᵀA)x − (2wAᵀb)ᵀx
         let n = a.ncols();

@@ -98,12 +98,12 @@ impl BipedLayout {
     }
 
     /// The foot frame of `foot`: its sphere's centre, world frame [m].
-    pub fn foot_frame(&self, kin: &Kinematics, foot: Foot) -> Vector3<f64> {
+    pub(crate) fn foot_frame(&self, kin: &Kinematics, foot: Foot) -> Vector3<f64> {
         kin.pose(self.leg(foot).foot_link).translation.vector
     }
 
     /// The contact point of `foot`: its sphere's lowest point, world frame [m].
-    pub fn foot_contact(&self, kin: &Kinematics, foot: Foot) -> Vector3<f64> {
+    pub(crate) fn foot_contact(&self, kin: &Kinematics, foot: Foot) -> Vector3<f64> {
         self.foot_frame(kin, foot) - Vector3::new(0.0, 0.0, self.foot_radius)
     }
 }

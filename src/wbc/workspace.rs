@@ -119,13 +119,13 @@ impl Workspace {
     }
 
     /// Keeps the torques commanded this tick for the next tick's estimate [N·m].
-    pub fn set_commanded(&mut self, torques: &JointVector) {
+    pub(crate) fn set_commanded(&mut self, torques: &JointVector) {
         self.estimator.set_commanded(torques);
     }
 
     /// Measures this tick (the dynamics, ν, the foot-force estimate) and writes its tasks:
     /// contact, attitude, feet, posture.
-    pub fn assemble(&mut self, i: &TickInputs, targets: &Targets) -> Assembled {
+    pub(crate) fn assemble(&mut self, i: &TickInputs, targets: &Targets) -> Assembled {
         let idc = &i.config.inverse_dynamics;
         let state = i.state;
         self.dynamics.update(i.model, i.kin, state);
