@@ -5,25 +5,25 @@
 /// converts with [`srgb8`]).
 pub mod colors {
     /// Centre of mass: amber.
-    pub const COM: [f32; 4] = [1.0, 0.78, 0.05, 1.0];
+    pub(crate) const COM: [f32; 4] = [1.0, 0.78, 0.05, 1.0];
     /// Divergent component of motion: blue.
     pub const DCM: [f32; 4] = [0.05, 0.45, 1.0, 1.0];
     /// Virtual repellent point: red.
     pub const VRP: [f32; 4] = [1.0, 0.1, 0.1, 1.0];
     /// Footsteps taken: grey.
-    pub const PAST_STEP: [f32; 4] = [0.35, 0.35, 0.38, 1.0];
+    pub(crate) const PAST_STEP: [f32; 4] = [0.35, 0.35, 0.38, 1.0];
     /// The adapted next footstep: green.
-    pub const PLANNED_STEP: [f32; 4] = [0.1, 0.85, 0.25, 1.0];
+    pub(crate) const PLANNED_STEP: [f32; 4] = [0.1, 0.85, 0.25, 1.0];
     /// Ground and stance forces: orange.
-    pub const FORCE: [f32; 4] = [1.0, 0.45, 0.05, 1.0];
+    pub(crate) const FORCE: [f32; 4] = [1.0, 0.45, 0.05, 1.0];
     /// Pushes: magenta.
-    pub const PUSH: [f32; 4] = [0.9, 0.1, 0.9, 1.0];
+    pub(crate) const PUSH: [f32; 4] = [0.9, 0.1, 0.9, 1.0];
     /// Thrown balls.
-    pub const BALL: [f32; 4] = [0.85, 0.85, 0.9, 1.0];
+    pub(crate) const BALL: [f32; 4] = [0.85, 0.85, 0.9, 1.0];
 }
 
 /// Length of a force arrow per newton [m/N]: Bolt's weight, 12.3 N, is 12 cm.
-pub const FORCE_SCALE: f64 = 0.01;
+pub(crate) const FORCE_SCALE: f64 = 0.01;
 
 /// A linear RGBA colour as 8-bit sRGB, as rerun takes it.
 pub(crate) fn srgb8(c: [f32; 4]) -> [u8; 4] {

@@ -33,49 +33,49 @@ use std::path::Path;
 /// Entity paths of the recording.
 pub mod paths {
     /// Root of the robot's links.
-    pub const BOLT: &str = "world/bolt";
+    pub(crate) const BOLT: &str = "world/bolt";
     /// CoM.
-    pub const COM: &str = "world/com";
+    pub(crate) const COM: &str = "world/com";
     /// DCM.
     pub const DCM: &str = "world/dcm";
     /// VRP.
     pub const VRP: &str = "world/vrp";
     /// Stance feet so far.
-    pub const FOOTSTEPS_PAST: &str = "world/footsteps/past";
+    pub(crate) const FOOTSTEPS_PAST: &str = "world/footsteps/past";
     /// The adapted next footstep.
-    pub const FOOTSTEPS_PLANNED: &str = "world/footsteps/planned";
+    pub(crate) const FOOTSTEPS_PLANNED: &str = "world/footsteps/planned";
     /// Contact force arrows, per foot.
-    pub const CONTACTS: &str = "world/contacts";
+    pub(crate) const CONTACTS: &str = "world/contacts";
     /// Text log of events.
-    pub const EVENTS: &str = "events";
+    pub(crate) const EVENTS: &str = "events";
     /// Planned step time T.
-    pub const STEP_TIME: &str = "plots/step_time";
+    pub(crate) const STEP_TIME: &str = "plots/step_time";
     /// Angle between the realised and the commanded stance force [°].
-    pub const CONSTRAINT_ANGLE: &str = "plots/constraint/angle";
+    pub(crate) const CONSTRAINT_ANGLE: &str = "plots/constraint/angle";
     /// Relative magnitude error of the realised stance force.
-    pub const CONSTRAINT_MAGNITUDE: &str = "plots/constraint/magnitude";
+    pub(crate) const CONSTRAINT_MAGNITUDE: &str = "plots/constraint/magnitude";
     /// ‖L‖, the centroidal angular momentum [kg·m²/s].
-    pub const ANGULAR_MOMENTUM: &str = "plots/momentum/angular";
+    pub(crate) const ANGULAR_MOMENTUM: &str = "plots/momentum/angular";
     /// Per joint: `<joint>/commanded`, `<joint>/applied` and `<joint>/limit` [N·m].
-    pub const TORQUE: &str = "plots/torque";
+    pub(crate) const TORQUE: &str = "plots/torque";
     /// The ground plane (static).
-    pub const GROUND: &str = "world/ground";
+    pub(crate) const GROUND: &str = "world/ground";
     /// Per axis `x|y|z`: the CoM's coordinates [m].
-    pub const COM_PLOT: &str = "plots/com";
+    pub(crate) const COM_PLOT: &str = "plots/com";
     /// Per axis: the DCM's.
-    pub const DCM_PLOT: &str = "plots/dcm";
+    pub(crate) const DCM_PLOT: &str = "plots/dcm";
     /// Per axis: the VRP's (NaN in flight, so absent).
-    pub const VRP_PLOT: &str = "plots/vrp";
+    pub(crate) const VRP_PLOT: &str = "plots/vrp";
     /// Per foot `left|right`: 1 in contact, 0 not.
-    pub const CONTACT_PLOT: &str = "plots/contact";
+    pub(crate) const CONTACT_PLOT: &str = "plots/contact";
     /// The stepper's QP: `gamma`, `ballistic_time`, `dcm_offset/x|y`, `qp_time_us`.
-    pub const STEPPER: &str = "plots/stepper";
+    pub(crate) const STEPPER: &str = "plots/stepper";
     /// The feet, as the paths name them.
-    pub const FEET: [&str; 2] = ["left", "right"];
+    pub(crate) const FEET: [&str; 2] = ["left", "right"];
     /// The axes of the per-axis plots.
-    pub const AXES: [&str; 3] = ["x", "y", "z"];
+    pub(crate) const AXES: [&str; 3] = ["x", "y", "z"];
     /// The stepper's plotted quantities under [`STEPPER`].
-    pub const STEPPER_PLOTS: [&str; 5] = [
+    pub(crate) const STEPPER_PLOTS: [&str; 5] = [
         "gamma",
         "ballistic_time",
         "dcm_offset/x",

@@ -19,7 +19,7 @@ pub(crate) use urdf::pose as urdf_pose;
 pub const BOLT_URDF: &str = "assets/bolt/bolt.urdf";
 
 /// Bolt's URDF, built into the binary so that it runs from any directory.
-pub const BOLT_URDF_TEXT: &str = include_str!("../../assets/bolt/bolt.urdf");
+pub(crate) const BOLT_URDF_TEXT: &str = include_str!("../../assets/bolt/bolt.urdf");
 
 /// A robot as both the controller and the simulator need it: the parsed URDF and the model
 /// built from it, loaded once.

@@ -30,25 +30,25 @@ pub use crate::qp::SolveMethod;
 /// Indices of the QP's variables.
 pub mod var {
     /// Next footstep u_T, x [m].
-    pub const UX: usize = 0;
+    pub(crate) const UX: usize = 0;
     /// Next footstep u_T, y [m].
-    pub const UY: usize = 1;
+    pub(crate) const UY: usize = 1;
     /// Γ = e^{ωTs}.
-    pub const GAMMA: usize = 2;
+    pub(crate) const GAMMA: usize = 2;
     /// Flight time T_f [s].
-    pub const TF: usize = 3;
+    pub(crate) const TF: usize = 3;
     /// DCM offset b, x [m].
-    pub const BX: usize = 4;
+    pub(crate) const BX: usize = 4;
     /// DCM offset b, y [m].
-    pub const BY: usize = 5;
+    pub(crate) const BY: usize = 5;
     /// Slack below b_x,min.
-    pub const SBX_LO: usize = 6;
+    pub(crate) const SBX_LO: usize = 6;
     /// Slack above b_x,max.
-    pub const SBX_HI: usize = 7;
+    pub(crate) const SBX_HI: usize = 7;
     /// Slack below b_y,min.
-    pub const SBY_LO: usize = 8;
+    pub(crate) const SBY_LO: usize = 8;
     /// Slack above b_y,max.
-    pub const SBY_HI: usize = 9;
+    pub(crate) const SBY_HI: usize = 9;
     /// Number of variables.
     pub const N: usize = 10;
 }
@@ -57,37 +57,37 @@ pub mod var {
 /// inequalities a·x ≤ b (its non-negative cone).
 pub mod row {
     /// (30b) along x.
-    pub const DYN_X: usize = 0;
+    pub(crate) const DYN_X: usize = 0;
     /// (30b) along y.
-    pub const DYN_Y: usize = 1;
+    pub(crate) const DYN_Y: usize = 1;
     /// Number of equality rows.
-    pub const EQUALITIES: usize = 2;
+    pub(crate) const EQUALITIES: usize = 2;
     /// (30c) upper, x.
-    pub const REACH_X_HI: usize = 2;
+    pub(crate) const REACH_X_HI: usize = 2;
     /// (30c) lower, x.
-    pub const REACH_X_LO: usize = 3;
+    pub(crate) const REACH_X_LO: usize = 3;
     /// (30c) upper, y.
-    pub const REACH_Y_HI: usize = 4;
+    pub(crate) const REACH_Y_HI: usize = 4;
     /// (30c) lower, y.
-    pub const REACH_Y_LO: usize = 5;
+    pub(crate) const REACH_Y_LO: usize = 5;
     /// (30d) upper.
-    pub const GAMMA_HI: usize = 6;
+    pub(crate) const GAMMA_HI: usize = 6;
     /// (30d) lower.
-    pub const GAMMA_LO: usize = 7;
+    pub(crate) const GAMMA_LO: usize = 7;
     /// (30e) upper.
-    pub const TF_HI: usize = 8;
+    pub(crate) const TF_HI: usize = 8;
     /// (30e) lower.
-    pub const TF_LO: usize = 9;
+    pub(crate) const TF_LO: usize = 9;
     /// (30f) upper, x.
-    pub const BX_HI: usize = 10;
+    pub(crate) const BX_HI: usize = 10;
     /// (30f) lower, x.
-    pub const BX_LO: usize = 11;
+    pub(crate) const BX_LO: usize = 11;
     /// (30f) upper, y.
-    pub const BY_HI: usize = 12;
+    pub(crate) const BY_HI: usize = 12;
     /// (30f) lower, y.
-    pub const BY_LO: usize = 13;
+    pub(crate) const BY_LO: usize = 13;
     /// First of the four rows s ≥ 0.
-    pub const SLACKS: usize = 14;
+    pub(crate) const SLACKS: usize = 14;
     /// Number of rows.
     pub const M: usize = 18;
 }

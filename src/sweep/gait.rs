@@ -59,7 +59,7 @@ pub const SWITCH_AT: f64 = 1.0;
 pub const RUN_FOR: f64 = 4.0;
 
 /// The CSV's columns, as JSON pointers into a cell.
-pub const CSV_COLUMNS: &[&str] = &[
+pub(crate) const CSV_COLUMNS: &[&str] = &[
     "index",
     "omega",
     "stance_time",
@@ -81,7 +81,7 @@ pub const CSV_COLUMNS: &[&str] = &[
 ];
 
 /// The axes of the map, in index order (the last varies fastest).
-pub const AXES: [&str; 4] = ["omega", "stance_time", "vx", "vy"];
+pub(crate) const AXES: [&str; 4] = ["omega", "stance_time", "vx", "vy"];
 
 impl GaitSweepSpec {
     /// Refuses what cannot run.

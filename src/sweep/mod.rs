@@ -33,7 +33,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// The most cells a sweep may have.
-pub const MAX_CELLS: usize = 100_000;
+pub(crate) const MAX_CELLS: usize = 100_000;
 
 /// What a sweep computes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -76,7 +76,7 @@ pub struct PushSpec {
 pub const WINDOW: f64 = 3.0;
 
 /// The CSV's columns, as JSON pointers into a cell.
-pub const CSV_COLUMNS: &[&str] = &[
+pub(crate) const CSV_COLUMNS: &[&str] = &[
     "index",
     "direction_deg",
     "phase",

@@ -9,7 +9,7 @@ use crate::sim::Terrain;
 use std::path::Path;
 
 /// The colour format of offscreen frames.
-pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+pub(crate) const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 
 /// An RGBA8 image, rows top to bottom.
 #[derive(Debug, Clone, PartialEq)]

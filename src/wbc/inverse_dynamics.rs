@@ -40,7 +40,7 @@ pub struct InverseDynamicsLayout {
 
 /// Weight of the contact slack in the relaxed problem [s⁴/m²]: 1 m/s² of contact-point
 /// acceleration costs as much as 100 N of force error.
-pub const CONTACT_SLACK_WEIGHT: f64 = 1e4;
+pub(crate) const CONTACT_SLACK_WEIGHT: f64 = 1e4;
 
 impl InverseDynamicsLayout {
     /// Generalized accelerations: 6 + joints.
@@ -60,17 +60,17 @@ impl InverseDynamicsLayout {
         self.velocities() + if self.relaxed { 6 } else { 3 }
     }
     /// First of the six floating-base rows.
-    pub const BASE: usize = 0;
+    pub(crate) const BASE: usize = 0;
     /// First of the three contact rows (f = 0 in flight).
-    pub const CONTACT: usize = 6;
+    pub(crate) const CONTACT: usize = 6;
     /// Number of equality rows.
-    pub const EQUALITIES: usize = 9;
+    pub(crate) const EQUALITIES: usize = 9;
     /// First of the four friction rows: f_x ≤ μf_z, −f_x ≤ μf_z, f_y ≤ μf_z, −f_y ≤ μf_z.
-    pub const FRICTION: usize = 9;
+    pub(crate) const FRICTION: usize = 9;
     /// −f_z ≤ −f_min.
-    pub const NORMAL_MIN: usize = 13;
+    pub(crate) const NORMAL_MIN: usize = 13;
     /// f_z ≤ f_max.
-    pub const NORMAL_MAX: usize = 14;
+    pub(crate) const NORMAL_MAX: usize = 14;
     /// First of the rows τ_k ≤ τ_max.
     pub(crate) fn torque_hi(&self) -> usize {
         15
