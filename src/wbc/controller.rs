@@ -216,7 +216,7 @@ fn id_output(
         stance_force: targets
             .stance
             .as_ref()
-            .filter(|_| assembled.contact)
+            .filter(|_| assembled.contact())
             .map(|_| solution.force),
         swing_reference: targets.swing.position,
         constraint_force: None,

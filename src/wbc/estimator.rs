@@ -54,8 +54,8 @@ impl FootForceEstimator {
         }
     }
 
-    /// This tick's estimate, from `dynamics` and `nu` already updated for the tick at `time`;
-    /// `None` on the first tick, which has no last one.
+    /// This tick's estimate ([`Self::forces`]), from `dynamics` and `nu` already updated for
+    /// the tick at `time`; none on the first tick, which has no last one.
     pub fn update(
         &mut self,
         model: &RobotModel,
@@ -64,7 +64,7 @@ impl FootForceEstimator {
         dynamics: &Dynamics,
         nu: &DVector<f64>,
         time: f64,
-    ) -> Option<[Vector3<f64>; 2]> {
+    ) {
         let had_last = self.has_last;
         // ν̇ over the time since the last tick (the control period when that is not a
         // plausible one), into `external`, then M·ν̇ + h − Sᵀτ.
@@ -82,7 +82,7 @@ impl FootForceEstimator {
         self.has_last = true;
         if !had_last {
             self.forces = None;
-            return None;
+            return;
         }
         self.acceleration.copy_from(&self.external);
         self.external
@@ -113,7 +113,6 @@ impl FootForceEstimator {
             };
         }
         self.forces = Some(forces);
-        Some(forces)
     }
 
     /// This tick's estimate (left, right) [N], once `update` ran.

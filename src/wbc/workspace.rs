@@ -22,12 +22,18 @@ pub(super) enum Problem {
     Relaxed,
 }
 
-/// This tick's problem, assembled: only [`Workspace::assemble`] makes one, and
-/// [`Workspace::solve`] asks for it.
+/// This tick's problem, assembled: only [`Workspace::assemble`] makes one (its field is
+/// private to this module), and [`Workspace::solve`] asks for it.
 pub(super) struct Assembled {
+    contact: bool,
+}
+
+impl Assembled {
     /// Whether the stance foot is a contact this tick (false in flight and when the stance
     /// foot was found off the ground).
-    pub contact: bool,
+    pub fn contact(&self) -> bool {
+        self.contact
+    }
 }
 
 /// Built once, overwritten every tick.

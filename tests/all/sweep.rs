@@ -466,3 +466,17 @@ fn typed_gait_cells_read_nan_and_earlier_files() {
     bad["outcome"] = "flies".into();
     assert!(gaitlab::sweep::record::<gaitlab::sweep::gait::GaitCell>(&bad).is_err());
 }
+
+/// The names the pictures and the explorer print are the ones the files hold.
+#[test]
+fn outcome_and_part_names_are_their_file_names() {
+    use gaitlab::sweep::gait::Outcome;
+    use gaitlab::sweep::push::Part;
+    for o in Outcome::ALL {
+        assert_eq!(serde_json::to_value(o).unwrap(), o.name());
+        assert_eq!(o.to_string(), o.name());
+    }
+    for p in [Part::Stance, Part::Ballistic] {
+        assert_eq!(serde_json::to_value(p).unwrap(), p.to_string());
+    }
+}
