@@ -1,11 +1,13 @@
-//! The interactive window: winit events → camera, picking and panels; each redraw advances the
-//! session at the chosen speed, then draws the scene and egui on top.
+//! The interactive window: winit events → camera, picking and panels; each redraw reads the
+//! latest tick of the session, which [`Physics`] steps on its own thread, and draws the scene
+//! and egui on top.
 
 use super::camera::OrbitCamera;
 use super::explorer::{Explorer, explorer_panel};
 use super::files::{FileAction, FileDialogs};
 use super::gpu::{Gpu, ViewerError};
-use super::panels::{self, Controls, History, Sample, Status};
+use super::panels::{self, Controls, History, Status};
+use super::physics::{Live, Physics, Spring};
 use super::renderer::Renderer;
 use super::robustness::{Envelope, Robustness, RobustnessAction, robustness_panel};
 use super::scene::Scene;
@@ -22,12 +24,6 @@ use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::keyboard::{Key, ModifiersState, NamedKey};
 use winit::window::{Window, WindowId};
 
-/// Most CPU time spent simulating per drawn frame: the simulation catches up with the wall
-/// clock within it, and beyond it runs slower than asked (the status says so). A tick cap of
-/// 40 per frame held the window at 0.65× real time at llvmpipe's 16 fps.
-const FRAME_BUDGET: std::time::Duration = std::time::Duration::from_millis(40);
-/// Stiffness of the Ctrl+drag spring [N/m] and the most it stretches [m].
-const SPRING: (f64, f64) = (60.0, 0.15);
 /// Width of the side panel [logical px].
 const PANEL_WIDTH: f32 = 330.0;
 
@@ -40,21 +36,26 @@ pub fn run(scenario: Scenario, quit_after: Option<f64>) -> anyhow::Result<()> {
     app.quit_after = quit_after.map(|s| (Instant::now(), s));
     let ran = event_loop.run_app(&mut app);
     // Quitting, or an error, closes a recording in progress cleanly.
-    let closed = app.session.stop_recording();
+    app.physics.stop();
+    let mut live = app.physics.lock();
+    let closed = live.session.stop_recording();
+    let simulated = live.simulated;
+    let stopped = live.error.take();
+    drop(live);
     ran?;
     if let Some((start, _)) = app.quit_after {
-        // For scripts: the real-time factor the window kept.
+        // For scripts: the real-time factor the simulation kept while the window drew.
         let wall = start.elapsed().as_secs_f64();
         println!(
             "viewer: {} frames drawn, {:.3} s simulated, {:.3} s wall ({:.2}× real time, {:.1} fps)",
             app.frames,
-            app.simulated,
+            simulated,
             wall,
-            app.simulated / wall.max(1e-9),
+            simulated / wall.max(1e-9),
             app.frames as f64 / wall.max(1e-9)
         );
     }
-    match app.error.take() {
+    match app.error.take().or(stopped) {
         Some(e) => Err(e),
         None => closed,
     }
@@ -91,7 +92,7 @@ enum Drag {
 }
 
 struct App {
-    session: Session,
+    physics: Physics,
     controls: Controls,
     history: History,
     camera: OrbitCamera,
@@ -104,15 +105,12 @@ struct App {
     drag: Option<Drag>,
     modifiers: ModifiersState,
     last_frame: Instant,
-    backlog: f64,
     fps: f64,
-    rtf: f64,
     cpu_ms: f64,
     /// When the window opened and how long it stays [s].
     quit_after: Option<(Instant, f64)>,
-    /// Frames drawn, and seconds simulated, since the window opened (resets included).
+    /// Frames drawn since the window opened.
     frames: usize,
-    simulated: f64,
     files: FileDialogs,
     robustness: Robustness,
     explorer: Explorer,
@@ -125,7 +123,7 @@ impl App {
         let controls = Controls::new(&name, session.runner());
         let kin = Kinematics::new(&session.runner().robot().model);
         Ok(Self {
-            session,
+            physics: Physics::new(session)?,
             controls,
             history: History::new(4.0),
             camera: OrbitCamera::default(),
@@ -137,13 +135,10 @@ impl App {
             drag: None,
             modifiers: ModifiersState::empty(),
             last_frame: Instant::now(),
-            backlog: 0.0,
             fps: 0.0,
-            rtf: 0.0,
             cpu_ms: 0.0,
             quit_after: None,
             frames: 0,
-            simulated: 0.0,
             files: FileDialogs::default(),
             robustness: Robustness::default(),
             explorer: Explorer::default(),
@@ -157,7 +152,10 @@ impl App {
 
     fn init(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<Gfx> {
         let attributes = Window::default_attributes()
-            .with_title(format!("gaitlab — {}", self.session.scenario.name))
+            .with_title(format!(
+                "gaitlab — {}",
+                self.physics.lock().session.scenario.name
+            ))
             .with_inner_size(winit::dpi::LogicalSize::new(1280.0, 720.0));
         let window = Arc::new(
             event_loop
@@ -183,7 +181,7 @@ impl App {
         config.present_mode = wgpu::PresentMode::AutoVsync;
         surface.configure(&gpu.device, &config);
         let mut renderer = Renderer::new(&gpu.device, config.format);
-        renderer.set_terrain(&gpu.device, self.session.runner().terrain());
+        renderer.set_terrain(&gpu.device, self.physics.lock().session.runner().terrain());
         let egui = egui::Context::default();
         let egui_state = egui_winit::State::new(
             egui.clone(),
@@ -216,124 +214,86 @@ impl App {
             command,
             Command::Reset | Command::Load(_) | Command::SetTerrain(_)
         );
-        match self.session.apply(command) {
+        let mut live = self.physics.lock();
+        let applied = live.session.apply(command);
+        let session = &live.session;
+        let config = session.runner().config();
+        if reloads || applied.is_err() {
+            // The panels show what runs, not what was refused.
+            self.controls.stepper = config.controller.stepper;
+            self.controls.torque_limit = session.runner().torque_limit();
+            self.controls.scenario = session.scenario.name.clone();
+        }
+        match applied {
             Ok(()) => {
                 self.controls.refused = None;
                 if reloads {
-                    let config = self.session.runner().config();
                     self.controls.gait = config.controller.gait;
-                    self.controls.stepper = config.controller.stepper;
-                    self.controls.torque_limit = self.session.runner().torque_limit();
-                    self.controls.scenario = self.session.scenario.name.clone();
                     if let Some(t) = config.sim.terrain {
                         self.controls.terrain = t.amplitude > 0.0;
                         self.controls.terrain_amplitude = t.amplitude;
                     } else {
                         self.controls.terrain = false;
                     }
-                    self.history = History::new(self.history.span);
-                    self.drag = None;
-                    self.backlog = 0.0;
                     if let Some(g) = &mut self.gfx {
                         g.renderer
-                            .set_terrain(&g.gpu.device, self.session.runner().terrain());
+                            .set_terrain(&g.gpu.device, session.runner().terrain());
                         g.window
-                            .set_title(&format!("gaitlab — {}", self.session.scenario.name));
+                            .set_title(&format!("gaitlab — {}", session.scenario.name));
                     }
+                    self.history = History::new(self.history.span);
+                    self.drag = None;
+                    live.spring = None;
+                    live.samples.clear();
+                    live.backlog = 0.0;
                 }
             }
-            Err(e) => {
-                // The panels show what runs, not what was refused.
-                let config = self.session.runner().config();
-                self.controls.stepper = config.controller.stepper;
-                self.controls.torque_limit = self.session.runner().torque_limit();
-                self.controls.scenario = self.session.scenario.name.clone();
-                self.controls.refused = Some(format!("{e:#}"));
-            }
+            Err(e) => self.controls.refused = Some(format!("{e:#}")),
         }
     }
 
-    /// Advances the simulation by the wall time since the last frame, times the speed.
-    fn advance(&mut self, wall: f64) -> anyhow::Result<()> {
-        let dt = self.session.runner().config().sim.dt;
-        let fallen = self
-            .session
-            .last_tick
-            .as_ref()
-            .is_some_and(|f| f.fall.is_some());
-        let ticks = if self.controls.single_step {
-            self.controls.single_step = false;
-            1
-        } else if self.controls.paused || fallen {
-            self.backlog = 0.0;
-            0
-        } else {
-            self.backlog += wall.min(0.1) * self.controls.speed;
-            let n = (self.backlog / dt).floor() as usize;
-            self.backlog -= n as f64 * dt;
-            n
-        };
-        let started = Instant::now();
-        let simulated_before = self.simulated;
-        for done in 0..ticks {
-            if done > 0 && started.elapsed() > FRAME_BUDGET {
-                // Out of time: what is left is dropped, not carried into the next frame.
-                self.backlog = 0.0;
-                break;
-            }
-            self.simulated += dt;
-            if let Some(Drag::Spring { link, local, depth }) = self.drag {
-                let pose = self.session.runner().link_poses()[link];
-                let anchor = (pose * nalgebra::Point3::from(local)).coords;
-                let (eye, dir) = self.ray(self.cursor);
-                let goal = eye.cast::<f64>() + dir.cast::<f64>() * depth;
-                let stretch = goal - anchor;
-                let stretch = stretch * (SPRING.1 / stretch.norm().max(SPRING.1)).min(1.0);
-                let force = SPRING.0 * stretch;
-                self.session.apply(Command::Pull {
-                    link,
-                    point: anchor,
-                    force,
-                })?;
-            }
-            let frame = self.session.step()?;
-            let st = &frame.stepper;
-            let vrp = st.vrp.map_or([f64::NAN; 3], |v| v.into());
-            // The plots sample at 100 Hz: 10 samples per 0.1 s stance, and light enough to draw
-            // on a software rasteriser (at 200 Hz the plots halved its frame rate).
-            let tick = (frame.time / dt).round() as u64;
-            if !tick.is_multiple_of(10) && frame.fall.is_none() {
-                continue;
-            }
-            self.history.push(Sample {
-                t: frame.time,
-                com: frame.com.com.into(),
-                dcm: st.dcm.into(),
-                vrp,
-                step_time: st.plan.step_time,
-            });
-            if frame.fall.is_some() {
-                break;
-            }
+    /// Hands the window's pace and spring to the simulation thread, and takes the plot samples
+    /// and the real-time factor it measured.
+    fn exchange(&mut self, live: &mut Live, wall: f64) {
+        live.pace.paused = self.controls.paused;
+        live.pace.speed = self.controls.speed;
+        if std::mem::take(&mut self.controls.single_step) {
+            live.pace.single_step = true;
         }
-        let from = self.session.time() - self.history.span;
+        live.spring = self.spring();
+        for s in live.samples.drain(..) {
+            self.history.push(s);
+        }
+        let from = live.session.time() - self.history.span;
         self.history.pushes.clear();
         self.history
             .pushes
-            .extend(self.session.push_times.iter().filter(|&&t| t >= from));
+            .extend(live.session.push_times.iter().filter(|&&t| t >= from));
         if wall > 0.0 {
             let a = 0.1;
-            let simulated = self.simulated - simulated_before;
-            self.rtf = (1.0 - a) * self.rtf + a * (simulated / wall);
             self.fps = (1.0 - a) * self.fps + a / wall;
         }
-        Ok(())
     }
 
-    fn status(&self, adapter: String) -> Status {
-        let frame = self.session.last_tick.as_ref();
+    /// The spring of a Ctrl+drag: toward the point under the cursor at the grab's depth.
+    fn spring(&self) -> Option<Spring> {
+        let Some(Drag::Spring { link, local, depth }) = self.drag else {
+            return None;
+        };
+        let (eye, dir) = self.ray(self.cursor);
+        Some(Spring {
+            link,
+            local,
+            goal: eye.cast::<f64>() + dir.cast::<f64>() * depth,
+        })
+    }
+
+    fn status(&self, live: &Live, adapter: String) -> Status {
+        let session = &live.session;
+        let frame = session.last_tick.as_ref();
+        let running = !self.controls.paused && frame.is_some_and(|f| f.fall.is_none());
         Status {
-            time: self.session.time(),
+            time: session.time(),
             mode: frame.map(|f| f.stepper.nominal.mode),
             stance_foot: frame
                 .map(|f| f.stepper.stance_foot.to_string())
@@ -348,44 +308,43 @@ impl App {
             controller_us: frame.map_or(0.0, |f| f.controller_time * 1e6),
             torque_limit: frame
                 .map_or(0.0, |f| f.torque_limits.iter().copied().fold(0.0, f64::max)),
-            peak_torque: self
-                .session
+            peak_torque: session
                 .stats
                 .peak_torque
                 .iter()
                 .copied()
                 .fold(0.0, f64::max),
-            bound_ticks: (self.session.stats.bound_ticks, self.session.stats.ticks),
-            constraint: self.session.stats.constraint_p95(),
+            bound_ticks: (session.stats.bound_ticks, session.stats.ticks),
+            constraint: session.stats.constraint_p95(),
             angular_momentum: frame.map_or(0.0, |f| f.angular_momentum.norm()),
-            real_time_factor: self.rtf,
-            lagging: !self.controls.paused
-                && frame.is_some_and(|f| f.fall.is_none())
-                && self.rtf < 0.95 * self.controls.speed,
+            real_time_factor: live.real_time_factor.unwrap_or(0.0),
+            // The simulation thread dropped time in the last second: the CPU cannot keep up.
+            lagging: running
+                && live
+                    .dropped
+                    .is_some_and(|t| t.elapsed() < std::time::Duration::from_secs(1)),
             fps: self.fps,
             cpu_ms: self.cpu_ms,
             adapter,
             fall: frame.and_then(|f| f.fall.as_ref().map(|x| format!("{x:?}"))),
             recording: self.controls.recording.clone(),
-            last_event: self.controls.refused.clone().or_else(|| {
-                self.session
-                    .log
-                    .last()
-                    .map(|(t, e)| format!("{t:.2} s: {e}"))
-            }),
+            last_event: self
+                .controls
+                .refused
+                .clone()
+                .or_else(|| session.log.last().map(|(t, e)| format!("{t:.2} s: {e}"))),
         }
     }
 
     /// The panels follow the session: the gait in force, the recording, the background jobs.
-    fn sync_panels(&mut self) {
+    fn sync_panels(&mut self, session: &Session) {
         // The scenario's own events change the gait too: the panel shows the one in force.
-        self.controls.gait = *self.session.runner().command();
-        self.controls.recording = self
-            .session
+        self.controls.gait = *session.runner().command();
+        self.controls.recording = session
             .recording()
             .map(|(file, length)| (file.display().to_string(), length));
         if let Some(action) = self.controls.file_request.take() {
-            self.files.request(action, &self.session.scenario.name);
+            self.files.request(action, &session.scenario.name);
         }
         self.robustness.poll();
         self.explorer.poll();
@@ -413,35 +372,12 @@ impl App {
         let wall = now.duration_since(self.last_frame).as_secs_f64();
         self.last_frame = now;
         self.frames += 1;
-        self.advance(wall)?;
-        if self.session.last_tick.is_none() {
-            self.session.step()?;
-        }
-        self.sync_panels();
-        let Some(adapter) = self.gfx.as_ref().map(|g| g.gpu.describe()) else {
+        // What the frame needs is read under the lock; the drawing happens without it.
+        let shared = self.physics.shared();
+        let Some((scene, views)) = self.read(&mut shared.lock(), wall)? else {
             return Ok(());
         };
-        let status = self.status(adapter);
-        let frame = self.session.last_tick.as_ref().expect("stepped above");
-        let scene = Scene::build(
-            self.session.runner(),
-            &mut self.kin,
-            frame,
-            self.session.footsteps.positions(),
-            &self.session.recent_pushes(),
-        );
         self.follow(scene.focus, wall);
-        let views = PanelViews {
-            status,
-            last_push: self.session.last_push_mark(),
-            torque_limit: self
-                .session
-                .runner()
-                .torque_limits()
-                .iter()
-                .copied()
-                .fold(0.0, f64::max),
-        };
         let gfx = self.gfx.as_mut().expect("checked above");
         let raw = gfx.egui_state.take_egui_input(&gfx.window);
         let mut requests = Requests::default();
@@ -485,6 +421,44 @@ impl App {
         Ok(())
     }
 
+    /// The scene and the panels' views of the latest tick, read under the simulation's lock
+    /// (`None` before the window has a GPU).
+    fn read(&mut self, live: &mut Live, wall: f64) -> anyhow::Result<Option<(Scene, PanelViews)>> {
+        if let Some(e) = live.error.take() {
+            return Err(e.context("the simulation stopped"));
+        }
+        self.exchange(live, wall);
+        if live.session.last_tick.is_none() {
+            // A reset clears the last tick; the thread may not have stepped since.
+            live.session.step()?;
+        }
+        self.sync_panels(&live.session);
+        let Some(adapter) = self.gfx.as_ref().map(|g| g.gpu.describe()) else {
+            return Ok(None);
+        };
+        let status = self.status(live, adapter);
+        let session = &live.session;
+        let frame = session.last_tick.as_ref().expect("stepped above");
+        let scene = Scene::build(
+            session.runner(),
+            &mut self.kin,
+            frame,
+            session.footsteps.positions(),
+            &session.recent_pushes(),
+        );
+        let views = PanelViews {
+            status,
+            last_push: session.last_push_mark(),
+            torque_limit: session
+                .runner()
+                .torque_limits()
+                .iter()
+                .copied()
+                .fold(0.0, f64::max),
+        };
+        Ok(Some((scene, views)))
+    }
+
     /// Carries out what the panels asked for.
     fn handle(&mut self, requests: Requests) {
         for c in requests.commands {
@@ -495,15 +469,15 @@ impl App {
             self.command(Command::SetGait(g));
         }
         match requests.robustness {
-            Some(RobustnessAction::Compute) => match self.session.envelope_spec() {
+            Some(RobustnessAction::Compute) => match self.physics.lock().session.envelope_spec() {
                 Ok(spec) => self
                     .robustness
                     .compute(spec, "the current gait, computed here".into()),
                 Err(e) => self.robustness.error = Some(format!("{e:#}")),
             },
             Some(RobustnessAction::Load) => {
-                self.files
-                    .request(FileAction::LoadEnvelope, &self.session.scenario.name);
+                let name = self.physics.lock().session.scenario.name.clone();
+                self.files.request(FileAction::LoadEnvelope, &name);
             }
             None => {}
         }
@@ -544,7 +518,9 @@ impl App {
 
     fn pick(&self) -> Option<(usize, Vector3<f64>)> {
         let (eye, dir) = self.ray(self.cursor);
-        self.session
+        self.physics
+            .lock()
+            .session
             .runner()
             .ray_cast(&eye.cast(), &dir.cast(), 50.0)
     }
@@ -558,7 +534,7 @@ impl App {
                 self.drag = match button {
                     MouseButton::Left => match self.pick() {
                         Some((link, point)) if self.modifiers.control_key() => {
-                            let pose = self.session.runner().link_poses()[link];
+                            let pose = self.physics.lock().session.runner().link_poses()[link];
                             let local = pose.inverse() * nalgebra::Point3::from(point);
                             let eye = self.camera.eye().cast::<f64>();
                             Some(Drag::Spring {
@@ -568,7 +544,7 @@ impl App {
                             })
                         }
                         Some((link, point)) => {
-                            let pose = self.session.runner().link_poses()[link];
+                            let pose = self.physics.lock().session.runner().link_poses()[link];
                             let local = pose.inverse() * nalgebra::Point3::from(point);
                             Some(Drag::Press {
                                 link,
@@ -593,7 +569,7 @@ impl App {
                 }
                 if let Some(Drag::Press { link, local, at }) = self.drag {
                     // Where that point of the link is now: the robot moved since the press.
-                    let pose = self.session.runner().link_poses()[link];
+                    let pose = self.physics.lock().session.runner().link_poses()[link];
                     let point = (pose * nalgebra::Point3::from(local)).coords;
                     // Along the view, or along the drag when the mouse moved.
                     let (eye, _) = self.ray(at);
@@ -844,6 +820,10 @@ impl ApplicationHandler for App {
                 g.window.request_redraw();
                 self.gfx = Some(g);
                 self.last_frame = Instant::now();
+                // The simulation starts with the window, not while the GPU is set up.
+                if let Err(e) = self.physics.start() {
+                    self.fail(event_loop, e);
+                }
             }
             Err(e) => self.fail(event_loop, e),
         }

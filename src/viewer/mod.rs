@@ -5,7 +5,9 @@
 //! URDF geometry, a ground grid or the terrain, planar ground shadows, CoM/DCM/VRP markers,
 //! footsteps, the stance force and pushes. [`session::Session`] owns the simulation and changes it
 //! only through [`session::Command`]s; the window ([`app`]) and `gaitlab render`
-//! ([`offscreen`]) both draw a session.
+//! ([`offscreen`]) both draw a session. In the window, [`physics::Physics`] steps the session on
+//! its own thread to the wall clock, and each frame reads its latest tick under a brief lock, as
+//! MuJoCo's `simulate` does.
 
 pub mod app;
 pub mod background;
@@ -16,6 +18,7 @@ pub mod gpu;
 pub mod mesh;
 pub mod offscreen;
 pub mod panels;
+pub mod physics;
 pub mod renderer;
 pub mod robustness;
 pub mod scene;
@@ -24,6 +27,7 @@ pub mod session;
 pub use camera::OrbitCamera;
 pub use gpu::{Gpu, ViewerError};
 pub use offscreen::{Image, Offscreen};
+pub use physics::Physics;
 pub use scene::Scene;
 pub use session::{Command, Session};
 

@@ -9,7 +9,7 @@ use gaitlab::sweep::gait::Outcome;
 use gaitlab::viewer::mesh::{MeshKind, Vertex};
 use gaitlab::viewer::panels::{self, Controls};
 use gaitlab::viewer::renderer::{CameraUniform, InstanceRaw, PRELUDE, SHADERS};
-use gaitlab::viewer::{Command, Offscreen, OrbitCamera, Scene, Session};
+use gaitlab::viewer::{Command, Offscreen, OrbitCamera, Physics, Scene, Session};
 use nalgebra::Vector3;
 
 #[test]
@@ -575,4 +575,73 @@ fn the_gait_explorer_shows_refusals_at_once_and_runs_the_accepted_gaits() {
         assert_ne!(c.outcome, Outcome::Nominal, "{c:?}");
     }
     assert!(cells.values().any(|c| c.outcome != Outcome::Refused));
+}
+
+/// Polls `done` every millisecond for up to 20 s of wall time (a busy CI machine).
+fn wait_for(physics: &Physics, done: impl Fn(&gaitlab::viewer::physics::Live) -> bool) {
+    let start = std::time::Instant::now();
+    while !done(&physics.lock()) {
+        assert!(
+            start.elapsed().as_secs() < 20,
+            "the physics thread never got there"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+}
+
+#[test]
+fn the_physics_thread_pauses_single_steps_runs_pulls_and_stops() {
+    use gaitlab::viewer::physics::Spring;
+    let session = Session::new(Scenario::load("walk-in-place").unwrap()).unwrap();
+    let mut physics = Physics::new(session).unwrap();
+    let dt = physics.lock().session.runner().config().sim.dt;
+    let t0 = physics.lock().session.time();
+    assert!(physics.lock().session.last_tick.is_some(), "a tick to draw");
+    physics.lock().pace.paused = true;
+    physics.start().unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(50));
+    assert_eq!(physics.lock().session.time(), t0, "paused, nothing steps");
+
+    physics.lock().pace.single_step = true;
+    wait_for(&physics, |l| !l.pace.single_step);
+    std::thread::sleep(std::time::Duration::from_millis(20));
+    assert!(
+        (physics.lock().session.time() - (t0 + dt)).abs() < 1e-9,
+        "one tick for one single step"
+    );
+
+    // Running with a spring that pulls the base up: the session shows the spring's pull.
+    let base = physics.lock().session.runner().link_poses()[0]
+        .translation
+        .vector;
+    {
+        let mut l = physics.lock();
+        l.spring = Some(Spring {
+            link: 0,
+            local: Vector3::zeros(),
+            goal: base + Vector3::new(0.0, 0.0, 1.0),
+        });
+        l.pace.paused = false;
+    }
+    wait_for(&physics, |l| l.session.time() > t0 + 0.05);
+    {
+        let l = physics.lock();
+        let pulls = l.session.recent_pushes();
+        assert!(
+            pulls
+                .iter()
+                .any(|p| p.vector.z > 0.1 && p.vector.xy().norm() < 0.01),
+            "the spring pulls up: {pulls:?}"
+        );
+        assert!(!l.samples.is_empty(), "plot samples for the window");
+        assert!(l.simulated >= 0.05 - 1e-9);
+    }
+    physics.stop();
+    let stopped = physics.lock().session.time();
+    std::thread::sleep(std::time::Duration::from_millis(20));
+    assert_eq!(
+        physics.lock().session.time(),
+        stopped,
+        "stopped, nothing steps"
+    );
 }
