@@ -431,7 +431,12 @@ fn gait(args: GaitArgs) -> anyhow::Result<()> {
     let text = if args.json {
         serde_json::to_string_pretty(&report::GaitJson::from(&step))?
     } else {
-        report::gait_table(&step)
+        // What Bolt can do of it, at its URDF's torque limit.
+        let runner = gaitlab::runner::Runner::new(
+            gaitlab::robot::RobotDescription::bolt(),
+            gaitlab::runner::RunnerConfig::default(),
+        )?;
+        report::gait_table(&step) + "\n" + &report::robot_line(runner.capability(), &gait)
     };
     println!("{text}");
     Ok(())

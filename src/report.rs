@@ -1,6 +1,7 @@
 //! Human and machine renderings of a nominal step for `gaitlab gait`.
 
-use gaitlab::gait::NominalStep;
+use gaitlab::gait::{Gait, NominalStep};
+use gaitlab::robot::Capability;
 use serde::Serialize;
 use std::fmt::Write;
 
@@ -54,4 +55,24 @@ pub fn gait_table(n: &NominalStep) -> String {
         let _ = writeln!(s, "{name:<20} {value} {unit}");
     }
     s.trim_end().to_string()
+}
+
+/// What the robot's capability model says of `gait`: its peak demands, or the limit it exceeds.
+pub fn robot_line(capability: &Capability, gait: &Gait) -> String {
+    let limit = capability.torque_limit();
+    match capability.judge(gait) {
+        Ok(d) => format!(
+            "{:<20} can, at {limit:.2} N·m: stance {} {:.2} N·m at {}, swing {} {:.2} N·m, \
+             hip to foot {:.3}–{:.3} m",
+            "robot",
+            d.stance.0,
+            d.stance.1,
+            d.stance.2,
+            d.swing.0,
+            d.swing.1,
+            d.reach[0],
+            d.reach[1]
+        ),
+        Err(e) => format!("{:<20} cannot, at {limit:.2} N·m: {e}", "robot"),
+    }
 }

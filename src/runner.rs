@@ -6,7 +6,7 @@
 use crate::centroidal::CentroidalState;
 use crate::controller::{Controller, ControllerConfig, ControllerError};
 use crate::gait::{Foot, GaitParams};
-use crate::robot::{JointVector, Kinematics, RobotDescription, RobotError, RobotModel, RobotState};
+use crate::robot::{JointVector, Kinematics, RobotDescription, RobotError, RobotState};
 use crate::sim::{ContactReport, Sim, SimConfig, SimError};
 use crate::stepper::{Phase, StepEvent, Stepper, StepperConfig, StepperError, StepperOutput};
 use crate::wbc::{Actuation, BipedLayout, WbcOutput};
@@ -222,38 +222,6 @@ pub struct Runner {
     fall: Option<Fall>,
 }
 
-/// Joint angles putting each foot frame at the given base-relative position, by Newton steps on
-/// the foot Jacobians from `q`.
-fn leg_ik(
-    model: &RobotModel,
-    layout: &BipedLayout,
-    base: &Isometry3<f64>,
-    targets: [(Foot, Vector3<f64>); 2],
-    mut q: Vec<f64>,
-) -> Vec<f64> {
-    let mut kin = Kinematics::new(model);
-    let mut cols = vec![Vector3::zeros(); model.dof_count()];
-    for _ in 0..50 {
-        kin.update(model, &RobotState::at_rest(*base, q.clone()));
-        for (foot, target) in targets {
-            let leg = layout.leg(foot);
-            let p = kin.pose(leg.foot_link).translation.vector;
-            kin.point_jacobian(model, leg.foot_link, &p, &mut cols);
-            let j = nalgebra::Matrix3::from_columns(&[
-                cols[leg.dofs[0]],
-                cols[leg.dofs[1]],
-                cols[leg.dofs[2]],
-            ]);
-            if let Some(dq) = j.lu().solve(&(target - p)) {
-                for (k, &d) in leg.dofs.iter().enumerate() {
-                    q[d] += dq[k].clamp(-0.2, 0.2);
-                }
-            }
-        }
-    }
-    q
-}
-
 impl Runner {
     /// Places the robot at rest with its CoM at the gait's touchdown height above the feet, the
     /// feet at ±l_p/2 under it, and the right foot as the first stance foot.
@@ -276,14 +244,15 @@ impl Runner {
             let r = layout.foot_radius;
             let left = Vector3::new(foot_x, half_width, r);
             let right = Vector3::new(foot_x, -half_width, r);
-            q = leg_ik(
+            let mut state = RobotState::at_rest(base, q);
+            layout.place_feet(
                 model,
-                &layout,
-                &base,
-                [(Foot::Left, left), (Foot::Right, right)],
-                q,
+                &mut kin,
+                &mut state,
+                &[(Foot::Left, left), (Foot::Right, right)],
+                50,
             );
-            kin.update(model, &RobotState::at_rest(base, q.clone()));
+            q = state.q.to_vec();
             let com = kin.com(model);
             base.translation.vector.z += config.controller.gait.com_height - com.z;
             foot_x = com.x;
@@ -312,6 +281,11 @@ impl Runner {
             start_height,
             fall: None,
         })
+    }
+
+    /// What the robot can do at the torque limits in force.
+    pub fn capability(&self) -> &crate::robot::Capability {
+        self.controller.capability()
     }
 
     /// The robot.

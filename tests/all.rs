@@ -3,6 +3,7 @@
 mod all {
     pub mod alloc;
     pub mod browser;
+    pub mod capability;
     pub mod centroidal;
     pub mod cli;
     pub mod dynamics;

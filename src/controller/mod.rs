@@ -9,7 +9,8 @@
 use crate::centroidal::CentroidalState;
 use crate::config::{Checker, RangeError};
 use crate::gait::{Foot, GaitParams};
-use crate::robot::{Kinematics, RobotModel, RobotState};
+use crate::robot::capability::Motion;
+use crate::robot::{Capability, CapabilityConfig, Kinematics, RobotModel, RobotState};
 use crate::stepper::{
     StepEvent, Stepper, StepperConfig, StepperError, StepperInput, StepperOutput,
 };
@@ -72,6 +73,8 @@ pub struct ControllerConfig {
     pub gait: GaitParams,
     /// The velocity trim.
     pub trim: TrimConfig,
+    /// How gaits are judged against the robot's limits.
+    pub capability: CapabilityConfig,
 }
 
 /// Why a controller cannot be built or reconfigured.
@@ -86,6 +89,9 @@ pub enum ControllerError {
     /// The velocity trim's settings are out of range.
     #[error(transparent)]
     Trim(RangeError),
+    /// The capability model's settings are out of range.
+    #[error(transparent)]
+    Capability(RangeError),
     /// Two parts of the configuration disagree on a value they must share.
     #[error("{what} must agree: {values}")]
     Disagree {
@@ -101,6 +107,9 @@ impl ControllerConfig {
     /// whole-body controller assume the same gravity.
     pub fn validate(&self) -> Result<(), ControllerError> {
         self.trim.validate().map_err(ControllerError::Trim)?;
+        self.capability
+            .validate()
+            .map_err(ControllerError::Capability)?;
         self.wbc.validate().map_err(WbcError::from)?;
         if (self.gait.gravity - self.wbc.gravity).abs() > 1e-12 {
             return Err(ControllerError::Disagree {
@@ -135,6 +144,8 @@ pub struct Controller {
     kin: Kinematics,
     stepper: Stepper,
     wbc: WholeBodyController,
+    /// What the robot can do, at the torque limits in force.
+    capability: Capability,
     /// The heading the gait's velocities and the stepper's frame refer to: the base's starting
     /// yaw. Bolt cannot turn on purpose (no hip yaw joint), and the base's own yaw wobbles; a
     /// fixed heading keeps the footsteps on course [rad].
@@ -158,6 +169,22 @@ impl Controller {
         config.validate()?;
         let mut kin = Kinematics::new(model);
         kin.update(model, initial);
+        let capability = Capability::new(
+            model,
+            &layout,
+            initial,
+            &actuation.torque_limits,
+            actuation.armature,
+            Motion {
+                swing_height: config.wbc.swing_height,
+                landing_rate: config.wbc.landing_rate,
+                height_gains: crate::centroidal::HeightGains {
+                    kp: config.wbc.height_kp,
+                    kd: config.wbc.height_kd,
+                },
+            },
+            config.capability,
+        );
         let wbc = WholeBodyController::new(config.wbc, layout, model, actuation, &initial.q)?;
         let right = wbc.foot_contact(&kin, Foot::Right);
         let stepper = Stepper::new(config.stepper, config.gait, Foot::Right, right)?;
@@ -168,6 +195,7 @@ impl Controller {
             kin,
             stepper,
             wbc,
+            capability,
             heading: r[(1, 0)].atan2(r[(0, 0)]),
             command: config.gait,
             trim: [0.0; 2],
@@ -178,6 +206,11 @@ impl Controller {
     /// The configuration in force.
     pub fn config(&self) -> &ControllerConfig {
         &self.config
+    }
+
+    /// What the robot can do at the torque limits in force.
+    pub fn capability(&self) -> &Capability {
+        &self.capability
     }
 
     /// The stepper (read-only).
@@ -206,7 +239,9 @@ impl Controller {
     /// Keeps every torque within `limits` [N·m] (per joint) from the next tick; limits that
     /// are not positive, or not one per joint, are refused and the old ones kept.
     pub fn set_torque_limits(&mut self, limits: &[f64]) -> Result<(), ControllerError> {
-        Ok(self.wbc.set_torque_limits(limits)?)
+        self.wbc.set_torque_limits(limits)?;
+        self.capability = self.capability.with_limits(limits);
+        Ok(())
     }
 
     /// Sets the gait for the next touchdown.

@@ -10,6 +10,7 @@ mod mode;
 mod nominal;
 mod params;
 mod preset;
+pub mod swing;
 
 pub use foot::Foot;
 pub use mode::Mode;

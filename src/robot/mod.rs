@@ -2,13 +2,17 @@
 //! Jacobians, centre of mass, and its rigid-body dynamics (CRBA, RNEA, centroidal momentum). No simulator here: the controller reads a measured state and this
 //! model, as on hardware.
 
+pub mod capability;
 mod dynamics;
 mod joints;
+mod layout;
 mod model;
 mod urdf;
 
+pub use capability::{Capability, CapabilityConfig, Limit};
 pub use dynamics::{BASE_DOFS, Dynamics, MAX_VELOCITIES, skew};
 pub use joints::{JointVector, MAX_DOFS};
+pub use layout::{BipedLayout, LegLayout};
 pub use model::{
     JointKind, JointModel, Kinematics, LinkModel, RobotModel, RobotState, Shape, Visual,
 };

@@ -131,7 +131,7 @@ impl GaitSpec {
     }
 
     /// Its parameters in the world of `sim`, which gives gravity.
-    pub(crate) fn params_in(&self, sim: &SimConfig) -> GaitParams {
+    pub fn params_in(&self, sim: &SimConfig) -> GaitParams {
         GaitParams {
             gravity: sim.gravity,
             ..self.params()
@@ -384,6 +384,9 @@ pub struct ScenarioFile {
     /// The runner's velocity trim.
     #[serde(default)]
     pub trim: crate::runner::TrimConfig,
+    /// How gaits are judged against the robot's limits.
+    #[serde(default)]
+    pub capability: crate::robot::CapabilityConfig,
     /// Gait changes and pushes.
     #[serde(default)]
     pub events: Vec<EventSpec>,
@@ -397,7 +400,7 @@ impl ScenarioFile {
     /// CoM height and pelvis width (ω = √(g/z0)), and switches to `gait` at `switch_at` [s];
     /// `duration` [s] in all, expecting `gait`'s velocity, with default settings otherwise.
     /// `None` when no preset has `gait`'s gravity.
-    pub(crate) fn switching_to(
+    pub fn switching_to(
         gait: &GaitParams,
         switch_at: f64,
         duration: f64,
@@ -419,6 +422,7 @@ impl ScenarioFile {
             stepper: StepperConfig::default(),
             wbc: WbcConfig::default(),
             trim: Default::default(),
+            capability: Default::default(),
             events: vec![EventSpec::SetGait {
                 time: switch_at,
                 gait: GaitSpec::exact(gait)?,
@@ -549,6 +553,7 @@ impl Scenario {
                 },
                 gait: file.gait.params_in(&sim),
                 trim: file.trim,
+                capability: file.capability,
             },
         }
     }

@@ -126,15 +126,23 @@ impl GaitSweepSpec {
         out
     }
 
-    /// Nothing to share between cells.
+    /// The robot's capability at the sweep's torque limit, shared by every cell.
     pub fn prepare(&self) -> anyhow::Result<Prepared> {
-        Ok(Prepared { spec: self.clone() })
+        let mut config = crate::runner::RunnerConfig::default();
+        config.sim.torque_limit = Some(self.torque_limit);
+        let runner = crate::runner::Runner::new(crate::robot::RobotDescription::bolt(), config)
+            .context("the robot for the capability model")?;
+        Ok(Prepared {
+            spec: self.clone(),
+            capability: runner.capability().clone(),
+        })
     }
 }
 
 /// What every cell of a gait sweep shares.
 pub struct Prepared {
     spec: GaitSweepSpec,
+    capability: crate::robot::Capability,
 }
 
 /// The nominal gait of a cell.
@@ -251,6 +259,10 @@ pub struct GaitCell {
     pub refused: Option<String>,
     /// The nominal gait, when the parameters make one.
     pub nominal: Option<NominalSummary>,
+    /// The robot's limit that the gait exceeds, by the capability model, for a gait the
+    /// stepper accepts; `None` when it exceeds none (or was not judged).
+    #[serde(default)]
+    pub robot: Option<String>,
     /// The closed-loop run, when the stepper accepts the gait.
     pub run: Option<RunSummary>,
 }
@@ -307,6 +319,7 @@ impl Prepared {
             outcome: Outcome::Refused,
             refused: None,
             nominal: None,
+            robot: None,
             run: None,
         };
         let gait = match Gait::try_from(params) {
@@ -327,6 +340,7 @@ impl Prepared {
             cell.refused = Some(format!("stepper: {e}"));
             return Ok(cell);
         }
+        cell.robot = self.capability.judge(&gait).err().map(|e| e.to_string());
         if self.spec.nominal_only {
             cell.outcome = Outcome::Nominal;
             return Ok(cell);

@@ -50,6 +50,10 @@ pub struct Controls {
     pub file_request: Option<FileAction>,
     /// The recording in progress: its file and the simulated seconds it holds.
     pub recording: Option<(String, f64)>,
+    /// What the robot can do, at the torque limit in force.
+    pub capability: Option<crate::robot::Capability>,
+    /// The capability model's verdict on the last gait it judged: the limit it exceeds.
+    robot_verdict: Option<(GaitParams, Option<String>)>,
 }
 
 impl Controls {
@@ -75,6 +79,34 @@ impl Controls {
             refused: None,
             file_request: None,
             recording: None,
+            capability: Some(runner.capability().clone()),
+            robot_verdict: None,
+        }
+    }
+
+    /// Follows the runner's capability (its torque limit may have changed).
+    pub fn follow_capability(&mut self, capability: &crate::robot::Capability) {
+        let limit = capability.torque_limit();
+        if self
+            .capability
+            .as_ref()
+            .is_none_or(|c| c.torque_limit() != limit)
+        {
+            self.capability = Some(capability.clone());
+            self.robot_verdict = None;
+        }
+    }
+
+    /// The robot's limit that `gait` exceeds, by the capability model; judged once per gait.
+    pub fn robot_limit(&mut self, gait: &Gait) -> Option<String> {
+        let capability = self.capability.as_ref()?;
+        match &self.robot_verdict {
+            Some((params, verdict)) if params == gait.params() => verdict.clone(),
+            _ => {
+                let verdict = capability.judge(gait).err().map(|e| e.to_string());
+                self.robot_verdict = Some((*gait.params(), verdict.clone()));
+                verdict
+            }
         }
     }
 
@@ -170,6 +202,11 @@ pub fn gait_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
                 ui.colored_label(
                     Color32::from_rgb(230, 150, 40),
                     format!("the stepper will refuse this gait: {e}"),
+                );
+            } else if let Some(limit) = c.robot_limit(&gait) {
+                ui.colored_label(
+                    Color32::from_rgb(230, 150, 40),
+                    format!("beyond the robot: {limit}"),
                 );
             }
         }

@@ -301,6 +301,7 @@ impl Session {
             stepper: start.stepper,
             wbc: start.wbc,
             trim: start.trim,
+            capability: start.capability,
             events: self.history.clone(),
             expect: Expectations {
                 no_fall: !fell,

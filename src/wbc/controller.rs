@@ -6,12 +6,12 @@
 
 use super::config::{WbcConfig, WbcMethod, check_torque_limits};
 use super::inverse_dynamics::{InverseDynamicsSolution, WbcError};
-use super::layout::BipedLayout;
 use super::targets::{References, Targets, TickInputs};
 use super::transpose::JacobianTranspose;
 use super::workspace::{Assembled, Problem, Workspace};
 use crate::centroidal::CentroidalState;
 use crate::gait::Foot;
+use crate::robot::BipedLayout;
 use crate::robot::{JointVector, Kinematics, RobotModel, RobotState};
 use crate::stepper::StepperOutput;
 use nalgebra::Vector3;

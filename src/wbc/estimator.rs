@@ -2,8 +2,8 @@
 //! hardware without foot sensors would: the external generalized force M·ν̇ + h − Sᵀτ on each
 //! leg's joints is J_legᵀf for that leg's foot point, a 3 × 3 solve.
 
-use super::layout::BipedLayout;
 use crate::gait::Foot;
+use crate::robot::BipedLayout;
 use crate::robot::{BASE_DOFS, Dynamics, JointVector, Kinematics, RobotModel};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 

@@ -30,12 +30,11 @@ mod config;
 mod controller;
 mod estimator;
 pub mod inverse_dynamics;
-mod layout;
 mod swing;
 mod targets;
 mod transpose;
 mod workspace;
 
+pub use crate::robot::{BipedLayout, LegLayout};
 pub use config::{AttitudeGains, InverseDynamicsConfig, WbcConfig, WbcMethod};
 pub use controller::{Actuation, Measurement, WbcOutput, WholeBodyController};
-pub use layout::{BipedLayout, LegLayout};

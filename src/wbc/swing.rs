@@ -3,25 +3,8 @@
 //! leaves and lands with zero vertical speed.
 
 use super::targets::FootTarget;
+use crate::gait::swing::{lift, min_jerk};
 use nalgebra::Vector3;
-
-/// The minimum-jerk profile 10σ³ − 15σ⁴ + 6σ⁵ and its first two derivatives in σ.
-pub(super) fn min_jerk(s: f64) -> (f64, f64, f64) {
-    let s = s.clamp(0.0, 1.0);
-    (
-        s * s * s * (10.0 - 15.0 * s + 6.0 * s * s),
-        30.0 * s * s * (1.0 - s) * (1.0 - s),
-        60.0 * s * (1.0 - s) * (1.0 - 2.0 * s),
-    )
-}
-
-/// The lift 64σ³(1−σ)³ and its first two derivatives in σ.
-fn lift(s: f64) -> (f64, f64, f64) {
-    let s = s.clamp(0.0, 1.0);
-    let u = s * (1.0 - s);
-    let w = 1.0 - 2.0 * s;
-    (64.0 * u * u * u, 192.0 * u * u * w, 384.0 * u * (w * w - u))
-}
 
 /// Where a swing began.
 #[derive(Debug, Clone, Copy)]

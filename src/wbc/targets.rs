@@ -3,10 +3,11 @@
 
 use super::config::WbcConfig;
 use super::controller::Measurement;
-use super::layout::BipedLayout;
-use super::swing::{Swing, min_jerk};
+use super::swing::Swing;
 use crate::centroidal::{CentroidalState, HeightGains, constraint_acceleration};
 use crate::gait::Foot;
+use crate::gait::swing::min_jerk;
+use crate::robot::BipedLayout;
 use crate::robot::{Kinematics, RobotModel, RobotState};
 use crate::stepper::{Phase, StepEvent, StepperOutput};
 use nalgebra::{Rotation3, Vector3};

@@ -1,7 +1,7 @@
 //! Which joints and links make each leg of a biped.
 
+use super::{Kinematics, RobotError, RobotModel, Shape};
 use crate::gait::Foot;
-use crate::robot::{Kinematics, RobotError, RobotModel, Shape};
 use nalgebra::Vector3;
 
 /// One leg: its degrees of freedom and its foot.
@@ -105,5 +105,47 @@ impl BipedLayout {
     /// The contact point of `foot`: its sphere's lowest point, world frame [m].
     pub(crate) fn foot_contact(&self, kin: &Kinematics, foot: Foot) -> Vector3<f64> {
         self.foot_frame(kin, foot) - Vector3::new(0.0, 0.0, self.foot_radius)
+    }
+}
+
+impl BipedLayout {
+    /// Newton steps on the foot Jacobians, `iterations` of them from `state.q`: joint angles
+    /// that put each foot frame at its target (world frame), the base where `state` has it.
+    /// Each step is clamped to 0.2 rad per joint. Returns the largest distance left [m].
+    pub fn place_feet(
+        &self,
+        model: &RobotModel,
+        kin: &mut Kinematics,
+        state: &mut super::RobotState,
+        targets: &[(Foot, Vector3<f64>)],
+        iterations: usize,
+    ) -> f64 {
+        let mut cols = [Vector3::zeros(); super::MAX_DOFS];
+        let cols = &mut cols[..model.dof_count()];
+        for _ in 0..iterations {
+            kin.update(model, state);
+            for &(foot, target) in targets {
+                let leg = self.leg(foot);
+                let p = kin.pose(leg.foot_link).translation.vector;
+                kin.point_jacobian(model, leg.foot_link, &p, cols);
+                let j = nalgebra::Matrix3::from_columns(&[
+                    cols[leg.dofs[0]],
+                    cols[leg.dofs[1]],
+                    cols[leg.dofs[2]],
+                ]);
+                if let Some(dq) = j.lu().solve(&(target - p)) {
+                    for (k, &d) in leg.dofs.iter().enumerate() {
+                        state.q[d] += dq[k].clamp(-0.2, 0.2);
+                    }
+                }
+            }
+        }
+        kin.update(model, state);
+        targets
+            .iter()
+            .map(|&(foot, target)| {
+                (kin.pose(self.leg(foot).foot_link).translation.vector - target).norm()
+            })
+            .fold(0.0, f64::max)
     }
 }

@@ -1,0 +1,599 @@
+//! What the robot can do in a gait, derived from its URDF, its torque limit and the nominal step:
+//! the point-mass model of the paper knows none of it.
+//!
+//! For each nominal step the robot is placed along the step, with the base upright:
+//!
+//! ```text
+//! c(t)      nominal CoM: stance closed form (10)–(13), then ballistic flight (14)
+//! u_st      the stance foot's CoP, the origin of the step
+//! u_sw(t)   the swing foot: from the previous footstep −Δu_{k−1} to the next Δu_k, on the
+//!           controller's path (minimum jerk, lift 64σ³(1−σ)³), σ = t/T, T = Ts + Tf
+//! q(t)      inverse kinematics, the base where it puts the CoM on c(t)
+//! q̇, q̈      finite differences of q(t)
+//! τ(t)      = M(q)ν̇ + h(q, ν) − J_stᵀ f,  ν̇ = (c̈, 0, q̈),  f = m ω² (c − u_st) in stance
+//! ```
+//!
+//! RNEA gives τ with the base's motion prescribed, so the legs' own weight and inertia are in
+//! it. Three limits follow:
+//! - **reach**: both feet placed, within the leg's hip-to-foot range (the knee's range);
+//! - **stance torque**: the stance leg's |τ_j| ≤ (1 − margin)·τ_max, the landing included;
+//! - **swing**: the swing leg's |τ_j| ≤ (1 − margin)·τ_max. When it is not, the travel the leg
+//!   manages in the same time is found by shrinking the path.
+//!
+//! The margin is the torque kept for feedback: the whole-body controller corrects the CoM
+//! height, the attitude and the swing on top of the nominal motion.
+
+use super::{BASE_DOFS, BipedLayout, Dynamics, JointKind, Kinematics, RobotModel, RobotState};
+use crate::centroidal::{flight_state, gravity_vector};
+use crate::gait::swing::{lift, min_jerk};
+use crate::gait::{Foot, Gait, NominalStep};
+use nalgebra::{Isometry3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// How the capability model judges a gait.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CapabilityConfig {
+    /// Fraction of each joint's torque limit kept for feedback (default: 0.03: Bolt's running
+    /// preset needs 96 % of 2.7 N·m nominally, and runs).
+    pub torque_margin: f64,
+    /// Samples along one step (default: 40).
+    pub samples: usize,
+}
+
+impl CapabilityConfig {
+    /// Checks the margin in [0, 1) and 4–1000 samples.
+    pub fn validate(&self) -> Result<(), crate::config::RangeError> {
+        let check = crate::config::Checker::new("capability");
+        check.check(
+            "torque_margin",
+            self.torque_margin,
+            "in [0, 1)",
+            (0.0..1.0).contains(&self.torque_margin),
+        )?;
+        check.check(
+            "samples",
+            self.samples as f64,
+            "in 4..=1000",
+            (4..=1000).contains(&self.samples),
+        )
+    }
+}
+
+impl Default for CapabilityConfig {
+    fn default() -> Self {
+        Self {
+            torque_margin: 0.03,
+            samples: 40,
+        }
+    }
+}
+
+/// How the controller moves the robot, as far as the capability model needs it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Motion {
+    /// The swing foot's lift at mid-swing [m].
+    pub swing_height: f64,
+    /// Rate λ at which the CoM height reference joins the nominal after a touchdown that lands
+    /// at another vertical speed than the step starts with, (δż·t)·e^{−λt} [1/s].
+    pub landing_rate: f64,
+    /// The CoM-height task's stiffness k_p [1/s²] and damping k_d [1/s].
+    pub height_gains: crate::centroidal::HeightGains,
+}
+
+/// When in the step a limit binds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Moment {
+    /// Time into the step [s].
+    pub time: f64,
+    /// Stance time Ts [s].
+    pub stance_time: f64,
+    /// Step time T [s].
+    pub step_time: f64,
+}
+
+impl std::fmt::Display for Moment {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let s = self.time / self.stance_time;
+        match () {
+            _ if self.time > self.stance_time + 1e-9 => {
+                write!(f, "{:.3} s into the flight", self.time - self.stance_time)
+            }
+            _ if s < 0.15 => write!(f, "touchdown"),
+            _ if s > 0.85 => write!(f, "take-off"),
+            _ => write!(f, "{:.0} % of stance", 100.0 * s),
+        }
+    }
+}
+
+/// A limit of the robot that a gait exceeds.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Limit {
+    /// A foot cannot be placed where the step needs it.
+    #[error(
+        "the {foot} leg would need {need:.3} m from hip to foot at {at}; it reaches {:.3}–{:.3} m",
+        range[0], range[1]
+    )]
+    Reach {
+        /// The leg.
+        foot: Foot,
+        /// Hip-to-foot distance needed [m].
+        need: f64,
+        /// What the leg reaches [m].
+        range: [f64; 2],
+        /// When.
+        at: Moment,
+    },
+    /// The stance leg needs more torque than the joint has.
+    #[error(
+        "{joint} needs {need:.2} N·m at {at} (limit {limit:.2}, of which {:.0} % kept for feedback)",
+        100.0 * margin
+    )]
+    Torque {
+        /// The joint's name.
+        joint: String,
+        /// Peak |τ| [N·m].
+        need: f64,
+        /// The joint's limit [N·m].
+        limit: f64,
+        /// Fraction of the limit kept for feedback.
+        margin: f64,
+        /// When.
+        at: Moment,
+    },
+    /// The swing leg cannot move its foot that far in the swing time.
+    #[error(
+        "the swing foot must travel {travel:.2} m in {time:.3} s; the leg manages {manages:.2} m \
+         ({joint} would need {need:.2} N·m, limit {limit:.2})"
+    )]
+    Swing {
+        /// Distance from lift-off to touchdown [m].
+        travel: f64,
+        /// Swing time [s].
+        time: f64,
+        /// The longest travel the leg manages in that time [m].
+        manages: f64,
+        /// The joint that binds.
+        joint: String,
+        /// Its peak |τ| [N·m].
+        need: f64,
+        /// Its limit [N·m].
+        limit: f64,
+    },
+    /// The swing leg cannot even lift its foot and land it again in the swing time.
+    #[error(
+        "the swing foot cannot lift {lift:.2} m and land in {time:.3} s, even in place \
+         ({joint} would need {need:.2} N·m, limit {limit:.2})"
+    )]
+    Lift {
+        /// The swing's lift [m].
+        lift: f64,
+        /// Swing time [s].
+        time: f64,
+        /// The joint that binds.
+        joint: String,
+        /// Its peak |τ| [N·m].
+        need: f64,
+        /// Its limit [N·m].
+        limit: f64,
+    },
+}
+
+/// The peak demands of an accepted gait.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Demands {
+    /// Peak |τ| of the stance leg, its joint and when [N·m].
+    pub stance: (String, f64, Moment),
+    /// Peak |τ| of the swing leg and its joint [N·m].
+    pub swing: (String, f64),
+    /// Shortest and longest hip-to-foot distance used [m].
+    pub reach: [f64; 2],
+}
+
+/// The robot's capability: built once per robot and torque limit, asked per gait.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Capability {
+    model: RobotModel,
+    layout: BipedLayout,
+    standing: RobotState,
+    /// Limit of each degree of freedom [N·m].
+    limits: Vec<f64>,
+    armature: f64,
+    motion: Motion,
+    config: CapabilityConfig,
+    /// Hip-to-foot distance range of each leg [m], left then right.
+    reach: [[f64; 2]; 2],
+}
+
+/// One sample of the step: the robot's configuration and the motion it follows.
+#[derive(Debug, Clone)]
+struct Placed {
+    time: f64,
+    state: RobotState,
+    /// Joint accelerations [rad/s²].
+    qdd: Vec<f64>,
+    /// The CoM's acceleration, which the base follows [m/s²].
+    com_acc: Vector3<f64>,
+    /// The ground force on the stance foot, in stance [N].
+    force: Option<Vector3<f64>>,
+}
+
+impl Capability {
+    /// The capability of `model` with `layout`, standing as in `standing`, with the torque limit
+    /// `limits` of each degree of freedom [N·m] and rotor inertia `armature` [kg·m²], moved
+    /// as `motion` says.
+    pub fn new(
+        model: &RobotModel,
+        layout: &BipedLayout,
+        standing: &RobotState,
+        limits: &[f64],
+        armature: f64,
+        motion: Motion,
+        config: CapabilityConfig,
+    ) -> Self {
+        let mut kin = Kinematics::new(model);
+        let reach = [Foot::Left, Foot::Right].map(|foot| {
+            let leg = layout.leg(foot);
+            let knee = leg.dofs[2];
+            let JointKind::Revolute { range, .. } = model.dof_joint(knee).kind else {
+                unreachable!("a degree of freedom belongs to a revolute joint")
+            };
+            let hfe = model.dof_joint(leg.dofs[1]).child;
+            let mut state = standing.clone();
+            let mut span = [f64::INFINITY, 0.0f64];
+            for i in 0..=400 {
+                state.q[knee] = range[0] + (range[1] - range[0]) * i as f64 / 400.0;
+                kin.update(model, &state);
+                let d = (kin.pose(leg.foot_link).translation.vector
+                    - kin.pose(hfe).translation.vector)
+                    .norm();
+                span = [span[0].min(d), span[1].max(d)];
+            }
+            span
+        });
+        Self {
+            model: model.clone(),
+            layout: layout.clone(),
+            standing: standing.clone(),
+            limits: limits.to_vec(),
+            armature,
+            motion,
+            config,
+            reach,
+        }
+    }
+
+    /// The same robot with other torque limits [N·m], one per degree of freedom.
+    pub fn with_limits(&self, limits: &[f64]) -> Self {
+        Self {
+            limits: limits.to_vec(),
+            ..self.clone()
+        }
+    }
+
+    /// The hip-to-foot distance range of a leg [m].
+    pub fn reach(&self, foot: Foot) -> [f64; 2] {
+        self.reach[match foot {
+            Foot::Left => 0,
+            Foot::Right => 1,
+        }]
+    }
+
+    /// The largest torque limit of any joint [N·m].
+    pub fn torque_limit(&self) -> f64 {
+        self.limits.iter().copied().fold(0.0, f64::max)
+    }
+
+    /// Judges both steps of `gait`: the peak demands, or the first limit it exceeds.
+    pub fn judge(&self, gait: &Gait) -> Result<Demands, Limit> {
+        let mut worst: Option<Demands> = None;
+        for foot in [Foot::Right, Foot::Left] {
+            let d = self.judge_step(&gait.nominal(foot), &gait.nominal(foot.other()), 1.0)?;
+            worst = Some(match worst {
+                None => d,
+                Some(w) => Demands {
+                    stance: if d.stance.1 > w.stance.1 {
+                        d.stance
+                    } else {
+                        w.stance
+                    },
+                    swing: if d.swing.1 > w.swing.1 {
+                        d.swing
+                    } else {
+                        w.swing
+                    },
+                    reach: [w.reach[0].min(d.reach[0]), w.reach[1].max(d.reach[1])],
+                },
+            });
+        }
+        Ok(worst.expect("two steps judged"))
+    }
+
+    /// One step with stance foot `n.stance_foot` after `prev`; `scale` shrinks the swing path's
+    /// horizontal travel (1: the step as planned).
+    fn judge_step(
+        &self,
+        n: &NominalStep,
+        prev: &NominalStep,
+        scale: f64,
+    ) -> Result<Demands, Limit> {
+        let placed = self.place(n, prev, scale)?;
+        let torques = self.torques(&placed, n.stance_foot, n.gravity);
+        let stance = n.stance_foot;
+        let swing = stance.other();
+        let limit = |dof: usize| self.limits[dof];
+        let keep = 1.0 - self.config.torque_margin;
+        let moment = |time| Moment {
+            time,
+            stance_time: n.stance_time,
+            step_time: n.step_time,
+        };
+        let mut stance_peak = (0, 0.0, 0.0);
+        let mut swing_peak = (0, 0.0);
+        for (p, tau) in placed.iter().zip(&torques) {
+            if p.force.is_some() {
+                for &d in &self.layout.leg(stance).dofs {
+                    if tau[d].abs() / limit(d) > stance_peak.1 / limit(stance_peak.0).max(1e-9) {
+                        stance_peak = (d, tau[d].abs(), p.time);
+                    }
+                }
+            }
+            {
+                for &d in &self.layout.leg(swing).dofs {
+                    if tau[d].abs() / limit(d) > swing_peak.1 / limit(swing_peak.0).max(1e-9) {
+                        swing_peak = (d, tau[d].abs());
+                    }
+                }
+            }
+        }
+        let name = |dof: usize| self.model.dof_joint(dof).name.clone();
+        if stance_peak.1 > keep * limit(stance_peak.0) {
+            return Err(Limit::Torque {
+                joint: name(stance_peak.0),
+                need: stance_peak.1,
+                limit: limit(stance_peak.0),
+                margin: self.config.torque_margin,
+                at: moment(stance_peak.2),
+            });
+        }
+        if swing_peak.1 > keep * limit(swing_peak.0) {
+            let (joint, need, limit) = (name(swing_peak.0), swing_peak.1, limit(swing_peak.0));
+            if scale < 1.0 {
+                // Asked by `manages`: only whether it fails.
+                return Err(Limit::Swing {
+                    travel: 0.0,
+                    time: n.step_time,
+                    manages: 0.0,
+                    joint,
+                    need,
+                    limit,
+                });
+            }
+            let travel = (n.step + prev.step).norm();
+            return Err(match self.manages(n, prev) {
+                Some(fraction) => Limit::Swing {
+                    travel,
+                    time: n.step_time,
+                    manages: fraction * travel,
+                    joint,
+                    need,
+                    limit,
+                },
+                None => Limit::Lift {
+                    lift: self.motion.swing_height,
+                    time: n.step_time,
+                    joint,
+                    need,
+                    limit,
+                },
+            });
+        }
+        let mut reach = [f64::INFINITY, 0.0f64];
+        for p in &placed {
+            for foot in [stance, swing] {
+                let d = self.hip_to_foot(&p.state, foot);
+                reach = [reach[0].min(d), reach[1].max(d)];
+            }
+        }
+        Ok(Demands {
+            stance: (name(stance_peak.0), stance_peak.1, moment(stance_peak.2)),
+            swing: (name(swing_peak.0), swing_peak.1),
+            reach,
+        })
+    }
+
+    /// The largest fraction of the step's swing travel that the swing leg manages in the same
+    /// time, by bisection; `None` when it cannot even swing in place.
+    fn manages(&self, n: &NominalStep, prev: &NominalStep) -> Option<f64> {
+        if let Err(Limit::Swing { .. }) = self.judge_step(n, prev, 0.0) {
+            return None;
+        }
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..12 {
+            let mid = 0.5 * (lo + hi);
+            match self.judge_step(n, prev, mid) {
+                Err(Limit::Swing { .. }) => hi = mid,
+                _ => lo = mid,
+            }
+        }
+        Some(lo)
+    }
+
+    fn hip_to_foot(&self, state: &RobotState, foot: Foot) -> f64 {
+        let mut kin = Kinematics::new(&self.model);
+        kin.update(&self.model, state);
+        let leg = self.layout.leg(foot);
+        let hfe = self.model.dof_joint(leg.dofs[1]).child;
+        (kin.pose(leg.foot_link).translation.vector - kin.pose(hfe).translation.vector).norm()
+    }
+
+    /// The robot along the step: the CoM on the nominal trajectory, the feet placed.
+    fn place(&self, n: &NominalStep, prev: &NominalStep, scale: f64) -> Result<Vec<Placed>, Limit> {
+        let model = &self.model;
+        let r = self.layout.foot_radius;
+        let (stance, swing) = (n.stance_foot, n.stance_foot.other());
+        let samples = self.config.samples.max(4);
+        let h = n.step_time / samples as f64;
+        let takeoff = n.stance_state_at(n.stance_time);
+        let g = gravity_vector(n.gravity);
+        let start = Vector3::new(-prev.step.x, -prev.step.y, 0.0) * scale;
+        let end = Vector3::new(n.step.x, n.step.y, 0.0) * scale;
+        let mut kin = Kinematics::new(model);
+        let mut state = self.standing.clone();
+        state.world_T_base = Isometry3::identity();
+        // The CoM's offset from the base, refined as the legs move.
+        kin.update(model, &self.standing);
+        let mut offset = kin.com(model) - self.standing.world_T_base.translation.vector;
+        // A walking touchdown lands at the previous step's take-off speed and starts the stance
+        // at the opposite one. The controller's height reference joins the nominal from that
+        // deviation, r(t) = δż·t·e^{−λt}, and its height task pulls the CoM after it: the
+        // deviation x from the nominal height obeys ẍ = ω²x + k_p(r − x) + k_d(ṙ − ẋ), from
+        // x = 0, ẋ = δż. Per sample: x, ẋ and the task's extra force per unit mass.
+        let landed = if prev.mode.is_ballistic() {
+            n.touchdown_velocity.z
+        } else {
+            prev.takeoff_velocity.z
+        };
+        let dv = landed - n.touchdown_velocity.z;
+        let (l, gains, w2) = (
+            self.motion.landing_rate,
+            self.motion.height_gains,
+            n.omega * n.omega,
+        );
+        let reference = |t: f64| {
+            let decay = (-l * t).exp();
+            (dv * t * decay, dv * (1.0 - l * t) * decay)
+        };
+        let mut deviation = Vec::with_capacity(samples + 1);
+        let (mut x, mut xd) = (0.0, dv);
+        let sub = 20;
+        for i in 0..=samples {
+            let t = i as f64 * h;
+            let (r, rd) = reference(t);
+            deviation.push((x, xd, gains.kp * (r - x) + gains.kd * (rd - xd)));
+            for k in 0..sub {
+                let tk = t + k as f64 * h / sub as f64;
+                let (r, rd) = reference(tk);
+                let xdd = w2 * x + gains.kp * (r - x) + gains.kd * (rd - xd);
+                xd += xdd * h / sub as f64;
+                x += xd * h / sub as f64;
+            }
+        }
+        let mut placed = Vec::with_capacity(samples + 1);
+        for (i, &(e, ed, extra)) in deviation.iter().enumerate() {
+            let t = i as f64 * h;
+            let in_stance = t <= n.stance_time + 1e-12;
+            let (c, com_acc) = if in_stance {
+                // The constraint with the height task: f/m = (ω²z + extra)/z·(c − u_st).
+                let c = n.stance_state_at(t).com + Vector3::new(0.0, 0.0, e);
+                let scale = if c.z > crate::centroidal::MIN_LEVER_HEIGHT {
+                    w2 + extra / c.z
+                } else {
+                    w2
+                };
+                (c, scale * c + g)
+            } else {
+                (flight_state(&takeoff, n.gravity, t - n.stance_time).com, g)
+            };
+            let sigma = t / n.step_time;
+            let swing_at = start
+                + (end - start) * min_jerk(sigma).0
+                + Vector3::new(0.0, 0.0, self.motion.swing_height * lift(sigma).0);
+            let mut targets = vec![(swing, swing_at + Vector3::new(0.0, 0.0, r))];
+            // The stance foot stays on its CoP through the stance, and through sneaking's
+            // ballistic phase; a running stance leg follows the body in flight.
+            let foot_down = in_stance || !n.mode.has_flight();
+            if foot_down {
+                targets.push((stance, Vector3::new(0.0, 0.0, r)));
+            }
+            for _ in 0..3 {
+                state.world_T_base.translation.vector = c - offset;
+                let left = self
+                    .layout
+                    .place_feet(model, &mut kin, &mut state, &targets, 12);
+                offset = kin.com(model) - state.world_T_base.translation.vector;
+                if left > 1e-4 {
+                    let (foot, target) = targets
+                        .iter()
+                        .copied()
+                        .max_by(|a, b| {
+                            let e = |x: &(Foot, Vector3<f64>)| {
+                                (kin.pose(self.layout.leg(x.0).foot_link).translation.vector - x.1)
+                                    .norm()
+                            };
+                            e(a).total_cmp(&e(b))
+                        })
+                        .expect("a foot placed");
+                    let hfe = model.dof_joint(self.layout.leg(foot).dofs[1]).child;
+                    return Err(Limit::Reach {
+                        foot,
+                        need: (target - kin.pose(hfe).translation.vector).norm(),
+                        range: self.reach(foot),
+                        at: Moment {
+                            time: t,
+                            stance_time: n.stance_time,
+                            step_time: n.step_time,
+                        },
+                    });
+                }
+            }
+            let velocity = if in_stance {
+                n.stance_state_at(t).com_vel + Vector3::new(0.0, 0.0, ed)
+            } else {
+                flight_state(&takeoff, n.gravity, t - n.stance_time).com_vel
+            };
+            state.base_linear_velocity = velocity;
+            placed.push(Placed {
+                time: t,
+                state: state.clone(),
+                qdd: vec![0.0; model.dof_count()],
+                com_acc,
+                force: in_stance.then(|| model.total_mass() * (com_acc - g)),
+            });
+        }
+        // Joint velocities and accelerations by finite differences along the step.
+        let qs: Vec<Vec<f64>> = placed.iter().map(|p| p.state.q.to_vec()).collect();
+        let last = qs.len() - 1;
+        for (i, p) in placed.iter_mut().enumerate() {
+            let (a, b) = (i.saturating_sub(1), (i + 1).min(last));
+            let m = i.clamp(1, last - 1);
+            let span = (b - a) as f64 * h;
+            for (k, (qd, qdd)) in p.state.qd.iter_mut().zip(p.qdd.iter_mut()).enumerate() {
+                *qd = (qs[b][k] - qs[a][k]) / span;
+                *qdd = (qs[m + 1][k] - 2.0 * qs[m][k] + qs[m - 1][k]) / (h * h);
+            }
+        }
+        Ok(placed)
+    }
+
+    /// τ(t) of every sample: RNEA with the base's motion prescribed, minus J_stᵀ f in stance.
+    fn torques(&self, placed: &[Placed], stance: Foot, gravity: f64) -> Vec<Vec<f64>> {
+        let model = &self.model;
+        let mut kin = Kinematics::new(model);
+        let mut dynamics = Dynamics::new(model, self.armature, gravity);
+        let n = model.dof_count();
+        let mut nu_dot = vec![0.0; BASE_DOFS + n];
+        let mut out = vec![0.0; BASE_DOFS + n];
+        let mut cols = vec![Vector3::zeros(); n];
+        let leg = self.layout.leg(stance);
+        placed
+            .iter()
+            .map(|p| {
+                kin.update(model, &p.state);
+                nu_dot[..3].copy_from_slice(p.com_acc.as_slice());
+                nu_dot[BASE_DOFS..].copy_from_slice(&p.qdd);
+                dynamics.inverse_dynamics(model, &kin, &p.state, &nu_dot, &mut out);
+                let mut tau = out[BASE_DOFS..].to_vec();
+                if let Some(f) = p.force {
+                    let contact = kin.pose(leg.foot_link).translation.vector
+                        - Vector3::new(0.0, 0.0, self.layout.foot_radius);
+                    kin.point_jacobian(model, leg.foot_link, &contact, &mut cols);
+                    for &d in &leg.dofs {
+                        tau[d] -= cols[d].dot(&f);
+                    }
+                }
+                tau
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,170 @@
+//! The robot's capability model (reach, stance torque, swing), checked against the robot's
+//! geometry and against what the simulator applies.
+
+use gaitlab::gait::{Foot, Gait, GaitParams, Preset};
+use gaitlab::headless::{TickSink, run_scenario};
+use gaitlab::robot::{Capability, Limit, RobotDescription};
+use gaitlab::runner::{Runner, RunnerConfig, TickRecord};
+use gaitlab::scenario::{Scenario, ScenarioFile};
+
+fn bolt() -> Capability {
+    Runner::new(RobotDescription::bolt(), RunnerConfig::default())
+        .unwrap()
+        .capability()
+        .clone()
+}
+
+fn gait(omega: f64, stance_time: f64, vx: f64) -> Gait {
+    Gait::try_from(GaitParams {
+        omega,
+        stance_time,
+        vx,
+        ..GaitParams::default()
+    })
+    .unwrap()
+}
+
+/// The peak |τ| the simulator applied to each joint after `from` [s], and whether it fell.
+struct Peaks {
+    from: f64,
+    peak: Vec<f64>,
+    limits: Vec<f64>,
+}
+
+impl TickSink for Peaks {
+    fn tick(&mut self, _: &Runner, tick: &TickRecord) -> anyhow::Result<()> {
+        if tick.time >= self.from {
+            self.peak.resize(tick.applied_torques.len(), 0.0);
+            for (p, t) in self.peak.iter_mut().zip(tick.applied_torques.iter()) {
+                *p = p.max(t.abs());
+            }
+            self.limits = tick.torque_limits.to_vec();
+        }
+        Ok(())
+    }
+}
+
+fn run(scenario: &Scenario, from: f64) -> (Peaks, bool) {
+    let mut peaks = Peaks {
+        from,
+        peak: Vec::new(),
+        limits: Vec::new(),
+    };
+    let summary = run_scenario(scenario, None, &mut peaks, false).unwrap();
+    (peaks, summary.fell)
+}
+
+#[test]
+fn the_legs_reach_is_their_length_in_the_urdf() {
+    let robot = RobotDescription::bolt();
+    let joint = |name: &str| {
+        robot
+            .model
+            .joints()
+            .iter()
+            .find(|j| j.name == name)
+            .unwrap()
+            .origin
+            .translation
+            .vector
+    };
+    // Straight, the foot lies the thigh and the shank below the hip, offset along the axis.
+    let (knee, ankle) = (joint("FL_KFE"), joint("FL_ANKLE"));
+    let straight = (knee.z + ankle.z).hypot(knee.y + ankle.y);
+    let cap = bolt();
+    for foot in [Foot::Left, Foot::Right] {
+        let [lo, hi] = cap.reach(foot);
+        assert!((hi - straight).abs() < 1e-4, "{hi} against {straight}");
+        assert!(lo > 0.0 && lo < 0.5 * hi, "folded: {lo}");
+    }
+}
+
+#[test]
+fn each_limit_is_named_with_its_numbers() {
+    let cap = bolt();
+    // High ω at Bolt's torque: the knee.
+    match cap.judge(&gait(9.6, 0.2, 0.0)) {
+        Err(Limit::Torque {
+            joint, need, limit, ..
+        }) => {
+            assert!(
+                joint.ends_with("_KFE") && need > limit,
+                "{joint} {need} {limit}"
+            );
+        }
+        other => panic!("a torque limit: {other:?}"),
+    }
+    // A long stance at a low ω: the CoM falls far below where the leg reaches.
+    let e = cap.judge(&gait(3.0, 0.5, 1.5)).unwrap_err();
+    assert!(
+        matches!(e, Limit::Reach { need, range, .. } if need > range[1]),
+        "{e}"
+    );
+    assert!(e.to_string().contains("from hip to foot"), "{e}");
+    // A long step in a short swing, and a swing too short even in place.
+    let e = cap.judge(&gait(5.7184, 0.1, 1.5)).unwrap_err();
+    let Limit::Swing {
+        travel, manages, ..
+    } = e
+    else {
+        panic!("a swing limit: {e}")
+    };
+    assert!(manages > 0.0 && manages < travel, "{travel} {manages}");
+    let e = cap.judge(&gait(5.7184, 0.05, 0.0)).unwrap_err();
+    assert!(matches!(e, Limit::Lift { .. }), "{e}");
+    assert!(e.to_string().contains("even in place"), "{e}");
+    // The presets Bolt runs.
+    for p in [Preset::LipmWalking, Preset::Running] {
+        cap.judge(&Gait::try_from(p.gait()).unwrap())
+            .unwrap_or_else(|e| panic!("{p:?}: {e}"));
+    }
+}
+
+#[test]
+fn the_predicted_stance_torque_is_what_the_simulator_applies_when_running() {
+    // Bolt's running in place, in steady state: the stance knee's peak as the simulator applied
+    // it, against the model's nominal peak.
+    let scenario = Scenario::load("run-in-place").unwrap();
+    let config = scenario.runner_config();
+    let runner = Runner::new(RobotDescription::bolt(), config).unwrap();
+    let running = Gait::try_from(Preset::Running.gait()).unwrap();
+    let predicted = runner.capability().judge(&running).unwrap();
+    let (peaks, fell) = run(&scenario, 3.0);
+    assert!(!fell);
+    let model = &runner.robot().model;
+    let dof = model.dof_index(&predicted.stance.0).unwrap();
+    let applied = peaks.peak[dof];
+    assert!(
+        (0.85..=1.05).contains(&(predicted.stance.1 / applied)),
+        "{} predicted {:.3} N·m, applied {applied:.3}",
+        predicted.stance.0,
+        predicted.stance.1
+    );
+}
+
+#[test]
+fn a_gait_refused_for_torque_saturates_the_joint_it_names_or_falls() {
+    let params = GaitParams {
+        omega: 9.6,
+        stance_time: 0.2,
+        ..GaitParams::default()
+    };
+    let Err(Limit::Torque { joint, .. }) = bolt().judge(&Gait::try_from(params).unwrap()) else {
+        panic!("refused for torque")
+    };
+    let mut file = ScenarioFile::switching_to(&params, 1.0, 4.0, "refused gait".into()).unwrap();
+    file.sim.torque_limit = Some(2.7);
+    let scenario = Scenario::parse(&toml::to_string(&file).unwrap(), "refused gait").unwrap();
+    let (peaks, fell) = run(&scenario, 1.0);
+    let dof = RobotDescription::bolt().model.dof_index(&joint).unwrap();
+    let saturated = peaks
+        .peak
+        .get(dof)
+        .is_some_and(|p| *p >= 0.999 * peaks.limits[dof]);
+    assert!(
+        fell || saturated,
+        "{joint}: peak {:?} of {:?}",
+        peaks.peak.get(dof),
+        peaks.limits.get(dof)
+    );
+}
