@@ -67,6 +67,7 @@ pub(crate) const CSV_COLUMNS: &[&str] = &[
     "vy",
     "outcome",
     "refused",
+    "robot",
     "nominal.mode",
     "nominal.ballistic_time",
     "nominal.step_length",
