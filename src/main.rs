@@ -432,11 +432,8 @@ fn gait(args: GaitArgs) -> anyhow::Result<()> {
         serde_json::to_string_pretty(&report::GaitJson::from(&step))?
     } else {
         // What Bolt can do of it, at its URDF's torque limit.
-        let runner = gaitlab::runner::Runner::new(
-            gaitlab::robot::RobotDescription::bolt(),
-            gaitlab::runner::RunnerConfig::default(),
-        )?;
-        report::gait_table(&step) + "\n" + &report::robot_line(runner.capability(), &gait)
+        let capability = gaitlab::runner::bolt_capability(None)?;
+        report::gait_table(&step) + "\n" + &report::robot_line(&capability, &gait)
     };
     println!("{text}");
     Ok(())

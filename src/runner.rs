@@ -222,6 +222,17 @@ pub struct Runner {
     fall: Option<Fall>,
 }
 
+/// Bolt's capability at `torque_limit` [N·m] (default: its URDF's), from a runner standing in
+/// LIPM walking: what `gaitlab gait` and the gait sweeps judge gaits with.
+pub fn bolt_capability(torque_limit: Option<f64>) -> Result<crate::robot::Capability, RunnerError> {
+    let mut config = RunnerConfig::default();
+    config.controller.gait = crate::gait::Preset::LipmWalking.gait();
+    config.sim.torque_limit = torque_limit;
+    Ok(Runner::new(RobotDescription::bolt(), config)?
+        .capability()
+        .clone())
+}
+
 impl Runner {
     /// Places the robot at rest with its CoM at the gait's touchdown height above the feet, the
     /// feet at ±l_p/2 under it, and the right foot as the first stance foot.

@@ -144,8 +144,8 @@ pub struct Controller {
     kin: Kinematics,
     stepper: Stepper,
     wbc: WholeBodyController,
-    /// What the robot can do, at the torque limits in force.
-    capability: Capability,
+    /// What the robot can do, at the torque limits in force (the stepper's too).
+    capability: std::sync::Arc<Capability>,
     /// The heading the gait's velocities and the stepper's frame refer to: the base's starting
     /// yaw. Bolt cannot turn on purpose (no hip yaw joint), and the base's own yaw wobbles; a
     /// fixed heading keeps the footsteps on course [rad].
@@ -187,7 +187,9 @@ impl Controller {
         );
         let wbc = WholeBodyController::new(config.wbc, layout, model, actuation, &initial.q)?;
         let right = wbc.foot_contact(&kin, Foot::Right);
-        let stepper = Stepper::new(config.stepper, config.gait, Foot::Right, right)?;
+        let capability = std::sync::Arc::new(capability);
+        let stepper = Stepper::new(config.stepper, config.gait, Foot::Right, right)?
+            .with_capability(capability.clone());
         let r = initial.world_T_base.rotation.to_rotation_matrix();
         Ok(Self {
             model: model.clone(),
@@ -240,7 +242,8 @@ impl Controller {
     /// are not positive, or not one per joint, are refused and the old ones kept.
     pub fn set_torque_limits(&mut self, limits: &[f64]) -> Result<(), ControllerError> {
         self.wbc.set_torque_limits(limits)?;
-        self.capability = self.capability.with_limits(limits);
+        self.capability = std::sync::Arc::new(self.capability.with_limits(limits));
+        self.stepper.set_capability(self.capability.clone());
         Ok(())
     }
 

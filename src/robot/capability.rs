@@ -39,6 +39,9 @@ pub struct CapabilityConfig {
     pub torque_margin: f64,
     /// Samples along one step (default: 40).
     pub samples: usize,
+    /// Whether the stepper refuses a gait beyond the robot's limits (default: true); false
+    /// runs it anyway, to see what the robot does.
+    pub enforce: bool,
 }
 
 impl CapabilityConfig {
@@ -65,6 +68,7 @@ impl Default for CapabilityConfig {
         Self {
             torque_margin: 0.03,
             samples: 40,
+            enforce: true,
         }
     }
 }
@@ -109,6 +113,14 @@ impl std::fmt::Display for Moment {
 /// A limit of the robot that a gait exceeds.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Limit {
+    /// The step needs the ground to pull the stance foot down.
+    #[error("the ground would have to pull: the stance force is {force:.1} N at {at}")]
+    Pull {
+        /// The vertical stance force [N], negative.
+        force: f64,
+        /// When.
+        at: Moment,
+    },
     /// A foot cannot be placed where the step needs it.
     #[error(
         "the {foot} leg would need {need:.3} m from hip to foot at {at}; it reaches {:.3}–{:.3} m",
@@ -279,6 +291,11 @@ impl Capability {
         }]
     }
 
+    /// How it judges.
+    pub fn config(&self) -> &CapabilityConfig {
+        &self.config
+    }
+
     /// The largest torque limit of any joint [N·m].
     pub fn torque_limit(&self) -> f64 {
         self.limits.iter().copied().fold(0.0, f64::max)
@@ -286,9 +303,28 @@ impl Capability {
 
     /// Judges both steps of `gait`: the peak demands, or the first limit it exceeds.
     pub fn judge(&self, gait: &Gait) -> Result<Demands, Limit> {
+        self.first_step(gait, gait)
+    }
+
+    /// Judges a change of gait from `from` to `to`: `to` itself, every step, and the first step
+    /// of `to` after one of `from` (the landing at `from`'s speed, the swing from `from`'s
+    /// footstep). That one step is refused only where no torque can help: a ground that would
+    /// have to pull, a foot out of reach. A torque beyond the limit on one landing is what the
+    /// whole-body controller's relaxation absorbs (paper-fig2-hardware's landing from running
+    /// into walking needs 2.99 N·m of 2.7, and recovers).
+    pub fn judge_change(&self, from: &Gait, to: &Gait) -> Result<Demands, Limit> {
+        let demands = self.judge(to)?;
+        match self.first_step(from, to) {
+            Err(limit @ (Limit::Pull { .. } | Limit::Reach { .. })) => Err(limit),
+            _ => Ok(demands),
+        }
+    }
+
+    /// The first step of `to` after a step of `from`, on either foot.
+    fn first_step(&self, from: &Gait, to: &Gait) -> Result<Demands, Limit> {
         let mut worst: Option<Demands> = None;
         for foot in [Foot::Right, Foot::Left] {
-            let d = self.judge_step(&gait.nominal(foot), &gait.nominal(foot.other()), 1.0)?;
+            let d = self.judge_step(&to.nominal(foot), &from.nominal(foot.other()), 1.0)?;
             worst = Some(match worst {
                 None => d,
                 Some(w) => Demands {
@@ -328,6 +364,21 @@ impl Capability {
             stance_time: n.stance_time,
             step_time: n.step_time,
         };
+        if let Some(p) = placed
+            .iter()
+            .filter(|p| p.force.is_some_and(|f| f.z < 0.0))
+            .min_by(|a, b| {
+                a.force
+                    .map(|f| f.z)
+                    .partial_cmp(&b.force.map(|f| f.z))
+                    .expect("finite")
+            })
+        {
+            return Err(Limit::Pull {
+                force: p.force.map_or(0.0, |f| f.z),
+                at: moment(p.time),
+            });
+        }
         let mut stance_peak = (0, 0.0, 0.0);
         let mut swing_peak = (0, 0.0);
         for (p, tau) in placed.iter().zip(&torques) {
@@ -434,7 +485,6 @@ impl Capability {
         let (stance, swing) = (n.stance_foot, n.stance_foot.other());
         let samples = self.config.samples.max(4);
         let h = n.step_time / samples as f64;
-        let takeoff = n.stance_state_at(n.stance_time);
         let g = gravity_vector(n.gravity);
         let start = Vector3::new(-prev.step.x, -prev.step.y, 0.0) * scale;
         let end = Vector3::new(n.step.x, n.step.y, 0.0) * scale;
@@ -449,11 +499,7 @@ impl Capability {
         // deviation, r(t) = δż·t·e^{−λt}, and its height task pulls the CoM after it: the
         // deviation x from the nominal height obeys ẍ = ω²x + k_p(r − x) + k_d(ṙ − ẋ), from
         // x = 0, ẋ = δż. Per sample: x, ẋ and the task's extra force per unit mass.
-        let landed = if prev.mode.is_ballistic() {
-            n.touchdown_velocity.z
-        } else {
-            prev.takeoff_velocity.z
-        };
+        let landed = prev.takeoff_velocity.z - n.gravity * prev.ballistic_time;
         let dv = landed - n.touchdown_velocity.z;
         let (l, gains, w2) = (
             self.motion.landing_rate,
@@ -464,21 +510,38 @@ impl Capability {
             let decay = (-l * t).exp();
             (dv * t * decay, dv * (1.0 - l * t) * decay)
         };
+        let step = |x: &mut f64, xd: &mut f64, t: f64, dt: f64| {
+            let (r, rd) = reference(t);
+            let xdd = w2 * *x + gains.kp * (r - *x) + gains.kd * (rd - *xd);
+            *xd += xdd * dt;
+            *x += *xd * dt;
+        };
+        let sub = 20;
         let mut deviation = Vec::with_capacity(samples + 1);
         let (mut x, mut xd) = (0.0, dv);
-        let sub = 20;
         for i in 0..=samples {
             let t = i as f64 * h;
             let (r, rd) = reference(t);
             deviation.push((x, xd, gains.kp * (r - x) + gains.kd * (rd - xd)));
             for k in 0..sub {
-                let tk = t + k as f64 * h / sub as f64;
-                let (r, rd) = reference(tk);
-                let xdd = w2 * x + gains.kp * (r - x) + gains.kd * (rd - xd);
-                xd += xdd * h / sub as f64;
-                x += xd * h / sub as f64;
+                step(
+                    &mut x,
+                    &mut xd,
+                    t + k as f64 * h / sub as f64,
+                    h / sub as f64,
+                );
             }
         }
+        // The take-off the flight starts from: the stance's end with its deviation.
+        let (mut x, mut xd) = (0.0, dv);
+        let fine = (n.stance_time / h * sub as f64).ceil().max(1.0) as usize;
+        for k in 0..fine {
+            let dt = n.stance_time / fine as f64;
+            step(&mut x, &mut xd, k as f64 * dt, dt);
+        }
+        let mut takeoff = n.stance_state_at(n.stance_time);
+        takeoff.com.z += x;
+        takeoff.com_vel.z += xd;
         let mut placed = Vec::with_capacity(samples + 1);
         for (i, &(e, ed, extra)) in deviation.iter().enumerate() {
             let t = i as f64 * h;

@@ -76,6 +76,9 @@ pub enum StepperError {
     /// The stepper configuration is invalid.
     #[error(transparent)]
     Config(#[from] RangeError),
+    /// The robot cannot do the gait, or cannot switch to it from the gait in force.
+    #[error("beyond the robot: {0}")]
+    BeyondRobot(crate::robot::Limit),
     /// The gait's own nominal step breaks the stepper's bounds.
     #[error("the nominal {foot}-stance step breaks {bound}: {detail}")]
     NominalOutsideBounds {
@@ -172,6 +175,9 @@ pub struct Stepper {
     plan: StepPlan,
     plan_valid_this_step: bool,
     qp: StepQp,
+    /// What the robot can do; `None` for the point-mass template, which knows only the paper's
+    /// bounds.
+    capability: Option<std::sync::Arc<crate::robot::Capability>>,
 }
 
 fn rotation(yaw: f64) -> Rotation3<f64> {
@@ -260,7 +266,26 @@ impl Stepper {
             plan,
             plan_valid_this_step: false,
             qp,
+            capability: None,
         })
+    }
+
+    /// The same stepper, given what the robot can do: from now on it refuses changes to gaits
+    /// beyond the robot (when the capability enforces). The gait it starts in is the
+    /// scenario's (a reset at a lowered torque limit still starts).
+    pub fn with_capability(mut self, capability: std::sync::Arc<crate::robot::Capability>) -> Self {
+        self.capability = Some(capability);
+        self
+    }
+
+    /// Replaces what the robot can do (a new torque limit); the gait in force is kept.
+    pub fn set_capability(&mut self, capability: std::sync::Arc<crate::robot::Capability>) {
+        self.capability = Some(capability);
+    }
+
+    /// What the robot can do, when the stepper was given it.
+    pub fn capability(&self) -> Option<&crate::robot::Capability> {
+        self.capability.as_deref()
     }
 
     fn nominal_plan(n: &NominalStep, stance: &Vector3<f64>, yaw: f64) -> StepPlan {
@@ -276,10 +301,17 @@ impl Stepper {
     }
 
     /// Sets the gait for the next touchdown. Refused, with the reason, when the parameters are
-    /// invalid or their nominal step breaks the stepper's bounds; the running gait is kept.
+    /// invalid, their nominal step breaks the stepper's bounds, or the robot cannot walk or
+    /// run it, or switch to it from the gait in force; the running gait is kept.
     pub fn set_gait(&mut self, params: GaitParams) -> Result<(), StepperError> {
         let gait = Gait::try_from(params)?;
         check_nominal(&gait, &self.config)?;
+        if let Some(c) = self.capability.as_deref().filter(|c| c.config().enforce)
+            && params != *self.gait.params()
+        {
+            c.judge_change(&self.gait, &gait)
+                .map_err(StepperError::BeyondRobot)?;
+        }
         self.pending = Some(gait);
         Ok(())
     }

@@ -129,13 +129,10 @@ impl GaitSweepSpec {
 
     /// The robot's capability at the sweep's torque limit, shared by every cell.
     pub fn prepare(&self) -> anyhow::Result<Prepared> {
-        let mut config = crate::runner::RunnerConfig::default();
-        config.sim.torque_limit = Some(self.torque_limit);
-        let runner = crate::runner::Runner::new(crate::robot::RobotDescription::bolt(), config)
-            .context("the robot for the capability model")?;
         Ok(Prepared {
             spec: self.clone(),
-            capability: runner.capability().clone(),
+            capability: crate::runner::bolt_capability(Some(self.torque_limit))
+                .context("the robot for the capability model")?,
         })
     }
 }
@@ -260,15 +257,33 @@ pub struct GaitCell {
     pub refused: Option<String>,
     /// The nominal gait, when the parameters make one.
     pub nominal: Option<NominalSummary>,
-    /// The robot's limit that the gait exceeds, by the capability model, for a gait the
-    /// stepper accepts; `None` when it exceeds none (or was not judged).
+    /// The robot's limit that the gait (or the switch to it from LIPM walking) exceeds, by the
+    /// capability model, for a gait the paper's bounds accept; `None` when it exceeds none (or
+    /// was not judged). Such a cell is refused.
     #[serde(default)]
     pub robot: Option<String>,
     /// The closed-loop run, when the stepper accepts the gait.
     pub run: Option<RunSummary>,
 }
 
+/// The colour of a cell refused for the robot's limits, apart from the paper's bounds' grey.
+pub(crate) const BEYOND_ROBOT_COLOR: [u8; 3] = [165, 125, 195];
+
 impl GaitCell {
+    /// Its colour in the maps and the explorer: its outcome's, or [`BEYOND_ROBOT_COLOR`] when
+    /// the robot's limits refused it.
+    pub(crate) fn color(&self) -> [u8; 3] {
+        match (&self.outcome, &self.robot) {
+            (Outcome::Refused, Some(_)) => BEYOND_ROBOT_COLOR,
+            (o, _) => o.color(),
+        }
+    }
+
+    /// Whether the robot's limits, not the paper's bounds, refused it.
+    pub fn beyond_robot(&self) -> bool {
+        self.outcome == Outcome::Refused && self.robot.is_some()
+    }
+
     /// Its value on axis `a` of [`AXES`].
     pub fn axis(&self, a: usize) -> f64 {
         [self.omega, self.stance_time, self.vx, self.vy][a]
@@ -341,12 +356,19 @@ impl Prepared {
             cell.refused = Some(format!("stepper: {e}"));
             return Ok(cell);
         }
-        cell.robot = self.capability.judge(&gait).err().map(|e| e.to_string());
+        // As the runner judges it: the gait, and the switch from the LIPM walking it starts in.
+        let scenario = self.scenario(&params)?;
+        let start = Gait::try_from(scenario.runner_config().controller.gait)?;
+        let judged = self.capability.judge_change(&start, &gait);
+        if let Err(e) = judged {
+            cell.robot = Some(e.to_string());
+            cell.refused = Some(format!("robot: {e}"));
+            return Ok(cell);
+        }
         if self.spec.nominal_only {
             cell.outcome = Outcome::Nominal;
             return Ok(cell);
         }
-        let scenario = self.scenario(&params)?;
         let summary = run_scenario(&scenario, None, &mut NoSink, false)?;
         let speed_error =
             (summary.mean_speed[0] - params.vx).hypot(summary.mean_speed[1] - params.vy);

@@ -304,14 +304,18 @@ fn outcome_legend(
     (w, h): (u32, u32),
 ) -> anyhow::Result<()> {
     let err = |e: &dyn std::fmt::Display| anyhow!("cannot draw the gait map: {e}");
-    for (k, outcome) in Outcome::ALL.into_iter().enumerate() {
+    let entries = Outcome::ALL
+        .into_iter()
+        .map(|o| (o.name(), o.color()))
+        .chain([("beyond the robot", super::gait::BEYOND_ROBOT_COLOR)]);
+    for (k, (name, [r, g, b])) in entries.enumerate() {
         let (x, y) = (w as i32 - 125, 80 + 26 * k as i32);
         root.draw(&Rectangle::new(
             [(x, y), (x + 16, y + 16)],
-            outcome_color(outcome).filled(),
+            RGBColor(r, g, b).filled(),
         ))
         .map_err(|e| err(&e))?;
-        root.draw(&Text::new(outcome.name(), (x + 22, y), ("sans-serif", 14)))
+        root.draw(&Text::new(name, (x + 22, y), ("sans-serif", 14)))
             .map_err(|e| err(&e))?;
     }
     root.draw(&Text::new(
@@ -321,12 +325,6 @@ fn outcome_legend(
     ))
     .map_err(|e| err(&e))?;
     Ok(())
-}
-
-/// The colour of a gait-map outcome.
-fn outcome_color(outcome: Outcome) -> RGBColor {
-    let [r, g, b] = outcome.color();
-    RGBColor(r, g, b)
 }
 
 /// The heat maps of a gait sweep, one per 2-D slice.
@@ -442,16 +440,18 @@ fn gait_slice(
                 index_of(rows, value(c, row_axis)) as f64,
             );
             let outcome = c.cell.outcome;
+            let [r, g, b] = c.cell.color();
             chart
                 .draw_series(std::iter::once(Rectangle::new(
                     [(i - 0.48, j - 0.48), (i + 0.48, j + 0.48)],
-                    outcome_color(outcome).filled(),
+                    RGBColor(r, g, b).filled(),
                 )))
                 .map_err(|e| err(&e))?;
             let text = match &c.cell.run {
                 Some(run) if outcome != Outcome::Falls => {
                     format!("{outcome} {:.3}", run.speed_error)
                 }
+                _ if c.cell.beyond_robot() => "robot".to_string(),
                 _ => outcome.to_string(),
             };
             chart

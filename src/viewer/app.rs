@@ -340,6 +340,7 @@ impl App {
     fn sync_panels(&mut self, session: &Session) {
         // The scenario's own events change the gait too: the panel shows the one in force.
         self.controls.gait = *session.runner().command();
+        self.controls.in_force = self.controls.gait;
         self.controls
             .follow_capability(session.runner().capability());
         self.controls.recording = session

@@ -220,9 +220,9 @@ impl Explorer {
     }
 }
 
-/// The colour of an outcome, as the sweep's heat maps have it.
-fn color(outcome: Outcome) -> Color32 {
-    let [r, g, b] = outcome.color();
+/// The colour of a cell, as the sweep's heat maps have it.
+fn color(cell: &GaitCell) -> Color32 {
+    let [r, g, b] = cell.color();
     Color32::from_rgb(r, g, b)
 }
 
@@ -340,8 +340,7 @@ fn map_view(ui: &mut Ui, map: &Map, gait: &GaitParams) -> Option<GaitParams> {
         // ω grows upwards, vx to the right.
         let min = origin + egui::vec2(size * c as f32, size * (rows.len() - 1 - r) as f32);
         let rect = egui::Rect::from_min_size(min, egui::vec2(size - 2.0, size - 2.0));
-        let outcome = cell.outcome;
-        painter.rect_filled(rect, 2.0, color(outcome));
+        painter.rect_filled(rect, 2.0, color(cell));
         if hover.is_some_and(|p| rect.contains(p)) {
             let mut g = *gait;
             row_axis.set(&mut g, rows[r]);
@@ -378,7 +377,7 @@ fn map_view(ui: &mut Ui, map: &Map, gait: &GaitParams) -> Option<GaitParams> {
     }
     axis_labels(ui, &painter, origin, size, (&rows, &cols));
     ui.small(format!(
-        "rows {}, columns {}; the white outline is the current setting ({} {:.3}, {} {:.3}); green walks, blue runs, red falls, grey refused (hover for the bound), pale yellow accepted and not yet run",
+        "rows {}, columns {}; the white outline is the current setting ({} {:.3}, {} {:.3}); green walks, blue runs, red falls, grey refused by the paper's bounds, mauve beyond the robot (hover for the bound or the limit), pale yellow accepted and not yet run",
         row_axis.label(),
         col_axis.label(),
         row_axis.label(),

@@ -52,8 +52,11 @@ pub struct Controls {
     pub recording: Option<(String, f64)>,
     /// What the robot can do, at the torque limit in force.
     pub capability: Option<crate::robot::Capability>,
-    /// The capability model's verdict on the last gait it judged: the limit it exceeds.
-    robot_verdict: Option<(GaitParams, Option<String>)>,
+    /// The gait the runner runs, which a new gait is a change from.
+    pub in_force: GaitParams,
+    /// The capability model's verdict on the last switch it judged (from, to): the limit
+    /// exceeded.
+    robot_verdict: Option<(GaitParams, GaitParams, Option<String>)>,
 }
 
 impl Controls {
@@ -80,6 +83,7 @@ impl Controls {
             file_request: None,
             recording: None,
             capability: Some(runner.capability().clone()),
+            in_force: *runner.command(),
             robot_verdict: None,
         }
     }
@@ -97,14 +101,23 @@ impl Controls {
         }
     }
 
-    /// The robot's limit that `gait` exceeds, by the capability model; judged once per gait.
-    pub fn robot_limit(&mut self, gait: &Gait) -> Option<String> {
+    /// The robot's limit that `gait`, or the switch to it from `from`, exceeds, by the
+    /// capability model, as the stepper will judge it; judged once per pair.
+    pub fn robot_limit(&mut self, from: &GaitParams, gait: &Gait) -> Option<String> {
         let capability = self.capability.as_ref()?;
+        if !capability.config().enforce || from == gait.params() {
+            return None;
+        }
         match &self.robot_verdict {
-            Some((params, verdict)) if params == gait.params() => verdict.clone(),
+            Some((f, to, verdict)) if f == from && to == gait.params() => verdict.clone(),
             _ => {
-                let verdict = capability.judge(gait).err().map(|e| e.to_string());
-                self.robot_verdict = Some((*gait.params(), verdict.clone()));
+                let verdict = Gait::try_from(*from)
+                    .ok()
+                    .map(|f| capability.judge_change(&f, gait))
+                    .unwrap_or_else(|| capability.judge(gait))
+                    .err()
+                    .map(|e| e.to_string());
+                self.robot_verdict = Some((*from, *gait.params(), verdict.clone()));
                 verdict
             }
         }
@@ -203,10 +216,10 @@ pub fn gait_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
                     Color32::from_rgb(230, 150, 40),
                     format!("the stepper will refuse this gait: {e}"),
                 );
-            } else if let Some(limit) = c.robot_limit(&gait) {
+            } else if let Some(limit) = c.robot_limit(&c.in_force.clone(), &gait) {
                 ui.colored_label(
                     Color32::from_rgb(230, 150, 40),
-                    format!("beyond the robot: {limit}"),
+                    format!("the stepper will refuse this gait, beyond the robot: {limit}"),
                 );
             }
         }

@@ -4,14 +4,11 @@
 use gaitlab::gait::{Foot, Gait, GaitParams, Preset};
 use gaitlab::headless::{TickSink, run_scenario};
 use gaitlab::robot::{Capability, Limit, RobotDescription};
-use gaitlab::runner::{Runner, RunnerConfig, TickRecord};
+use gaitlab::runner::{Runner, TickRecord};
 use gaitlab::scenario::{Scenario, ScenarioFile};
 
 fn bolt() -> Capability {
-    Runner::new(RobotDescription::bolt(), RunnerConfig::default())
-        .unwrap()
-        .capability()
-        .clone()
+    gaitlab::runner::bolt_capability(None).unwrap()
 }
 
 fn gait(omega: f64, stance_time: f64, vx: f64) -> Gait {
@@ -154,6 +151,8 @@ fn a_gait_refused_for_torque_saturates_the_joint_it_names_or_falls() {
     };
     let mut file = ScenarioFile::switching_to(&params, 1.0, 4.0, "refused gait".into()).unwrap();
     file.sim.torque_limit = Some(2.7);
+    // The test's bypass: the stepper runs it anyway.
+    file.capability.enforce = false;
     let scenario = Scenario::parse(&toml::to_string(&file).unwrap(), "refused gait").unwrap();
     let (peaks, fell) = run(&scenario, 1.0);
     let dof = RobotDescription::bolt().model.dof_index(&joint).unwrap();
@@ -167,4 +166,35 @@ fn a_gait_refused_for_torque_saturates_the_joint_it_names_or_falls() {
         peaks.peak.get(dof),
         peaks.limits.get(dof)
     );
+}
+
+#[test]
+fn the_runner_refuses_a_gait_beyond_the_robot_and_keeps_the_one_in_force() {
+    let scenario = Scenario::load("walk-in-place").unwrap();
+    let high = GaitParams {
+        omega: 9.6,
+        mode: None,
+        ..*Runner::new(RobotDescription::bolt(), scenario.runner_config())
+            .unwrap()
+            .command()
+    };
+    let mut runner = Runner::new(RobotDescription::bolt(), scenario.runner_config()).unwrap();
+    let before = *runner.command();
+    let e = runner.set_gait(high).unwrap_err();
+    assert!(
+        matches!(
+            &e,
+            gaitlab::stepper::StepperError::BeyondRobot(Limit::Torque { joint, .. })
+                if joint.ends_with("_KFE")
+        ),
+        "{e}"
+    );
+    assert!(e.to_string().starts_with("beyond the robot: "), "{e}");
+    assert_eq!(*runner.command(), before);
+    // Not enforced, the stepper takes it.
+    let mut config = scenario.runner_config();
+    config.controller.capability.enforce = false;
+    let mut runner = Runner::new(RobotDescription::bolt(), config).unwrap();
+    runner.set_gait(high).unwrap();
+    assert_eq!(*runner.command(), high);
 }

@@ -238,10 +238,17 @@ fn the_gait_map_names_the_refusing_bound_and_runs_the_accepted_gaits() {
     let refused: Vec<&str> = cells.iter().filter_map(|c| c["refused"].as_str()).collect();
     assert!(!refused.is_empty(), "1.5 m/s steps are out of bounds");
     assert!(
-        refused
-            .iter()
-            .all(|r| r.starts_with("stepper:") || r.starts_with("gait:"))
+        refused.iter().all(|r| r.starts_with("stepper:")
+            || r.starts_with("gait:")
+            || r.starts_with("robot:"))
     );
+    // A refusal for the robot's limits says so in its own field too.
+    for c in cells {
+        let robot = c["refused"]
+            .as_str()
+            .is_some_and(|r| r.starts_with("robot:"));
+        assert_eq!(robot, c["robot"].is_string(), "{c}");
+    }
     assert!(
         cells.iter().any(|c| c["outcome"] == "nominal"),
         "walking in place is accepted"

@@ -532,7 +532,8 @@ fn the_gait_explorer_shows_refusals_at_once_and_runs_the_accepted_gaits() {
     use gaitlab::viewer::explorer::{Axis, Explorer};
     let gait = GaitParams::bolt_lipm_walking();
     let mut e = Explorer::default();
-    (e.rows, e.cols, e.n) = (Axis::Omega, Axis::Vx, 3);
+    // At the gait's ω0: across ω, Bolt's torque refuses all but LIPM walking's neighbourhood.
+    (e.rows, e.cols, e.n) = (Axis::StanceTime, Axis::Vx, 5);
     // Judged by the stepper settings the panel has, not the defaults: a tighter reach refuses
     // more.
     let tight = gaitlab::stepper::StepperConfig {
@@ -545,19 +546,17 @@ fn the_gait_explorer_shows_refusals_at_once_and_runs_the_accepted_gaits() {
         let map = e.map.as_ref().unwrap();
         let cells = &map.cells;
         assert_eq!(map.spec.stepper, tight);
-        assert_eq!(cells.len(), 9);
+        assert_eq!(cells.len(), 25);
         // vx 1.5 m/s is out of the stepper's reach at once.
         let refused: Vec<_> = cells
             .values()
             .filter(|c| c.outcome == Outcome::Refused)
             .collect();
         assert!(!refused.is_empty());
-        assert!(
-            refused
-                .iter()
-                .all(|c| c.refused.as_ref().unwrap().contains("bound")
-                    || c.refused.as_ref().unwrap().starts_with("gait"))
-        );
+        assert!(refused.iter().all(|c| {
+            let why = c.refused.as_ref().unwrap();
+            why.contains("bound") || why.starts_with("gait") || c.beyond_robot()
+        }));
     }
     let start = std::time::Instant::now();
     while e.progress().is_some() {
@@ -566,9 +565,9 @@ fn the_gait_explorer_shows_refusals_at_once_and_runs_the_accepted_gaits() {
         e.poll();
     }
     // Changing the boxes after the map is computed does not redraw it on other axes.
-    e.rows = Axis::StanceTime;
+    e.rows = Axis::Omega;
     let map = e.map.as_ref().unwrap();
-    assert_eq!((map.rows, map.cols), (Axis::Omega, Axis::Vx));
+    assert_eq!((map.rows, map.cols), (Axis::StanceTime, Axis::Vx));
     let cells = &map.cells;
     for c in cells.values() {
         // Every accepted cell was run: none is left nominal.
@@ -643,5 +642,24 @@ fn the_physics_thread_pauses_single_steps_runs_pulls_and_stops() {
         physics.lock().session.time(),
         stopped,
         "stopped, nothing steps"
+    );
+}
+
+#[test]
+fn the_gait_panel_says_which_limit_of_the_robot_a_gait_exceeds() {
+    use egui_kittest::kittest::Queryable;
+    // LIPM walking at z0 0.3, where ω 9.6 is within the paper's bounds and beyond Bolt's knees.
+    let mut h = gait_harness(gaitlab::gait::Preset::LipmWalking.gait());
+    h.run();
+    assert!(h.query_by_label_contains("beyond the robot").is_none());
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "ω [rad/s]")
+        .set_value_accesskit(9.6);
+    h.run();
+    // One label: the refusal, with the joint and its torque.
+    let node = h.get_by_label_contains("beyond the robot");
+    let text = format!("{node:?}");
+    assert!(
+        text.contains("_KFE needs") && text.contains("N·m"),
+        "{text}"
     );
 }
