@@ -85,7 +85,20 @@ impl Default for StepperConfig {
     }
 }
 
+/// The paper's shortest stance T_min (24) [s], of the authors' demos
+/// (`../shared/reference/algorithm-notes.md`): a point mass swings no leg.
+pub const PAPER_MIN_STANCE_TIME: f64 = 0.05;
+
 impl StepperConfig {
+    /// The same bounds for the point-mass template: the shortest stance goes back to the
+    /// paper's, since the 0.08 s default is the robot's swing leg, which a point mass has not.
+    pub fn for_template(self) -> Self {
+        Self {
+            min_stance_time: PAPER_MIN_STANCE_TIME,
+            ..self
+        }
+    }
+
     /// Checks every field; the stepper refuses a configuration that fails.
     pub fn validate(&self) -> Result<(), RangeError> {
         let check = |name, value, range, ok| Checker::new("stepper").check(name, value, range, ok);

@@ -8,7 +8,7 @@ mod machine;
 pub mod qp;
 
 pub use bounds::{Interval, PhaseClock, Prediction, Relaxations, StepBounds, predict_and_bound};
-pub use config::{StepperConfig, Weights};
+pub use config::{PAPER_MIN_STANCE_TIME, StepperConfig, Weights};
 pub use machine::{
     Fallback, FallbackPlan, Phase, StepEvent, StepPlan, Stepper, StepperError, StepperInput,
     StepperOutput, check_nominal,

@@ -487,3 +487,31 @@ fn outcome_and_part_names_are_their_file_names() {
         assert_eq!(serde_json::to_value(p).unwrap(), p.to_string());
     }
 }
+
+#[test]
+fn the_template_keeps_the_papers_bounds_and_its_envelope() {
+    // The point mass swings no leg: its shortest stance is the paper's 0.05 s, not the robot's
+    // 0.08 s, and pushed in any of four directions at mid-stance of LIPM walking it recovers
+    // the paper's model's 2.5 m/s (toward the stance foot's side, 1.56 m/s with the robot's
+    // floor).
+    let mut spec = push_spec("walk-in-place", Model::Template, 4, 2);
+    spec.max_impulse = 3.6;
+    spec.resolution = 0.15;
+    let dir = temp_dir("template-envelope");
+    run(
+        &SweepSpec::Push(spec),
+        &dir,
+        &options(2, Shard::default(), false),
+    )
+    .unwrap();
+    let m = merged(&dir);
+    let mid: Vec<f64> = m["cells"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| (c["phase"].as_f64().unwrap() - 0.5).abs() < 1e-9)
+        .map(|c| c["max_dv"].as_f64().unwrap())
+        .collect();
+    assert_eq!(mid.len(), 4);
+    assert!(mid.iter().all(|dv| *dv >= 2.5), "{mid:?}");
+}
