@@ -18,7 +18,7 @@ pub struct RangeError {
 
 /// The checks of one section.
 #[derive(Debug, Clone, Copy)]
-pub struct Checker {
+pub(crate) struct Checker {
     section: &'static str,
 }
 

@@ -140,7 +140,7 @@ pub struct TickRecord {
 /// How far the ground force the simulator applied is from the one the virtual constraint
 /// asked for, on one stance tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ConstraintError {
+pub(crate) struct ConstraintError {
     /// Angle between the realised and the commanded force [°].
     pub angle_deg: f64,
     /// |‖f‖ − ‖f_cmd‖| / ‖f_cmd‖.

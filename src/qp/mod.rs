@@ -31,7 +31,7 @@ use clarabel::solver::{
 
 /// A problem as the solver sees it: its data in clarabel's order, and its own KKT solve on its
 /// dense mirror of that data.
-pub trait ActiveSet {
+pub(crate) trait ActiveSet {
     /// This tick's data.
     fn data(&self) -> Data<'_>;
 
@@ -53,7 +53,7 @@ pub enum SolveMethod {
 
 /// clarabel's settings that differ between the QPs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Options {
+pub(crate) struct Options {
     /// Largest number of interior-point iterations.
     pub max_iter: u32,
     /// clarabel's iterative refinement of each linear solve.
@@ -64,7 +64,7 @@ pub struct Options {
 /// column-major patterns the solver was built with, and q, b (vectors: clarabel's updates take
 /// sized data).
 #[derive(Debug, Clone, Copy)]
-pub struct Data<'a> {
+pub(crate) struct Data<'a> {
     /// Non-zeros of P's upper triangle.
     pub p: &'a Vec<f64>,
     /// The linear cost.
@@ -77,7 +77,7 @@ pub struct Data<'a> {
 
 /// How a solve went.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Solved {
+pub(crate) struct Solved {
     /// Which way the answer was found.
     pub method: SolveMethod,
     /// Interior-point iterations (0 for a warm answer).
@@ -88,7 +88,7 @@ pub struct Solved {
 
 /// Why a solve gave no answer.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum QpFailure {
+pub(crate) enum QpFailure {
     /// clarabel refused the problem data.
     #[error("{0}")]
     Setup(String),
@@ -99,7 +99,7 @@ pub enum QpFailure {
 
 /// One clarabel solver, built once around a fixed sparsity pattern, and the active set of the
 /// last exact answer.
-pub struct WarmQp {
+pub(crate) struct WarmQp {
     solver: DefaultSolver<f64>,
     equalities: usize,
     /// Rows active at the last exact answer, valid while `has_active`.

@@ -30,7 +30,8 @@ mod schedule;
 mod summary;
 
 pub use schedule::EventSchedule;
-pub use summary::{ConstraintStats, SpeedWindow, Summary, SummaryBuilder};
+pub use summary::{ConstraintStats, Summary};
+pub(crate) use summary::{SpeedWindow, SummaryBuilder};
 
 use crate::controller::ControllerConfig;
 use crate::gait::{Gait, GaitParams, Mode, Preset};

@@ -332,7 +332,7 @@ fn window_speed(
 /// bounded memory: what a long interactive session keeps to fill a saved scenario's
 /// `[expect]`.
 #[derive(Debug, Clone)]
-pub struct SpeedWindow {
+pub(crate) struct SpeedWindow {
     window: f64,
     started: bool,
     touchdowns: std::collections::VecDeque<(f64, Vector3<f64>)>,
@@ -393,7 +393,7 @@ impl SpeedWindow {
 }
 
 /// Accumulates tick records into a [`Summary`].
-pub struct SummaryBuilder {
+pub(crate) struct SummaryBuilder {
     joints: Vec<String>,
     torque_limit: Vec<f64>,
     peak: Vec<f64>,

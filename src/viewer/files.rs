@@ -18,7 +18,7 @@ pub enum FileAction {
 
 /// The file dialog, when one is open.
 #[derive(Default)]
-pub struct FileDialogs {
+pub(crate) struct FileDialogs {
     open: Option<(FileAction, egui_file::FileDialog)>,
 }
 

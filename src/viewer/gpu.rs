@@ -31,9 +31,9 @@ pub enum ViewerError {
 }
 
 /// A device and its queue, and what adapter they came from.
-pub struct Gpu {
-    /// The instance the adapter came from.
-    pub instance: wgpu::Instance,
+pub(crate) struct Gpu {
+    /// The instance the adapter came from, held as long as the device.
+    _instance: wgpu::Instance,
     /// The adapter.
     pub adapter: wgpu::Adapter,
     /// The device.
@@ -72,7 +72,7 @@ impl Gpu {
             reason: e.to_string(),
         })?;
         Ok(Self {
-            instance,
+            _instance: instance,
             adapter,
             device,
             queue,

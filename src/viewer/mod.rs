@@ -25,7 +25,7 @@ pub mod scene;
 pub mod session;
 
 pub use camera::OrbitCamera;
-pub use gpu::{Gpu, ViewerError};
+pub use gpu::ViewerError;
 pub use offscreen::{Image, Offscreen};
 pub use physics::Physics;
 pub use scene::Scene;

@@ -134,7 +134,7 @@ impl Controls {
 
 /// What the status panel shows.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct Status {
+pub(crate) struct Status {
     /// Simulated time [s].
     pub time: f64,
     /// Mode of the gait in force.
@@ -477,7 +477,7 @@ pub struct Sample {
 
 /// The last seconds of CoM, DCM, VRP and step time, and the pushes, for the plots.
 #[derive(Debug, Clone, Default)]
-pub struct History {
+pub(crate) struct History {
     /// Samples, oldest first.
     pub samples: VecDeque<Sample>,
     /// Times of pushes and balls [s].
@@ -534,7 +534,7 @@ fn rgb(c: [f32; 4]) -> Color32 {
 }
 
 /// The paper's Fig. 2 (CoM, DCM, VRP per axis) and Fig. 3 (step time with pushes).
-pub fn plots(ui: &mut Ui, h: &History) {
+pub(crate) fn plots(ui: &mut Ui, h: &History) {
     let height = ((ui.available_height() - 40.0) / 4.0).max(60.0);
     let link = egui::Id::unique("gaitlab time axis");
     for (axis, name) in ["x", "y", "z"].iter().enumerate() {

@@ -107,7 +107,7 @@ impl Live {
 
 /// The state the thread and the window share.
 #[derive(Clone)]
-pub struct Shared(Arc<Mutex<Live>>);
+pub(crate) struct Shared(Arc<Mutex<Live>>);
 
 impl Shared {
     /// Locked. Hold it briefly: the thread waits for it every tick.
@@ -172,7 +172,7 @@ impl Physics {
     }
 
     /// A handle on the shared state that borrows nothing of `self`.
-    pub fn shared(&self) -> Shared {
+    pub(crate) fn shared(&self) -> Shared {
         self.live.clone()
     }
 

@@ -74,7 +74,7 @@ struct DepthTarget {
 }
 
 /// Draws a [`Scene`] into a colour target of a fixed format.
-pub struct Renderer {
+pub(crate) struct Renderer {
     mesh_pipeline: wgpu::RenderPipeline,
     overlay_pipeline: wgpu::RenderPipeline,
     shadow_pipeline: wgpu::RenderPipeline,

@@ -114,7 +114,7 @@ pub struct PushMark {
 
 /// What the panel asks the window for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum RobustnessAction {
+pub(crate) enum RobustnessAction {
     /// Compute the current gait's envelope in the background.
     Compute,
     /// Open a sweep file.

@@ -18,7 +18,7 @@ use nalgebra::Vector3;
 
 /// What this tick's measurement says about the whole robot, computed once by its caller.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Measurement {
+pub(crate) struct Measurement {
     /// The time of the measured state [s].
     pub time: f64,
     /// The CoM and its velocity, world frame.
@@ -65,7 +65,7 @@ pub struct WbcOutput {
 }
 
 /// Enforces the virtual constraint on the robot; holds the swing state between ticks.
-pub struct WholeBodyController {
+pub(crate) struct WholeBodyController {
     config: WbcConfig,
     layout: BipedLayout,
     references: References,
@@ -129,16 +129,6 @@ impl WholeBodyController {
             Some(id) => id.set_torque_limits(limits),
             None => Ok(()),
         }
-    }
-
-    /// Gains in force.
-    pub fn config(&self) -> &WbcConfig {
-        &self.config
-    }
-
-    /// The biped layout.
-    pub fn layout(&self) -> &BipedLayout {
-        &self.layout
     }
 
     /// The contact point of a foot: its sphere's lowest point [m].

@@ -37,4 +37,5 @@ mod workspace;
 
 pub use crate::robot::{BipedLayout, LegLayout};
 pub use config::{AttitudeGains, InverseDynamicsConfig, WbcConfig, WbcMethod};
-pub use controller::{Actuation, Measurement, WbcOutput, WholeBodyController};
+pub use controller::{Actuation, WbcOutput};
+pub(crate) use controller::{Measurement, WholeBodyController};
