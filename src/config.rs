@@ -6,7 +6,8 @@
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{section} parameter `{name}` = {value} is invalid: it must be {range}")]
 pub struct RangeError {
-    /// The configuration it belongs to: "gait", "stepper", "simulation", "wbc", "trim".
+    /// The configuration it belongs to: "gait", "stepper", "simulation", "wbc", "trim",
+    /// "capability", "scenario", "expect", or an event's kind ("ball event").
     pub section: &'static str,
     /// The parameter's name as in the scenario file, e.g. `inverse_dynamics.normal_min`.
     pub name: &'static str,

@@ -256,12 +256,21 @@ impl EventSpec {
     /// Checks its values in the world of `sim` (its period and gravity); the error names the
     /// field, from its `.`.
     fn validate(&self, sim: &SimConfig) -> Result<(), String> {
+        // The section is the event's kind as the file spells it.
+        let section = match self {
+            EventSpec::SetGait { .. } => "set-gait event",
+            EventSpec::SetStepper { .. } => "set-stepper event",
+            EventSpec::SetTorqueLimit { .. } => "set-torque-limit event",
+            EventSpec::Push { .. } => "push event",
+            EventSpec::Ball { .. } => "ball event",
+        };
+        let check = |name, value, range, ok| {
+            crate::config::Checker::new(section)
+                .check(name, value, range, ok)
+                .map_err(|e| format!(": {e}"))
+        };
         let t = self.time();
-        if !(t.is_finite() && t >= 0.0) {
-            return Err(format!(
-                ": time = {t} must be a non-negative number of seconds"
-            ));
-        }
+        check("time", t, "a non-negative number of seconds", t >= 0.0)?;
         match self {
             EventSpec::SetGait { gait, .. } => {
                 Gait::try_from(gait.params_in(sim)).map_err(|err| format!(".gait: {err}"))?;
@@ -272,15 +281,16 @@ impl EventSpec {
                     .map_err(|err| format!(".stepper: {err}"))?;
             }
             EventSpec::SetTorqueLimit { limit, .. } => {
-                if !(limit.is_finite() && *limit > 0.0) {
-                    return Err(format!(": limit = {limit} must be a positive torque [N·m]"));
-                }
+                check("limit", *limit, "a positive torque [N·m]", *limit > 0.0)?;
             }
             EventSpec::Push {
                 impulse, offset, ..
             } => {
-                if !impulse.iter().chain(offset).all(|v| v.is_finite()) {
-                    return Err(": impulse and offset must be finite".into());
+                for &v in impulse {
+                    check("impulse", v, "finite [N·s]", true)?;
+                }
+                for &v in offset {
+                    check("offset", v, "finite [m]", true)?;
                 }
             }
             EventSpec::Ball {
@@ -290,18 +300,9 @@ impl EventSpec {
                 ..
             } => {
                 let n = nalgebra::Vector3::from(*direction).norm();
-                if !(n.is_finite()
-                    && n > 1e-9
-                    && speed.is_finite()
-                    && *speed > 0.0
-                    && mass.is_finite()
-                    && *mass > 0.0)
-                {
-                    return Err(
-                        ": a ball needs a non-zero direction, a positive speed and a positive mass"
-                            .into(),
-                    );
-                }
+                check("direction", n, "a non-zero vector (its length)", n > 1e-9)?;
+                check("speed", *speed, "positive [m/s]", *speed > 0.0)?;
+                check("mass", *mass, "positive [kg]", *mass > 0.0)?;
             }
         }
         Ok(())
@@ -504,12 +505,10 @@ impl Scenario {
             file: name.into(),
             message,
         };
-        if !(file.duration.is_finite() && file.duration > 0.0 && file.duration <= 3600.0) {
-            return Err(invalid(format!(
-                "duration = {} must be in (0, 3600] s",
-                file.duration
-            )));
-        }
+        let d = file.duration;
+        crate::config::Checker::new("scenario")
+            .check("duration", d, "in (0, 3600] s", d > 0.0 && d <= 3600.0)
+            .map_err(|e| invalid(e.to_string()))?;
         let config = Self::runner_config_of(&file);
         let c = &config.controller;
         Gait::try_from(c.gait).map_err(|e| invalid(format!("[gait]: {e}")))?;
@@ -523,12 +522,18 @@ impl Scenario {
                 .map_err(|m| invalid(format!("events[{k}]{m}")))?;
         }
         let x = &file.expect;
-        let positive = |v: f64| v.is_finite() && v > 0.0;
-        if !positive(x.window) || !positive(x.speed_tolerance) {
-            return Err(invalid(
-                "[expect]: window and speed_tolerance must be positive".into(),
-            ));
-        }
+        let expect = crate::config::Checker::new("expect");
+        expect
+            .check("window", x.window, "positive [s]", x.window > 0.0)
+            .and_then(|()| {
+                expect.check(
+                    "speed_tolerance",
+                    x.speed_tolerance,
+                    "positive [m/s]",
+                    x.speed_tolerance > 0.0,
+                )
+            })
+            .map_err(|e| invalid(e.to_string()))?;
         Ok(Self {
             name: name.into(),
             file,
