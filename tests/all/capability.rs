@@ -198,3 +198,58 @@ fn the_runner_refuses_a_gait_beyond_the_robot_and_keeps_the_one_in_force() {
     runner.set_gait(high).unwrap();
     assert_eq!(*runner.command(), high);
 }
+
+/// The largest hip-to-foot distance of either leg after `from` [s], from the simulator's link
+/// poses, and whether it fell.
+struct Reach {
+    from: f64,
+    pairs: [(usize, usize); 2],
+    longest: f64,
+}
+
+impl TickSink for Reach {
+    fn tick(&mut self, _: &Runner, tick: &TickRecord) -> anyhow::Result<()> {
+        if tick.time >= self.from {
+            for (hip, foot) in self.pairs {
+                let d = tick.link_poses[foot].translation.vector
+                    - tick.link_poses[hip].translation.vector;
+                self.longest = self.longest.max(d.norm());
+            }
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn a_gait_refused_for_reach_drives_the_leg_to_its_limit_or_falls() {
+    let params = GaitParams {
+        omega: 3.0,
+        stance_time: 0.5,
+        vx: 0.24,
+        ..GaitParams::default()
+    };
+    let cap = bolt();
+    let Err(Limit::Reach { range, .. }) = cap.judge(&Gait::try_from(params).unwrap()) else {
+        panic!("refused for reach")
+    };
+    let mut file = ScenarioFile::switching_to(&params, 1.0, 4.0, "out of reach".into()).unwrap();
+    file.capability.enforce = false;
+    let scenario = Scenario::parse(&toml::to_string(&file).unwrap(), "out of reach").unwrap();
+    let model = RobotDescription::bolt().model;
+    let link = |name: &str| model.link_index(name).unwrap();
+    let mut reach = Reach {
+        from: 1.0,
+        pairs: [
+            (link("FL_UPPER_LEG"), link("FL_FOOT")),
+            (link("FR_UPPER_LEG"), link("FR_FOOT")),
+        ],
+        longest: 0.0,
+    };
+    let summary = run_scenario(&scenario, None, &mut reach, false).unwrap();
+    assert!(
+        summary.fell || reach.longest >= 0.98 * range[1],
+        "longest {:.4} m of {:.4}",
+        reach.longest,
+        range[1]
+    );
+}
