@@ -182,6 +182,7 @@ impl Controller {
                     kp: config.wbc.height_kp,
                     kd: config.wbc.height_kd,
                 },
+                contact_force: config.wbc.inverse_dynamics.contact_force,
             },
             config.capability,
         );

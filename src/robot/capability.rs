@@ -83,6 +83,9 @@ pub struct Motion {
     pub landing_rate: f64,
     /// The CoM-height task's stiffness k_p [1/s²] and damping k_d [1/s].
     pub height_gains: crate::centroidal::HeightGains,
+    /// The estimated normal force below which the controller treats the stance foot as off
+    /// the ground and reaches down for it [N].
+    pub contact_force: f64,
 }
 
 /// When in the step a limit binds.
@@ -113,11 +116,17 @@ impl std::fmt::Display for Moment {
 /// A limit of the robot that a gait exceeds.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Limit {
-    /// The step needs the ground to pull the stance foot down.
-    #[error("the ground would have to pull: the stance force is {force:.1} N at {at}")]
-    Pull {
-        /// The vertical stance force [N], negative.
+    /// The stance would unload: the ground force falls below what the controller takes for a
+    /// foot that carries the robot (or the ground would have to pull).
+    #[error(
+        "the stance would unload: its force falls to {force:.1} N at {at}, below the \
+         {carries:.1} N at which the controller trusts the stance foot"
+    )]
+    Unload {
+        /// The smallest vertical stance force [N].
         force: f64,
+        /// The controller's contact threshold [N].
+        carries: f64,
         /// When.
         at: Moment,
     },
@@ -308,14 +317,14 @@ impl Capability {
 
     /// Judges a change of gait from `from` to `to`: `to` itself, every step, and the first step
     /// of `to` after one of `from` (the landing at `from`'s speed, the swing from `from`'s
-    /// footstep). That one step is refused only where no torque can help: a ground that would
-    /// have to pull, a foot out of reach. A torque beyond the limit on one landing is what the
+    /// footstep). That one step is refused only where no torque can help: a stance that
+    /// unloads (the controller then reaches for the ground it stands on), a foot out of reach. A torque beyond the limit on one landing is what the
     /// whole-body controller's relaxation absorbs (paper-fig2-hardware's landing from running
     /// into walking needs 2.99 N·m of 2.7, and recovers).
     pub fn judge_change(&self, from: &Gait, to: &Gait) -> Result<Demands, Limit> {
         let demands = self.judge(to)?;
         match self.first_step(from, to) {
-            Err(limit @ (Limit::Pull { .. } | Limit::Reach { .. })) => Err(limit),
+            Err(limit @ (Limit::Unload { .. } | Limit::Reach { .. })) => Err(limit),
             _ => Ok(demands),
         }
     }
@@ -364,9 +373,10 @@ impl Capability {
             stance_time: n.stance_time,
             step_time: n.step_time,
         };
+        let carries = self.motion.contact_force;
         if let Some(p) = placed
             .iter()
-            .filter(|p| p.force.is_some_and(|f| f.z < 0.0))
+            .filter(|p| p.force.is_some_and(|f| f.z < carries))
             .min_by(|a, b| {
                 a.force
                     .map(|f| f.z)
@@ -374,8 +384,9 @@ impl Capability {
                     .expect("finite")
             })
         {
-            return Err(Limit::Pull {
+            return Err(Limit::Unload {
                 force: p.force.map_or(0.0, |f| f.z),
+                carries,
                 at: moment(p.time),
             });
         }

@@ -253,3 +253,34 @@ fn a_gait_refused_for_reach_drives_the_leg_to_its_limit_or_falls() {
         range[1]
     );
 }
+
+#[test]
+fn a_switch_whose_stance_unloads_is_refused_and_falls_when_run_anyway() {
+    // From LIPM walking into running at ω 7.4 with a long stance: the landing at LIPM's speed
+    // asks the height task to let the CoM drop after the running nominal, and the stance force
+    // falls below the controller's contact threshold. Run anyway, the simulator's stance foot
+    // unloads and the robot falls in the first running step.
+    let params = GaitParams {
+        omega: 7.4,
+        stance_time: 0.35,
+        vx: 0.24,
+        mode: None,
+        ..GaitParams::default()
+    };
+    let mut file = ScenarioFile::switching_to(&params, 1.0, 2.0, "unloads".into()).unwrap();
+    let scenario = Scenario::parse(&toml::to_string(&file).unwrap(), "unloads").unwrap();
+    let start = Gait::try_from(scenario.runner_config().controller.gait).unwrap();
+    let to = Gait::try_from(params).unwrap();
+    let cap = bolt();
+    cap.judge(&to)
+        .expect("every step of it is within the robot");
+    let e = cap.judge_change(&start, &to).unwrap_err();
+    assert!(
+        matches!(e, Limit::Unload { force, carries, .. } if force < carries),
+        "{e}"
+    );
+    file.capability.enforce = false;
+    let scenario = Scenario::parse(&toml::to_string(&file).unwrap(), "unloads").unwrap();
+    let (_, fell) = run(&scenario, 1.0);
+    assert!(fell);
+}
