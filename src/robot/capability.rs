@@ -211,6 +211,61 @@ pub struct Demands {
     pub reach: [f64; 2],
 }
 
+/// The CoM's deviation from the nominal height after a landing, per sample: x, ẋ and the height
+/// task's extra force per unit mass; and the take-off the flight starts from.
+struct Landing {
+    deviation: Vec<(f64, f64, f64)>,
+    takeoff: crate::centroidal::CentroidalState,
+    gravity: Vector3<f64>,
+}
+
+impl Landing {
+    /// The CoM's position, velocity and acceleration at `t`, sample `i`, of step `n`: the
+    /// stance closed form with the landing's deviation, under the constraint with the height
+    /// task, f/m = (ω²z + extra)/z·(c − u_st); then the ballistic flight.
+    fn body(
+        &self,
+        n: &NominalStep,
+        t: f64,
+        i: usize,
+    ) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        if t <= n.stance_time + 1e-12 {
+            let (e, ed, extra) = self.deviation[i];
+            let nominal = n.stance_state_at(t);
+            let c = nominal.com + Vector3::new(0.0, 0.0, e);
+            let w2 = n.omega * n.omega;
+            let scale = if c.z > crate::centroidal::MIN_LEVER_HEIGHT {
+                w2 + extra / c.z
+            } else {
+                w2
+            };
+            (
+                c,
+                nominal.com_vel + Vector3::new(0.0, 0.0, ed),
+                scale * c + self.gravity,
+            )
+        } else {
+            let s = flight_state(&self.takeoff, n.gravity, t - n.stance_time);
+            (s.com, s.com_vel, self.gravity)
+        }
+    }
+}
+
+/// Joint velocities and accelerations by finite differences along the step, `h` apart.
+fn differentiate(placed: &mut [Placed], h: f64) {
+    let qs: Vec<Vec<f64>> = placed.iter().map(|p| p.state.q.to_vec()).collect();
+    let last = qs.len() - 1;
+    for (i, p) in placed.iter_mut().enumerate() {
+        let (a, b) = (i.saturating_sub(1), (i + 1).min(last));
+        let m = i.clamp(1, last - 1);
+        let span = (b - a) as f64 * h;
+        for (k, (qd, qdd)) in p.state.qd.iter_mut().zip(p.qdd.iter_mut()).enumerate() {
+            *qd = (qs[b][k] - qs[a][k]) / span;
+            *qdd = (qs[m + 1][k] - 2.0 * qs[m][k] + qs[m - 1][k]) / (h * h);
+        }
+    }
+}
+
 /// The robot's capability: built once per robot and torque limit, asked per gait.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Capability {
@@ -374,40 +429,18 @@ impl Capability {
             step_time: n.step_time,
         };
         let carries = self.motion.contact_force;
-        if let Some(p) = placed
+        let lowest = placed
             .iter()
-            .filter(|p| p.force.is_some_and(|f| f.z < carries))
-            .min_by(|a, b| {
-                a.force
-                    .map(|f| f.z)
-                    .partial_cmp(&b.force.map(|f| f.z))
-                    .expect("finite")
-            })
-        {
+            .filter_map(|p| p.force.map(|f| (f.z, p.time)))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((force, time)) = lowest.filter(|(f, _)| *f < carries) {
             return Err(Limit::Unload {
-                force: p.force.map_or(0.0, |f| f.z),
+                force,
                 carries,
-                at: moment(p.time),
+                at: moment(time),
             });
         }
-        let mut stance_peak = (0, 0.0, 0.0);
-        let mut swing_peak = (0, 0.0);
-        for (p, tau) in placed.iter().zip(&torques) {
-            if p.force.is_some() {
-                for &d in &self.layout.leg(stance).dofs {
-                    if tau[d].abs() / limit(d) > stance_peak.1 / limit(stance_peak.0).max(1e-9) {
-                        stance_peak = (d, tau[d].abs(), p.time);
-                    }
-                }
-            }
-            {
-                for &d in &self.layout.leg(swing).dofs {
-                    if tau[d].abs() / limit(d) > swing_peak.1 / limit(swing_peak.0).max(1e-9) {
-                        swing_peak = (d, tau[d].abs());
-                    }
-                }
-            }
-        }
+        let (stance_peak, swing_peak) = self.peaks(&placed, &torques, stance);
         let name = |dof: usize| self.model.dof_joint(dof).name.clone();
         if stance_peak.1 > keep * limit(stance_peak.0) {
             return Err(Limit::Torque {
@@ -419,36 +452,8 @@ impl Capability {
             });
         }
         if swing_peak.1 > keep * limit(swing_peak.0) {
-            let (joint, need, limit) = (name(swing_peak.0), swing_peak.1, limit(swing_peak.0));
-            if scale < 1.0 {
-                // Asked by `manages`: only whether it fails.
-                return Err(Limit::Swing {
-                    travel: 0.0,
-                    time: n.step_time,
-                    manages: 0.0,
-                    joint,
-                    need,
-                    limit,
-                });
-            }
-            let travel = (n.step + prev.step).norm();
-            return Err(match self.manages(n, prev) {
-                Some(fraction) => Limit::Swing {
-                    travel,
-                    time: n.step_time,
-                    manages: fraction * travel,
-                    joint,
-                    need,
-                    limit,
-                },
-                None => Limit::Lift {
-                    lift: self.motion.swing_height,
-                    time: n.step_time,
-                    joint,
-                    need,
-                    limit,
-                },
-            });
+            let binds = (name(swing_peak.0), swing_peak.1, limit(swing_peak.0));
+            return Err(self.swing_limit(n, prev, scale, binds));
         }
         let mut reach = [f64::INFINITY, 0.0f64];
         for p in &placed {
@@ -462,6 +467,69 @@ impl Capability {
             swing: (name(swing_peak.0), swing_peak.1),
             reach,
         })
+    }
+
+    /// The swing's refusal, with the travel the leg manages in the same time; `binds`: the
+    /// joint, its peak |τ| and its limit. Asked by [`Self::manages`] (`scale` < 1), only that it
+    /// fails.
+    fn swing_limit(
+        &self,
+        n: &NominalStep,
+        prev: &NominalStep,
+        scale: f64,
+        (joint, need, limit): (String, f64, f64),
+    ) -> Limit {
+        let travel = (n.step + prev.step).norm();
+        let fraction = if scale < 1.0 {
+            Some(0.0)
+        } else {
+            self.manages(n, prev)
+        };
+        match fraction {
+            Some(fraction) => Limit::Swing {
+                travel: travel * scale,
+                time: n.step_time,
+                manages: fraction * travel,
+                joint,
+                need,
+                limit,
+            },
+            None => Limit::Lift {
+                lift: self.motion.swing_height,
+                time: n.step_time,
+                joint,
+                need,
+                limit,
+            },
+        }
+    }
+
+    /// The stance leg's and the swing leg's peak |τ| relative to its limit: (dof, |τ|, time) and
+    /// (dof, |τ|).
+    fn peaks(
+        &self,
+        placed: &[Placed],
+        torques: &[Vec<f64>],
+        stance: Foot,
+    ) -> ((usize, f64, f64), (usize, f64)) {
+        let limit = |dof: usize| self.limits[dof];
+        let mut stance_peak = (0, 0.0, 0.0);
+        let mut swing_peak = (0, 0.0);
+        for (p, tau) in placed.iter().zip(torques) {
+            if p.force.is_some() {
+                for &d in &self.layout.leg(stance).dofs {
+                    if tau[d].abs() / limit(d) > stance_peak.1 / limit(stance_peak.0).max(1e-9) {
+                        stance_peak = (d, tau[d].abs(), p.time);
+                    }
+                }
+            }
+            for &d in &self.layout.leg(stance.other()).dofs {
+                if tau[d].abs() / limit(d) > swing_peak.1 / limit(swing_peak.0).max(1e-9) {
+                    swing_peak = (d, tau[d].abs());
+                }
+            }
+        }
+        (stance_peak, swing_peak)
     }
 
     /// The largest fraction of the step's swing travel that the swing leg manages in the same
@@ -496,7 +564,6 @@ impl Capability {
         let (stance, swing) = (n.stance_foot, n.stance_foot.other());
         let samples = self.config.samples.max(4);
         let h = n.step_time / samples as f64;
-        let g = gravity_vector(n.gravity);
         let start = Vector3::new(-prev.step.x, -prev.step.y, 0.0) * scale;
         let end = Vector3::new(n.step.x, n.step.y, 0.0) * scale;
         let mut kin = Kinematics::new(model);
@@ -505,6 +572,78 @@ impl Capability {
         // The CoM's offset from the base, refined as the legs move.
         kin.update(model, &self.standing);
         let mut offset = kin.com(model) - self.standing.world_T_base.translation.vector;
+        let landing = self.landing(n, prev, samples, h);
+        let mut placed = Vec::with_capacity(samples + 1);
+        for i in 0..=samples {
+            let t = i as f64 * h;
+            let in_stance = t <= n.stance_time + 1e-12;
+            let (c, velocity, com_acc) = landing.body(n, t, i);
+            let sigma = t / n.step_time;
+            let swing_at = start
+                + (end - start) * min_jerk(sigma).0
+                + Vector3::new(0.0, 0.0, self.motion.swing_height * lift(sigma).0);
+            let mut targets = vec![(swing, swing_at + Vector3::new(0.0, 0.0, r))];
+            // The stance foot stays on its CoP through the stance, and through sneaking's
+            // ballistic phase; a running stance leg follows the body in flight.
+            let foot_down = in_stance || !n.mode.has_flight();
+            if foot_down {
+                targets.push((stance, Vector3::new(0.0, 0.0, r)));
+            }
+            for _ in 0..3 {
+                state.world_T_base.translation.vector = c - offset;
+                let left = self
+                    .layout
+                    .place_feet(model, &mut kin, &mut state, &targets, 12);
+                offset = kin.com(model) - state.world_T_base.translation.vector;
+                if left > 1e-4 {
+                    return Err(self.out_of_reach(&kin, &targets, n, t));
+                }
+            }
+            state.base_linear_velocity = velocity;
+            placed.push(Placed {
+                time: t,
+                state: state.clone(),
+                qdd: vec![0.0; model.dof_count()],
+                com_acc,
+                force: in_stance.then(|| model.total_mass() * (com_acc - landing.gravity)),
+            });
+        }
+        differentiate(&mut placed, h);
+        Ok(placed)
+    }
+
+    /// The limit of a foot that inverse kinematics could not place at `t`: the one farthest
+    /// from its target.
+    fn out_of_reach(
+        &self,
+        kin: &Kinematics,
+        targets: &[(Foot, Vector3<f64>)],
+        n: &NominalStep,
+        t: f64,
+    ) -> Limit {
+        let miss = |x: &(Foot, Vector3<f64>)| {
+            (kin.pose(self.layout.leg(x.0).foot_link).translation.vector - x.1).norm()
+        };
+        let (foot, target) = targets
+            .iter()
+            .copied()
+            .max_by(|a, b| miss(a).total_cmp(&miss(b)))
+            .expect("a foot placed");
+        let hfe = self.model.dof_joint(self.layout.leg(foot).dofs[1]).child;
+        Limit::Reach {
+            foot,
+            need: (target - kin.pose(hfe).translation.vector).norm(),
+            range: self.reach(foot),
+            at: Moment {
+                time: t,
+                stance_time: n.stance_time,
+                step_time: n.step_time,
+            },
+        }
+    }
+
+    /// The landing of step `n` after `prev`, as the controller's height law makes it.
+    fn landing(&self, n: &NominalStep, prev: &NominalStep, samples: usize, h: f64) -> Landing {
         // A walking touchdown lands at the previous step's take-off speed and starts the stance
         // at the opposite one. The controller's height reference joins the nominal from that
         // deviation, r(t) = δż·t·e^{−λt}, and its height task pulls the CoM after it: the
@@ -553,91 +692,11 @@ impl Capability {
         let mut takeoff = n.stance_state_at(n.stance_time);
         takeoff.com.z += x;
         takeoff.com_vel.z += xd;
-        let mut placed = Vec::with_capacity(samples + 1);
-        for (i, &(e, ed, extra)) in deviation.iter().enumerate() {
-            let t = i as f64 * h;
-            let in_stance = t <= n.stance_time + 1e-12;
-            let (c, com_acc) = if in_stance {
-                // The constraint with the height task: f/m = (ω²z + extra)/z·(c − u_st).
-                let c = n.stance_state_at(t).com + Vector3::new(0.0, 0.0, e);
-                let scale = if c.z > crate::centroidal::MIN_LEVER_HEIGHT {
-                    w2 + extra / c.z
-                } else {
-                    w2
-                };
-                (c, scale * c + g)
-            } else {
-                (flight_state(&takeoff, n.gravity, t - n.stance_time).com, g)
-            };
-            let sigma = t / n.step_time;
-            let swing_at = start
-                + (end - start) * min_jerk(sigma).0
-                + Vector3::new(0.0, 0.0, self.motion.swing_height * lift(sigma).0);
-            let mut targets = vec![(swing, swing_at + Vector3::new(0.0, 0.0, r))];
-            // The stance foot stays on its CoP through the stance, and through sneaking's
-            // ballistic phase; a running stance leg follows the body in flight.
-            let foot_down = in_stance || !n.mode.has_flight();
-            if foot_down {
-                targets.push((stance, Vector3::new(0.0, 0.0, r)));
-            }
-            for _ in 0..3 {
-                state.world_T_base.translation.vector = c - offset;
-                let left = self
-                    .layout
-                    .place_feet(model, &mut kin, &mut state, &targets, 12);
-                offset = kin.com(model) - state.world_T_base.translation.vector;
-                if left > 1e-4 {
-                    let (foot, target) = targets
-                        .iter()
-                        .copied()
-                        .max_by(|a, b| {
-                            let e = |x: &(Foot, Vector3<f64>)| {
-                                (kin.pose(self.layout.leg(x.0).foot_link).translation.vector - x.1)
-                                    .norm()
-                            };
-                            e(a).total_cmp(&e(b))
-                        })
-                        .expect("a foot placed");
-                    let hfe = model.dof_joint(self.layout.leg(foot).dofs[1]).child;
-                    return Err(Limit::Reach {
-                        foot,
-                        need: (target - kin.pose(hfe).translation.vector).norm(),
-                        range: self.reach(foot),
-                        at: Moment {
-                            time: t,
-                            stance_time: n.stance_time,
-                            step_time: n.step_time,
-                        },
-                    });
-                }
-            }
-            let velocity = if in_stance {
-                n.stance_state_at(t).com_vel + Vector3::new(0.0, 0.0, ed)
-            } else {
-                flight_state(&takeoff, n.gravity, t - n.stance_time).com_vel
-            };
-            state.base_linear_velocity = velocity;
-            placed.push(Placed {
-                time: t,
-                state: state.clone(),
-                qdd: vec![0.0; model.dof_count()],
-                com_acc,
-                force: in_stance.then(|| model.total_mass() * (com_acc - g)),
-            });
+        Landing {
+            deviation,
+            takeoff,
+            gravity: gravity_vector(n.gravity),
         }
-        // Joint velocities and accelerations by finite differences along the step.
-        let qs: Vec<Vec<f64>> = placed.iter().map(|p| p.state.q.to_vec()).collect();
-        let last = qs.len() - 1;
-        for (i, p) in placed.iter_mut().enumerate() {
-            let (a, b) = (i.saturating_sub(1), (i + 1).min(last));
-            let m = i.clamp(1, last - 1);
-            let span = (b - a) as f64 * h;
-            for (k, (qd, qdd)) in p.state.qd.iter_mut().zip(p.qdd.iter_mut()).enumerate() {
-                *qd = (qs[b][k] - qs[a][k]) / span;
-                *qdd = (qs[m + 1][k] - 2.0 * qs[m][k] + qs[m - 1][k]) / (h * h);
-            }
-        }
-        Ok(placed)
     }
 
     /// τ(t) of every sample: RNEA with the base's motion prescribed, minus J_stᵀ f in stance.
