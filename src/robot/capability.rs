@@ -251,8 +251,30 @@ impl Landing {
     }
 }
 
-/// Joint velocities and accelerations by finite differences along the step, `h` apart.
+/// `value` above `bound`, or not a number: every check fails closed on NaN.
+fn exceeds(value: f64, bound: f64) -> bool {
+    !value.is_finite() || value > bound
+}
+
+/// Joint velocities and accelerations by finite differences along the step, `h` apart, within
+/// the stance and within the ballistic phase apart: the motion is not smooth across take-off
+/// (a running stance leg stops being placed there).
 fn differentiate(placed: &mut [Placed], h: f64) {
+    let stance = placed.iter().take_while(|p| p.force.is_some()).count();
+    let (a, b) = placed.split_at_mut(stance);
+    differentiate_phase(a, h);
+    differentiate_phase(b, h);
+}
+
+/// [`differentiate`] over one phase.
+fn differentiate_phase(placed: &mut [Placed], h: f64) {
+    if placed.len() < 3 {
+        for p in placed.iter_mut() {
+            p.state.qd.iter_mut().for_each(|v| *v = 0.0);
+            p.qdd.iter_mut().for_each(|v| *v = 0.0);
+        }
+        return;
+    }
     let qs: Vec<Vec<f64>> = placed.iter().map(|p| p.state.q.to_vec()).collect();
     let last = qs.len() - 1;
     for (i, p) in placed.iter_mut().enumerate() {
@@ -433,7 +455,7 @@ impl Capability {
             .iter()
             .filter_map(|p| p.force.map(|f| (f.z, p.time)))
             .min_by(|a, b| a.0.total_cmp(&b.0));
-        if let Some((force, time)) = lowest.filter(|(f, _)| *f < carries) {
+        if let Some((force, time)) = lowest.filter(|(f, _)| exceeds(-*f, -carries)) {
             return Err(Limit::Unload {
                 force,
                 carries,
@@ -442,7 +464,7 @@ impl Capability {
         }
         let (stance_peak, swing_peak) = self.peaks(&placed, &torques, stance);
         let name = |dof: usize| self.model.dof_joint(dof).name.clone();
-        if stance_peak.1 > keep * limit(stance_peak.0) {
+        if exceeds(stance_peak.1, keep * limit(stance_peak.0)) {
             return Err(Limit::Torque {
                 joint: name(stance_peak.0),
                 need: stance_peak.1,
@@ -451,7 +473,7 @@ impl Capability {
                 at: moment(stance_peak.2),
             });
         }
-        if swing_peak.1 > keep * limit(swing_peak.0) {
+        if exceeds(swing_peak.1, keep * limit(swing_peak.0)) {
             let binds = (name(swing_peak.0), swing_peak.1, limit(swing_peak.0));
             return Err(self.swing_limit(n, prev, scale, binds));
         }
@@ -459,6 +481,24 @@ impl Capability {
         for p in &placed {
             for foot in [stance, swing] {
                 let d = self.hip_to_foot(&p.state, foot);
+                let range = self.reach(foot);
+                let in_joints = self.layout.leg(foot).dofs.iter().all(|&k| {
+                    let JointKind::Revolute {
+                        range: [lo, hi], ..
+                    } = self.model.dof_joint(k).kind
+                    else {
+                        unreachable!("a degree of freedom belongs to a revolute joint")
+                    };
+                    (lo..=hi).contains(&p.state.q[k])
+                });
+                if exceeds(range[0] - d, 1e-6) || exceeds(d, range[1] + 1e-6) || !in_joints {
+                    return Err(Limit::Reach {
+                        foot,
+                        need: d,
+                        range,
+                        at: moment(p.time),
+                    });
+                }
                 reach = [reach[0].min(d), reach[1].max(d)];
             }
         }
@@ -542,8 +582,8 @@ impl Capability {
         for _ in 0..12 {
             let mid = 0.5 * (lo + hi);
             match self.judge_step(n, prev, mid) {
-                Err(Limit::Swing { .. }) => hi = mid,
-                _ => lo = mid,
+                Ok(_) => lo = mid,
+                Err(_) => hi = mid,
             }
         }
         Some(lo)
@@ -564,8 +604,13 @@ impl Capability {
         let (stance, swing) = (n.stance_foot, n.stance_foot.other());
         let samples = self.config.samples.max(4);
         let h = n.step_time / samples as f64;
-        let start = Vector3::new(-prev.step.x, -prev.step.y, 0.0) * scale;
-        let end = Vector3::new(n.step.x, n.step.y, 0.0) * scale;
+        // A shrunk travel keeps the swing's midpoint: at scale 0 the foot lifts and lands in place.
+        let (from, to) = (
+            Vector3::new(-prev.step.x, -prev.step.y, 0.0),
+            Vector3::new(n.step.x, n.step.y, 0.0),
+        );
+        let mid = 0.5 * (from + to);
+        let (start, end) = (mid + (from - mid) * scale, mid + (to - mid) * scale);
         let mut kin = Kinematics::new(model);
         let mut state = self.standing.clone();
         state.world_T_base = Isometry3::identity();
@@ -595,7 +640,7 @@ impl Capability {
                     .layout
                     .place_feet(model, &mut kin, &mut state, &targets, 12);
                 offset = kin.com(model) - state.world_T_base.translation.vector;
-                if left > 1e-4 {
+                if exceeds(left, 1e-4) {
                     return Err(self.out_of_reach(&kin, &targets, n, t));
                 }
             }

@@ -246,6 +246,7 @@ impl App {
                     live.spring = None;
                     live.samples.clear();
                     live.backlog = 0.0;
+                    live.clock = Instant::now();
                 }
             }
             Err(e) => self.controls.refused = Some(format!("{e:#}")),
@@ -376,6 +377,9 @@ impl App {
         self.last_frame = now;
         self.frames += 1;
         // What the frame needs is read under the lock; the drawing happens without it.
+        if self.physics.ended() && self.physics.lock().error.is_none() {
+            anyhow::bail!("the simulation thread stopped (it panicked)");
+        }
         let shared = self.physics.shared();
         let Some((scene, views)) = self.read(&mut shared.lock(), wall)? else {
             return Ok(());

@@ -88,14 +88,10 @@ impl Controls {
         }
     }
 
-    /// Follows the runner's capability (its torque limit may have changed).
+    /// Follows the runner's capability: its torque limits, its motion or its settings may have
+    /// changed (a torque slider, a scenario loaded).
     pub fn follow_capability(&mut self, capability: &crate::robot::Capability) {
-        let limit = capability.torque_limit();
-        if self
-            .capability
-            .as_ref()
-            .is_none_or(|c| c.torque_limit() != limit)
-        {
+        if self.capability.as_ref() != Some(capability) {
             self.capability = Some(capability.clone());
             self.robot_verdict = None;
         }

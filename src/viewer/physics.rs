@@ -62,6 +62,9 @@ pub struct Live {
     pub dropped: Option<Instant>,
     /// Wall time not yet simulated, times the speed [s]; zeroed by resets.
     pub backlog: f64,
+    /// When the thread last counted the wall clock; a reset sets it to now, so that the time
+    /// it took is not caught up.
+    pub clock: Instant,
     /// The error that stopped the thread.
     pub error: Option<anyhow::Error>,
 }
@@ -144,6 +147,7 @@ impl Physics {
             real_time_factor: None,
             dropped: None,
             backlog: 0.0,
+            clock: Instant::now(),
             error: None,
         };
         Ok(Self {
@@ -176,6 +180,11 @@ impl Physics {
         self.live.clone()
     }
 
+    /// Whether the thread has ended (an error, reported in [`Live::error`], or a panic).
+    pub fn ended(&self) -> bool {
+        self.thread.as_ref().is_some_and(|t| t.is_finished())
+    }
+
     /// Stops the thread and waits for it.
     pub fn stop(&mut self) {
         self.quit.store(true, Ordering::Relaxed);
@@ -197,16 +206,17 @@ impl Drop for Physics {
 /// backlog, steps the whole ticks in it, and sleeps until the next tick is due. A thread that
 /// was not scheduled for a while catches up; one behind by more than [`MAX_LAG`] drops the rest.
 fn run(live: &Shared, quit: &AtomicBool) {
-    let mut last = Instant::now();
     let mut window = (Instant::now(), 0.0);
     while !quit.load(Ordering::Relaxed) {
-        let now = Instant::now();
-        let gap = now.duration_since(last).as_secs_f64();
-        last = now;
         let mut l = live.lock();
+        // The clock is read under the lock: the time a reset held it is not owed.
+        let now = Instant::now();
+        let gap = now.duration_since(l.clock).as_secs_f64();
+        l.clock = now;
         let dt = l.session.runner().config().sim.dt;
         let mut ticks = 0;
-        if std::mem::take(&mut l.pace.single_step) {
+        let single = std::mem::take(&mut l.pace.single_step);
+        if single {
             ticks = 1;
         } else if l.pace.paused || l.fallen() {
             l.backlog = 0.0;
@@ -219,12 +229,12 @@ fn run(live: &Shared, quit: &AtomicBool) {
             ticks = (l.backlog / dt).floor() as usize;
         }
         let mut done = 0;
-        while done < ticks && !l.fallen() {
+        // Read again under the lock every tick: a pause or a reset may have come between.
+        while done < ticks && !l.fallen() && (single || (!l.pace.paused && l.backlog >= dt)) {
             if let Err(e) = l.tick() {
                 l.error = Some(e);
                 return;
             }
-            // The backlog is read again under the lock: a reset may have cleared it.
             l.backlog = (l.backlog - dt).max(0.0);
             done += 1;
             // Unlocked between ticks, so that a frame waits for one tick at most.
@@ -238,8 +248,12 @@ fn run(live: &Shared, quit: &AtomicBool) {
             l.real_time_factor = running.then_some(window.1 / elapsed);
             window = (Instant::now(), 0.0);
         }
-        // The next tick is due when the backlog holds one.
-        let wait = ((dt - l.backlog) / l.pace.speed.max(1e-3)).clamp(2e-4, 0.01);
+        // The next tick is due when the backlog holds one; paused or fallen, nothing is due.
+        let wait = if l.pace.paused || l.fallen() {
+            0.01
+        } else {
+            ((dt - l.backlog) / l.pace.speed.max(1e-3)).clamp(2e-4, 0.01)
+        };
         drop(l);
         std::thread::sleep(Duration::from_secs_f64(wait));
     }

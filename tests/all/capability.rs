@@ -140,7 +140,7 @@ fn the_predicted_stance_torque_is_what_the_simulator_applies_when_running() {
 }
 
 #[test]
-fn a_gait_refused_for_torque_saturates_the_joint_it_names_or_falls() {
+fn a_gait_refused_for_torque_saturates_the_joint_it_names() {
     let params = GaitParams {
         omega: 9.6,
         stance_time: 0.2,
@@ -160,9 +160,10 @@ fn a_gait_refused_for_torque_saturates_the_joint_it_names_or_falls() {
         .peak
         .get(dof)
         .is_some_and(|p| *p >= 0.999 * peaks.limits[dof]);
+    // The simulator's applied torque, not the model's: the joint the refusal named saturates.
     assert!(
-        fell || saturated,
-        "{joint}: peak {:?} of {:?}",
+        saturated,
+        "{joint}: peak {:?} of {:?} (fell: {fell})",
         peaks.peak.get(dof),
         peaks.limits.get(dof)
     );
@@ -221,7 +222,7 @@ impl TickSink for Reach {
 }
 
 #[test]
-fn a_gait_refused_for_reach_drives_the_leg_to_its_limit_or_falls() {
+fn a_gait_refused_for_reach_drives_the_leg_to_its_full_length() {
     let params = GaitParams {
         omega: 3.0,
         stance_time: 0.5,
@@ -246,11 +247,13 @@ fn a_gait_refused_for_reach_drives_the_leg_to_its_limit_or_falls() {
         longest: 0.0,
     };
     let summary = run_scenario(&scenario, None, &mut reach, false).unwrap();
+    // The simulator's link poses: the leg is stretched to its full length (and then it falls).
     assert!(
-        summary.fell || reach.longest >= 0.98 * range[1],
-        "longest {:.4} m of {:.4}",
+        reach.longest >= 0.98 * range[1],
+        "longest {:.4} m of {:.4} (fell: {})",
         reach.longest,
-        range[1]
+        range[1],
+        summary.fell
     );
 }
 
