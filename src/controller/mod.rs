@@ -92,6 +92,9 @@ pub enum ControllerError {
     /// The capability model's settings are out of range.
     #[error(transparent)]
     Capability(RangeError),
+    /// The capability model cannot be built for this robot.
+    #[error(transparent)]
+    CapabilityModel(#[from] crate::robot::CapabilityError),
     /// Two parts of the configuration disagree on a value they must share.
     #[error("{what} must agree: {values}")]
     Disagree {
@@ -185,7 +188,7 @@ impl Controller {
                 contact_force: config.wbc.inverse_dynamics.contact_force,
             },
             config.capability,
-        );
+        )?;
         let wbc = WholeBodyController::new(config.wbc, layout, model, actuation, &initial.q)?;
         let right = wbc.foot_contact(&kin, Foot::Right);
         let capability = std::sync::Arc::new(capability);
@@ -243,7 +246,7 @@ impl Controller {
     /// are not positive, or not one per joint, are refused and the old ones kept.
     pub fn set_torque_limits(&mut self, limits: &[f64]) -> Result<(), ControllerError> {
         self.wbc.set_torque_limits(limits)?;
-        self.capability = std::sync::Arc::new(self.capability.with_limits(limits));
+        self.capability = std::sync::Arc::new(self.capability.with_limits(limits)?);
         self.stepper.set_capability(self.capability.clone());
         Ok(())
     }

@@ -88,6 +88,22 @@ pub struct Motion {
     pub contact_force: f64,
 }
 
+/// Why a capability model cannot be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CapabilityError {
+    /// Not one torque limit per degree of freedom.
+    #[error("{got} torque limits for a robot of {expected} joints")]
+    Limits {
+        /// Degrees of freedom.
+        expected: usize,
+        /// Limits given.
+        got: usize,
+    },
+    /// A leg without its hip abduction, hip flexion and knee.
+    #[error("a leg needs 3 joints (hip abduction, hip flexion, knee); one has {0}")]
+    Leg(usize),
+}
+
 /// When in the step a limit binds.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Moment {
@@ -328,7 +344,19 @@ impl Capability {
         armature: f64,
         motion: Motion,
         config: CapabilityConfig,
-    ) -> Self {
+    ) -> Result<Self, CapabilityError> {
+        if limits.len() != model.dof_count() || standing.q.len() != model.dof_count() {
+            return Err(CapabilityError::Limits {
+                expected: model.dof_count(),
+                got: limits.len(),
+            });
+        }
+        for foot in [Foot::Left, Foot::Right] {
+            let n = layout.leg(foot).dofs.len();
+            if n != 3 {
+                return Err(CapabilityError::Leg(n));
+            }
+        }
         let mut kin = Kinematics::new(model);
         let reach = [Foot::Left, Foot::Right].map(|foot| {
             let leg = layout.leg(foot);
@@ -349,7 +377,7 @@ impl Capability {
             }
             span
         });
-        Self {
+        Ok(Self {
             model: model.clone(),
             layout: layout.clone(),
             standing: standing.clone(),
@@ -358,15 +386,21 @@ impl Capability {
             motion,
             config,
             reach,
-        }
+        })
     }
 
     /// The same robot with other torque limits [N·m], one per degree of freedom.
-    pub fn with_limits(&self, limits: &[f64]) -> Self {
-        Self {
+    pub fn with_limits(&self, limits: &[f64]) -> Result<Self, CapabilityError> {
+        if limits.len() != self.limits.len() {
+            return Err(CapabilityError::Limits {
+                expected: self.limits.len(),
+                got: limits.len(),
+            });
+        }
+        Ok(Self {
             limits: limits.to_vec(),
             ..self.clone()
-        }
+        })
     }
 
     /// The hip-to-foot distance range of a leg [m].

@@ -22,6 +22,8 @@ const SPRING: (f64, f64) = (60.0, 0.15);
 /// The plots sample at 100 Hz: 10 samples per 0.1 s stance, and light enough to draw on a
 /// software rasteriser (at 200 Hz the plots halved its frame rate).
 const SAMPLE_EVERY: u64 = 10;
+/// Most plot samples kept for the window between two of its frames.
+const MAX_SAMPLES: usize = 2000;
 
 /// How the window wants the simulation to run.
 #[derive(Debug, Clone, Copy)]
@@ -87,6 +89,10 @@ impl Live {
         let tick = self.session.step()?;
         self.simulated += dt;
         let index = (tick.time / dt).round() as u64;
+        if self.samples.len() >= MAX_SAMPLES {
+            // No window took them (minimised): the oldest go, as the plots would drop them.
+            self.samples.drain(..MAX_SAMPLES / 2);
+        }
         if index.is_multiple_of(SAMPLE_EVERY) || tick.fall.is_some() {
             let st = &tick.stepper;
             self.samples.push(Sample {
