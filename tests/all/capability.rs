@@ -287,3 +287,25 @@ fn a_switch_whose_stance_unloads_is_refused_and_falls_when_run_anyway() {
     let (_, fell) = run(&scenario, 1.0);
     assert!(fell);
 }
+
+#[test]
+fn a_lower_torque_limit_reaches_the_stepper_judgement() {
+    // Walking forward at 0.3 m/s needs about 1.5 N·m at the knee: accepted at 2.7 N·m, refused
+    // at 1.2 N·m once the limit is lowered live.
+    let scenario = Scenario::load("walk-in-place").unwrap();
+    let mut runner = Runner::new(RobotDescription::bolt(), scenario.runner_config()).unwrap();
+    let forward = runner.command().with_velocity(0.3, 0.0);
+    let slower = runner.command().with_velocity(0.1, 0.0);
+    runner.set_gait(forward).unwrap();
+    let lower = gaitlab::scenario::EventSpec::SetTorqueLimit {
+        time: 0.0,
+        limit: 1.2,
+    };
+    gaitlab::headless::apply_event(&mut runner, &lower).unwrap();
+    assert!((runner.capability().torque_limit() - 1.2).abs() < 1e-12);
+    let e = runner.set_gait(slower).unwrap_err();
+    assert!(
+        matches!(e, gaitlab::stepper::StepperError::BeyondRobot(Limit::Torque { limit, .. }) if (limit - 1.2).abs() < 1e-12),
+        "{e}"
+    );
+}
