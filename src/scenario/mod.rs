@@ -12,6 +12,9 @@
 //! torque_limit = 2.7                  # dt and gravity are given here only: the stepper, the
 //!                                     # whole-body controller and the gait take them from [sim]
 //!
+//! [capability]                        # CapabilityConfig: the robot's limits in the stepper
+//! enforce = true                      # false runs gaits beyond the robot anyway
+//!
 //! [[events]]                          # set-gait, set-stepper, set-torque-limit, push, ball
 //!                                     # at a time [s]
 //! kind = "push"
