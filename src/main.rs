@@ -378,6 +378,7 @@ fn sweep_gait(args: GaitSweepArgs) -> anyhow::Result<()> {
         pelvis_width: gaitlab::gait::Preset::LipmWalking.gait().pelvis_width,
         mode: None,
         stepper: Default::default(),
+        capability: Default::default(),
         torque_limit: match args.torque_limit {
             Some(limit) => limit,
             None => gaitlab::robot::RobotDescription::bolt()
@@ -432,7 +433,7 @@ fn gait(args: GaitArgs) -> anyhow::Result<()> {
         serde_json::to_string_pretty(&report::GaitJson::from(&step))?
     } else {
         // What Bolt can do of it, at its URDF's torque limit.
-        let capability = gaitlab::runner::bolt_capability(None)?;
+        let capability = gaitlab::runner::bolt_capability(None, Default::default())?;
         report::gait_table(&step) + "\n" + &report::robot_line(&capability, &gait)
     };
     println!("{text}");

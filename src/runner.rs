@@ -222,10 +222,14 @@ pub struct Runner {
     fall: Option<Fall>,
 }
 
-/// Bolt's capability at `torque_limit` [N·m] (default: its URDF's), from a runner standing in
-/// LIPM walking: what `gaitlab gait` and the gait sweeps judge gaits with.
-pub fn bolt_capability(torque_limit: Option<f64>) -> Result<crate::robot::Capability, RunnerError> {
+/// Bolt's capability at `torque_limit` [N·m] (default: its URDF's), judging as `judged` says,
+/// from a runner standing in LIPM walking: what `gaitlab gait` and the gait sweeps judge with.
+pub fn bolt_capability(
+    torque_limit: Option<f64>,
+    judged: crate::robot::CapabilityConfig,
+) -> Result<crate::robot::Capability, RunnerError> {
     let mut config = RunnerConfig::default();
+    config.controller.capability = judged;
     config.controller.gait = crate::gait::Preset::LipmWalking.gait();
     config.sim.torque_limit = torque_limit;
     Ok(Runner::new(RobotDescription::bolt(), config)?

@@ -40,6 +40,9 @@ pub struct GaitSweepSpec {
     pub stepper: StepperConfig,
     /// The torque limit of every joint [N·m].
     pub torque_limit: f64,
+    /// How the robot's limits judge the cells (default: enforced, as the runner does).
+    #[serde(default)]
+    pub capability: crate::robot::CapabilityConfig,
     /// When the run switches from LIPM walking to the cell's gait [s] (default:
     /// [`SWITCH_AT`]).
     pub switch_at: f64,
@@ -131,7 +134,7 @@ impl GaitSweepSpec {
     pub fn prepare(&self) -> anyhow::Result<Prepared> {
         Ok(Prepared {
             spec: self.clone(),
-            capability: crate::runner::bolt_capability(Some(self.torque_limit))
+            capability: crate::runner::bolt_capability(Some(self.torque_limit), self.capability)
                 .context("the robot for the capability model")?,
         })
     }
@@ -359,11 +362,15 @@ impl Prepared {
         // As the runner judges it: the gait, and the switch from the LIPM walking it starts in.
         let scenario = self.scenario(&params)?;
         let start = Gait::try_from(scenario.runner_config().controller.gait)?;
-        let judged = self.capability.judge_change(&start, &gait);
-        if let Err(e) = judged {
+        // As the stepper: a cell that is the gait it starts in is not a change to judge.
+        if params != *start.params()
+            && let Err(e) = self.capability.judge_change(&start, &gait)
+        {
             cell.robot = Some(e.to_string());
-            cell.refused = Some(format!("robot: {e}"));
-            return Ok(cell);
+            if self.spec.capability.enforce {
+                cell.refused = Some(format!("robot: {e}"));
+                return Ok(cell);
+            }
         }
         if self.spec.nominal_only {
             cell.outcome = Outcome::Nominal;

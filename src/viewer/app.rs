@@ -686,6 +686,11 @@ fn draw_panels(ui: &mut egui::Ui, s: &mut PanelState, v: &PanelViews) -> Request
                     r.robustness = robustness_panel(ui, s.robustness, v.last_push);
                 });
                 egui::CollapsingHeader::new("Gait explorer").show(ui, |ui| {
+                    s.explorer.capability = c
+                        .capability
+                        .as_ref()
+                        .map(|k| *k.config())
+                        .unwrap_or_default();
                     r.gait = explorer_panel(ui, s.explorer, &c.gait, &c.stepper, v.torque_limit);
                 });
                 if let Some(refused) = &c.refused {

@@ -92,6 +92,8 @@ pub struct Explorer {
     job: Option<SweepJob>,
     /// Why the last map failed.
     pub error: Option<String>,
+    /// How the robot's limits judge the cells: the session's, set by the window.
+    pub capability: crate::robot::CapabilityConfig,
 }
 
 impl Default for Explorer {
@@ -103,6 +105,7 @@ impl Default for Explorer {
             map: None,
             job: None,
             error: None,
+            capability: Default::default(),
         }
     }
 }
@@ -143,6 +146,7 @@ impl Explorer {
             mode: gait.mode.filter(|m| *m == crate::gait::Mode::Sneaking),
             stepper: *stepper,
             torque_limit,
+            capability: self.capability,
             switch_at: crate::sweep::gait::SWITCH_AT,
             run_for: crate::sweep::gait::RUN_FOR,
             nominal_only,

@@ -8,7 +8,7 @@ use gaitlab::runner::{Runner, TickRecord};
 use gaitlab::scenario::{Scenario, ScenarioFile};
 
 fn bolt() -> Capability {
-    gaitlab::runner::bolt_capability(None).unwrap()
+    gaitlab::runner::bolt_capability(None, Default::default()).unwrap()
 }
 
 fn gait(omega: f64, stance_time: f64, vx: f64) -> Gait {

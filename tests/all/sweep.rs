@@ -221,6 +221,7 @@ fn the_gait_map_names_the_refusing_bound_and_runs_the_accepted_gaits() {
         mode: None,
         stepper: Default::default(),
         torque_limit: 2.7,
+        capability: Default::default(),
         switch_at: 1.0,
         run_for: 4.0,
         nominal_only: true,
@@ -514,4 +515,49 @@ fn the_template_keeps_the_papers_bounds_and_its_envelope() {
         .collect();
     assert_eq!(mid.len(), 4);
     assert!(mid.iter().all(|dv| *dv >= 2.5), "{mid:?}");
+}
+
+#[test]
+fn a_gait_map_refuses_cells_beyond_the_robot_only_when_the_capability_enforces() {
+    let range = |s: &str| s.parse::<Range>().unwrap();
+    // ω 9.6 at Ts 0.2: within the paper's bounds, beyond Bolt's knees.
+    let spec = |enforce: bool| GaitSweepSpec {
+        omega: range("9.6"),
+        stance_time: range("0.2"),
+        vx: range("0"),
+        vy: range("0"),
+        com_height: 0.3,
+        pelvis_width: gaitlab::gait::Preset::LipmWalking.gait().pelvis_width,
+        mode: None,
+        stepper: Default::default(),
+        torque_limit: 2.7,
+        capability: gaitlab::robot::CapabilityConfig {
+            enforce,
+            ..Default::default()
+        },
+        switch_at: 1.0,
+        run_for: 4.0,
+        nominal_only: true,
+    };
+    for enforce in [true, false] {
+        let dir = temp_dir(if enforce {
+            "gait-robot-on"
+        } else {
+            "gait-robot-off"
+        });
+        run(
+            &SweepSpec::Gait(spec(enforce)),
+            &dir,
+            &options(1, Shard::default(), false),
+        )
+        .unwrap();
+        let m = merged(&dir);
+        let cell = &m["cells"][0];
+        assert!(
+            cell["robot"].as_str().unwrap().contains("_KFE needs"),
+            "{cell}"
+        );
+        let expected = if enforce { "refused" } else { "nominal" };
+        assert_eq!(cell["outcome"], expected, "{cell}");
+    }
 }
