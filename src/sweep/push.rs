@@ -506,7 +506,7 @@ impl Prepared {
 
     fn template(&self) -> anyhow::Result<TemplateSim> {
         let c = self.scenario.runner_config().controller;
-        TemplateSim::new(TemplateConfig::default(), c.stepper.for_template(), c.gait)
+        TemplateSim::new(TemplateConfig::default(), c.stepper, c.gait)
             .context("the template model refuses the scenario's gait")
     }
 

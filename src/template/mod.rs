@@ -119,13 +119,15 @@ fn rk4(
 
 impl TemplateSim {
     /// Starts at the nominal touchdown of a right-stance step, the right foot at y = −l_p/2.
+    /// The stepper keeps only the paper's bounds: `stepper_config`'s shortest stance, the
+    /// robot's swing leg, gives way to the paper's ([`StepperConfig::for_template`]).
     pub fn new(
         config: TemplateConfig,
         stepper_config: StepperConfig,
         gait: GaitParams,
     ) -> Result<Self, StepperError> {
         let foot = Vector3::new(0.0, -0.5 * gait.pelvis_width, 0.0);
-        let stepper = Stepper::new(stepper_config, gait, Foot::Right, foot)?;
+        let stepper = Stepper::new(stepper_config.for_template(), gait, Foot::Right, foot)?;
         let nominal = *stepper.nominal();
         let rel = nominal.touchdown_state();
         Ok(Self {
