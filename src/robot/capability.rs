@@ -267,6 +267,22 @@ impl Landing {
     }
 }
 
+/// The distance from a leg's hip-flexion joint to its foot's centre, in `kin` [m]: with the
+/// knee alone it sets, the leg's reach.
+fn hip_to_foot(model: &RobotModel, layout: &BipedLayout, kin: &Kinematics, foot: Foot) -> f64 {
+    let leg = layout.leg(foot);
+    let hfe = model.dof_joint(leg.dofs[1]).child;
+    (kin.pose(leg.foot_link).translation.vector - kin.pose(hfe).translation.vector).norm()
+}
+
+/// Index of a foot in per-leg arrays: left, then right.
+fn side(foot: Foot) -> usize {
+    match foot {
+        Foot::Left => 0,
+        Foot::Right => 1,
+    }
+}
+
 /// `value` above `bound`, or not a number: every check fails closed on NaN.
 fn exceeds(value: f64, bound: f64) -> bool {
     !value.is_finite() || value > bound
@@ -330,6 +346,8 @@ struct Placed {
     com_acc: Vector3<f64>,
     /// The ground force on the stance foot, in stance [N].
     force: Option<Vector3<f64>>,
+    /// Hip-to-foot distance of each leg, left then right [m].
+    legs: [f64; 2],
 }
 
 impl Capability {
@@ -364,15 +382,12 @@ impl Capability {
             let JointKind::Revolute { range, .. } = model.dof_joint(knee).kind else {
                 unreachable!("a degree of freedom belongs to a revolute joint")
             };
-            let hfe = model.dof_joint(leg.dofs[1]).child;
             let mut state = standing.clone();
             let mut span = [f64::INFINITY, 0.0f64];
             for i in 0..=400 {
                 state.q[knee] = range[0] + (range[1] - range[0]) * i as f64 / 400.0;
                 kin.update(model, &state);
-                let d = (kin.pose(leg.foot_link).translation.vector
-                    - kin.pose(hfe).translation.vector)
-                    .norm();
+                let d = hip_to_foot(model, layout, &kin, foot);
                 span = [span[0].min(d), span[1].max(d)];
             }
             span
@@ -405,10 +420,7 @@ impl Capability {
 
     /// The hip-to-foot distance range of a leg [m].
     pub fn reach(&self, foot: Foot) -> [f64; 2] {
-        self.reach[match foot {
-            Foot::Left => 0,
-            Foot::Right => 1,
-        }]
+        self.reach[side(foot)]
     }
 
     /// How it judges.
@@ -514,7 +526,7 @@ impl Capability {
         let mut reach = [f64::INFINITY, 0.0f64];
         for p in &placed {
             for foot in [stance, swing] {
-                let d = self.hip_to_foot(&p.state, foot);
+                let d = p.legs[side(foot)];
                 let range = self.reach(foot);
                 let in_joints = self.layout.leg(foot).dofs.iter().all(|&k| {
                     let JointKind::Revolute {
@@ -623,14 +635,6 @@ impl Capability {
         Some(lo)
     }
 
-    fn hip_to_foot(&self, state: &RobotState, foot: Foot) -> f64 {
-        let mut kin = Kinematics::new(&self.model);
-        kin.update(&self.model, state);
-        let leg = self.layout.leg(foot);
-        let hfe = self.model.dof_joint(leg.dofs[1]).child;
-        (kin.pose(leg.foot_link).translation.vector - kin.pose(hfe).translation.vector).norm()
-    }
-
     /// The robot along the step: the CoM on the nominal trajectory, the feet placed.
     fn place(&self, n: &NominalStep, prev: &NominalStep, scale: f64) -> Result<Vec<Placed>, Limit> {
         let model = &self.model;
@@ -685,6 +689,7 @@ impl Capability {
                 qdd: vec![0.0; model.dof_count()],
                 com_acc,
                 force: in_stance.then(|| model.total_mass() * (com_acc - landing.gravity)),
+                legs: [Foot::Left, Foot::Right].map(|f| hip_to_foot(model, &self.layout, &kin, f)),
             });
         }
         differentiate(&mut placed, h);
