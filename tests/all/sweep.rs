@@ -207,14 +207,14 @@ fn bad_sweeps_are_refused_with_the_reason() {
     assert_eq!(std::fs::read_to_string(&not_empty).unwrap(), "mine");
 }
 
-#[test]
-fn the_gait_map_names_the_refusing_bound_and_runs_the_accepted_gaits() {
+/// A nominal-only gait map over `omega` and `vx` (ranges as the CLI writes them), Ts 0.2, at
+/// 2.7 N·m.
+fn nominal_gait_spec(omega: &str, vx: &str) -> GaitSweepSpec {
     let range = |s: &str| s.parse::<Range>().unwrap();
-    // Nominal only: a fast grid over ω and vx, with refusals by the gait and by the stepper.
-    let spec = GaitSweepSpec {
-        omega: range("4:10:4"),
+    GaitSweepSpec {
+        omega: range(omega),
         stance_time: range("0.2"),
-        vx: range("0:1.5:4"),
+        vx: range(vx),
         vy: range("0"),
         com_height: 0.3,
         pelvis_width: gaitlab::gait::Preset::LipmWalking.gait().pelvis_width,
@@ -225,7 +225,14 @@ fn the_gait_map_names_the_refusing_bound_and_runs_the_accepted_gaits() {
         switch_at: 1.0,
         run_for: 4.0,
         nominal_only: true,
-    };
+    }
+}
+
+#[test]
+fn the_gait_map_names_the_refusing_bound_and_runs_the_accepted_gaits() {
+    let range = |s: &str| s.parse::<Range>().unwrap();
+    // Nominal only: a fast grid over ω and vx, with refusals by the gait and by the stepper.
+    let spec = nominal_gait_spec("4:10:4", "0:1.5:4");
     let dir = temp_dir("gait-nominal");
     run(
         &SweepSpec::Gait(spec.clone()),
@@ -519,25 +526,13 @@ fn the_template_keeps_the_papers_bounds_and_its_envelope() {
 
 #[test]
 fn a_gait_map_refuses_cells_beyond_the_robot_only_when_the_capability_enforces() {
-    let range = |s: &str| s.parse::<Range>().unwrap();
     // ω 9.6 at Ts 0.2: within the paper's bounds, beyond Bolt's knees.
     let spec = |enforce: bool| GaitSweepSpec {
-        omega: range("9.6"),
-        stance_time: range("0.2"),
-        vx: range("0"),
-        vy: range("0"),
-        com_height: 0.3,
-        pelvis_width: gaitlab::gait::Preset::LipmWalking.gait().pelvis_width,
-        mode: None,
-        stepper: Default::default(),
-        torque_limit: 2.7,
         capability: gaitlab::robot::CapabilityConfig {
             enforce,
             ..Default::default()
         },
-        switch_at: 1.0,
-        run_for: 4.0,
-        nominal_only: true,
+        ..nominal_gait_spec("9.6", "0")
     };
     for enforce in [true, false] {
         let dir = temp_dir(if enforce {
