@@ -306,6 +306,7 @@ impl Controller {
             state: com,
             yaw: self.heading,
             swing_foot: Some(self.wbc.foot_contact(&self.kin, swing)),
+            swing_velocity: Some(self.wbc.foot_velocity(&self.kin, swing)),
             stance_foot: Some(self.wbc.foot_contact(&self.kin, swing.other())),
             // Flights end at the stepper's planned time: no early landing is sensed. Sensing
             // one kinematically (the swing foot within a threshold of the last stance foot's

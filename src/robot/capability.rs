@@ -23,6 +23,10 @@
 //! The margin is the torque kept for feedback: the whole-body controller corrects the CoM
 //! height, the attitude and the swing on top of the nominal motion.
 
+mod online;
+
+pub use online::{OnlineBounds, StepLimits};
+
 use super::{BASE_DOFS, BipedLayout, Dynamics, JointKind, Kinematics, RobotModel, RobotState};
 use crate::centroidal::{flight_state, gravity_vector};
 use crate::gait::swing::{lift, min_jerk};
@@ -42,6 +46,8 @@ pub struct CapabilityConfig {
     /// Whether the stepper refuses a gait beyond the robot's limits (default: true); false
     /// runs it anyway, to see what the robot does.
     pub enforce: bool,
+    /// Which of the robot's limits the stepper's QP takes as bounds every tick (default: all).
+    pub bounds: OnlineBounds,
 }
 
 impl CapabilityConfig {
@@ -69,6 +75,7 @@ impl Default for CapabilityConfig {
             torque_margin: 0.03,
             samples: 40,
             enforce: true,
+            bounds: OnlineBounds::default(),
         }
     }
 }
@@ -333,6 +340,8 @@ pub struct Capability {
     config: CapabilityConfig,
     /// Hip-to-foot distance range of each leg [m], left then right.
     reach: [[f64; 2]; 2],
+    /// The numbers behind the stepper's online bounds.
+    step_limits: StepLimits,
 }
 
 /// One sample of the step: the robot's configuration and the motion it follows.
@@ -392,7 +401,7 @@ impl Capability {
             }
             span
         });
-        Ok(Self {
+        let mut capability = Self {
             model: model.clone(),
             layout: layout.clone(),
             standing: standing.clone(),
@@ -401,7 +410,16 @@ impl Capability {
             motion,
             config,
             reach,
-        })
+            step_limits: StepLimits {
+                reach: 0.0,
+                hip: [Vector3::zeros(); 2],
+                foot_radius: layout.foot_radius,
+                swing_acceleration: [0.0; 2],
+                bounds: config.bounds,
+            },
+        };
+        capability.step_limits = capability.compute_step_limits();
+        Ok(capability)
     }
 
     /// The same robot with other torque limits [N·m], one per degree of freedom.
@@ -412,10 +430,12 @@ impl Capability {
                 got: limits.len(),
             });
         }
-        Ok(Self {
+        let mut capability = Self {
             limits: limits.to_vec(),
             ..self.clone()
-        })
+        };
+        capability.step_limits = capability.compute_step_limits();
+        Ok(capability)
     }
 
     /// The hip-to-foot distance range of a leg [m].

@@ -9,7 +9,9 @@ mod layout;
 mod model;
 mod urdf;
 
-pub use capability::{Capability, CapabilityConfig, CapabilityError, Limit};
+pub use capability::{
+    Capability, CapabilityConfig, CapabilityError, Limit, OnlineBounds, StepLimits,
+};
 pub use dynamics::{BASE_DOFS, Dynamics, MAX_VELOCITIES, skew};
 pub use joints::{JointVector, MAX_DOFS};
 pub use layout::{BipedLayout, LegLayout};

@@ -128,6 +128,39 @@ pub struct Relaxations {
     /// (25) could not be formed: the DCM is at or below the VRP in a running stance, the CoM
     /// cannot rise by take-off.
     pub no_rise: bool,
+    /// The leg's reach at the predicted touchdown misses the box of (26); (26) alone holds.
+    pub reach: bool,
+    /// The swing needs longer than the stance can last; Γ keeps its other upper bounds.
+    pub swing_time: bool,
+    /// What the swing foot can still reach misses what (26) and (29) allow; the footstep box
+    /// sits at the nearest end of theirs.
+    pub footstep: bool,
+}
+
+/// What the swing foot reaches by touchdown, linear in Γ about the plan's Γ_0 (a longer
+/// stance leaves the foot longer to get there), stance frame:
+/// lo_i + k_lo,i·(Γ − Γ_0) ≤ u_T,i ≤ hi_i + k_hi,i·(Γ − Γ_0).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FootstepBox {
+    /// The box at Γ_0, x then y [m].
+    pub at: [Interval; 2],
+    /// dlo/dΓ and dhi/dΓ per axis; zero in flight, where Γ is past [m].
+    pub per_gamma: [[f64; 2]; 2],
+    /// Γ_0.
+    pub gamma: f64,
+}
+
+impl FootstepBox {
+    /// The box at `gamma`.
+    pub fn at_gamma(&self, gamma: f64) -> [Interval; 2] {
+        let d = gamma - self.gamma;
+        [0, 1].map(|i| {
+            Interval::new(
+                self.at[i].lo + self.per_gamma[i][0] * d,
+                self.at[i].hi + self.per_gamma[i][1] * d,
+            )
+        })
+    }
 }
 
 /// The bounds of one QP.
@@ -145,6 +178,9 @@ pub struct StepBounds {
     pub dcm_offset_x: Interval,
     /// b_y, soft (30f) [m].
     pub dcm_offset_y: Interval,
+    /// The footstep u_T itself, where the robot's swing foot limits it; `None` when nothing
+    /// but (26) does.
+    pub footstep: Option<FootstepBox>,
     /// Bounds that had to give way.
     pub relaxed: Relaxations,
 }
@@ -267,6 +303,7 @@ pub fn predict_and_bound(
         step_y,
         dcm_offset_x: Interval::new(l_min / (gv - 1.0), l_max / (gv - 1.0)),
         dcm_offset_y,
+        footstep: None,
         relaxed,
     };
     (prediction, bounds)

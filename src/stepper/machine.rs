@@ -15,6 +15,7 @@
 
 use super::StepperConfig;
 use super::bounds::{PhaseClock, StepBounds, predict_and_bound};
+use super::limits::{LastPlan, SwingFoot, bound_robot};
 use super::qp::{QpError, QpSolution, StepQp};
 use crate::centroidal::CentroidalState;
 use crate::config::RangeError;
@@ -119,6 +120,9 @@ pub struct StepperInput {
     /// Where the swing foot is, world frame; at touchdown it becomes the stance foot. `None`
     /// lands it exactly on the plan (the template model).
     pub swing_foot: Option<Vector3<f64>>,
+    /// How fast the swing foot moves, world frame [m/s]; with `swing_foot`, the robot's swing
+    /// bounds use it. `None`: the template model, which swings no leg.
+    pub swing_velocity: Option<Vector3<f64>>,
     /// Where the stance foot is, world frame, from the leg's kinematics. During stance it
     /// replaces the touchdown position: a foot that lands a little early or late settles on the
     /// ground, and the CoP follows it. `None` keeps the touchdown position.
@@ -434,7 +438,32 @@ impl Stepper {
                 gamma: self.takeoff_gamma,
             },
         };
-        let (prediction, bounds) = predict_and_bound(&n, &self.config, clock, &rel);
+        let (prediction, mut bounds) = predict_and_bound(&n, &self.config, clock, &rel);
+        if let Some(c) = self.capability.as_deref() {
+            let swing = match (input.swing_foot, input.swing_velocity) {
+                (Some(p), Some(v)) => Some(SwingFoot {
+                    position: (r.inverse() * (p - self.stance_position)).xy(),
+                    velocity: (r.inverse() * v).xy(),
+                }),
+                _ => None,
+            };
+            let last = LastPlan {
+                step: (r.inverse() * (self.plan.next_foot - self.stance_position)).xy(),
+                gamma: self.plan.gamma,
+                stance_time: self.plan.stance_time,
+                ballistic_time: self.plan.ballistic_time,
+            };
+            let limits = c.step_limits();
+            bound_robot(
+                &limits,
+                &n,
+                clock,
+                &prediction,
+                swing.as_ref(),
+                &last,
+                &mut bounds,
+            );
+        }
         let result = if rel.is_finite() {
             self.qp
                 .solve(&n, &prediction, &bounds)

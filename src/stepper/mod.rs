@@ -4,10 +4,13 @@
 
 mod bounds;
 mod config;
+mod limits;
 mod machine;
 pub mod qp;
 
-pub use bounds::{Interval, PhaseClock, Prediction, Relaxations, StepBounds, predict_and_bound};
+pub use bounds::{
+    FootstepBox, Interval, PhaseClock, Prediction, Relaxations, StepBounds, predict_and_bound,
+};
 pub use config::{PAPER_MIN_STANCE_TIME, StepperConfig, Weights};
 pub use machine::{
     Fallback, FallbackPlan, Phase, StepEvent, StepPlan, Stepper, StepperError, StepperInput,

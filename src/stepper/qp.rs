@@ -8,6 +8,7 @@
 //!            Γ_min ≤ Γ ≤ Γ_max                                                         (30d)
 //!            T_f,min ≤ T_f ≤ T_f,max                                                   (30e)
 //!            b_min − s_lo ≤ b ≤ b_max + s_hi,  s ≥ 0                                   (30f), soft
+//!            lo + k_lo·(Γ − Γ_0) ≤ u_T ≤ hi + k_hi·(Γ − Γ_0)   what the swing foot reaches (`limits`)
 //! ```
 //!
 //! in the stance frame (u_0 = 0). A pinned variable (Γ in flight, T_f when walking, or a bound
@@ -86,17 +87,25 @@ pub mod row {
     pub(crate) const BY_HI: usize = 12;
     /// (30f) lower, y.
     pub(crate) const BY_LO: usize = 13;
+    /// The footstep box's upper x; 0 ≤ 1 when there is none.
+    pub(crate) const FOOT_X_HI: usize = 14;
+    /// The footstep box's lower x.
+    pub(crate) const FOOT_X_LO: usize = 15;
+    /// The footstep box's upper y.
+    pub(crate) const FOOT_Y_HI: usize = 16;
+    /// The footstep box's lower y.
+    pub(crate) const FOOT_Y_LO: usize = 17;
     /// First of the four rows s ≥ 0.
-    pub(crate) const SLACKS: usize = 14;
+    pub(crate) const SLACKS: usize = 18;
     /// Number of rows.
-    pub const M: usize = 18;
+    pub const M: usize = 22;
 }
 
 use row::M;
 use var::N;
 
 /// Every structurally non-zero entry of A, as (row, column).
-const PATTERN: [(usize, usize); 32] = {
+const PATTERN: [(usize, usize); 40] = {
     use row::*;
     use var::*;
     [
@@ -128,6 +137,14 @@ const PATTERN: [(usize, usize); 32] = {
         (BY_HI, SBY_HI),
         (BY_LO, BY),
         (BY_LO, SBY_LO),
+        (FOOT_X_HI, UX),
+        (FOOT_X_HI, GAMMA),
+        (FOOT_X_LO, UX),
+        (FOOT_X_LO, GAMMA),
+        (FOOT_Y_HI, UY),
+        (FOOT_Y_HI, GAMMA),
+        (FOOT_Y_LO, UY),
+        (FOOT_Y_LO, GAMMA),
         (SLACKS, SBX_LO),
         (SLACKS + 1, SBX_HI),
         (SLACKS + 2, SBY_LO),
@@ -201,13 +218,13 @@ pub struct KktResiduals {
 
 /// A reusable step QP: one warm-active-set solver ([`crate::qp`]), built once, whose data is
 /// overwritten every tick. P is diagonal, so the active set's KKT system is solved through the
-/// active rows' Schur complement, a Cholesky of at most 18×18.
+/// active rows' Schur complement, a Cholesky of at most 22×22.
 pub struct StepQp {
     qp: WarmQp,
     data: QpData,
 }
 
-/// The problem as assembled here, ½xᵀPx + qᵀx s.t. Ax + s = b, s ∈ {0}² × ℝ₊¹⁶.
+/// The problem as assembled here, ½xᵀPx + qᵀx s.t. Ax + s = b, s ∈ {0}² × ℝ₊²⁰.
 struct QpData {
     /// Dense mirror of A, the source of the solver's non-zeros and of the KKT check.
     a: [[f64; N]; M],
@@ -316,6 +333,11 @@ impl StepQp {
         let reach = step - flight_time * v;
         if !bounds.step_x.contains(reach.x, tol) || !bounds.step_y.contains(reach.y, tol) {
             return Err(QpError::BadSolution("the reach bounds (30c)"));
+        }
+        if let Some([fx, fy]) = bounds.footstep.map(|f| f.at_gamma(gamma))
+            && !(fx.contains(step.x, tol) && fy.contains(step.y, tol))
+        {
+            return Err(QpError::BadSolution("the swing foot's footstep bounds"));
         }
         Ok(QpSolution {
             step,
@@ -551,6 +573,31 @@ impl QpData {
             a[SLACKS + k][s] = -1.0;
             b[SLACKS + k] = 0.0;
         }
+        for (axis, (hi, lo, u)) in [(FOOT_X_HI, FOOT_X_LO, UX), (FOOT_Y_HI, FOOT_Y_LO, UY)]
+            .into_iter()
+            .enumerate()
+        {
+            if let Some(f) = b_.footstep {
+                // u ≤ hi + k_hi(Γ − Γ_0), −u ≤ −lo − k_lo(Γ − Γ_0); a pinned Γ moves right.
+                let [k_lo, k_hi] = f.per_gamma[axis];
+                let at = f.at[axis];
+                let shift = if gamma_pin {
+                    gamma_fixed - f.gamma
+                } else {
+                    -f.gamma
+                };
+                let (k_lo, k_hi) = if gamma_pin { (0.0, 0.0) } else { (k_lo, k_hi) };
+                a[hi][u] = 1.0;
+                a[hi][GAMMA] = -k_hi;
+                b[hi] = at.hi + f.per_gamma[axis][1] * shift;
+                a[lo][u] = -1.0;
+                a[lo][GAMMA] = k_lo;
+                b[lo] = -at.lo - f.per_gamma[axis][0] * shift;
+            } else {
+                b[hi] = 1.0;
+                b[lo] = 1.0;
+            }
+        }
     }
 
     /// The cost's linear term: ½xᵀPx + qᵀx with P = diag(2α), q = −2α·target.
@@ -607,9 +654,19 @@ fn check_inputs(pr: &Prediction, bounds: &StepBounds) -> Result<(), QpError> {
         b_.dcm_offset_x,
         b_.dcm_offset_y,
     ];
+    let footstep = b_.footstep.iter().flat_map(|f| f.at);
+    let slopes = b_
+        .footstep
+        .iter()
+        .flat_map(|f| f.per_gamma.into_iter().flatten());
     if !all_bounds
         .iter()
+        .copied()
+        .chain(footstep)
         .all(|i| i.lo.is_finite() && i.hi.is_finite())
+        || !slopes
+            .chain(b_.footstep.map(|f| f.gamma))
+            .all(f64::is_finite)
     {
         return Err(QpError::NonFiniteInput("bound"));
     }

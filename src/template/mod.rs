@@ -193,6 +193,7 @@ impl TemplateSim {
             state: self.state,
             yaw: 0.0,
             swing_foot: None,
+            swing_velocity: None,
             stance_foot: None,
             swing_contact: false,
         });

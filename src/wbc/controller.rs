@@ -136,6 +136,12 @@ impl WholeBodyController {
         self.layout.foot_contact(kin, foot)
     }
 
+    /// The velocity of the foot's contact point, world frame [m/s].
+    pub(crate) fn foot_velocity(&self, kin: &Kinematics, foot: Foot) -> Vector3<f64> {
+        let point = self.layout.foot_contact(kin, foot);
+        kin.point_velocity(self.layout.leg(foot).foot_link, &point)
+    }
+
     /// Joint torques for this tick.
     pub fn compute(
         &mut self,

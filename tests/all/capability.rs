@@ -309,3 +309,123 @@ fn a_lower_torque_limit_reaches_the_stepper_judgement() {
         "{e}"
     );
 }
+
+/// Per landing after `from` [s]: how far the simulator's first contact of the landing foot lies
+/// from the footstep the stepper planned on the tick before, and how far that plan had moved
+/// in the flight's last 40 ms [m].
+struct Landings {
+    from: f64,
+    plans: Vec<(f64, nalgebra::Vector3<f64>)>,
+    pending: Option<(Foot, nalgebra::Vector3<f64>, f64)>,
+    misses: Vec<(f64, f64)>,
+}
+
+impl TickSink for Landings {
+    fn tick(&mut self, _: &Runner, tick: &TickRecord) -> anyhow::Result<()> {
+        use gaitlab::stepper::{Phase, StepEvent};
+        let s = &tick.stepper;
+        if s.event == Some(StepEvent::Touchdown) && tick.time >= self.from {
+            let (t_last, last) = *self.plans.last().expect("a flight before");
+            let moved = self
+                .plans
+                .iter()
+                .filter(|(t, _)| *t >= t_last - 0.04)
+                .map(|(_, p)| (p - last).xy().norm())
+                .fold(0.0, f64::max);
+            self.pending = Some((s.stance_foot, last, moved));
+        }
+        if s.phase == Phase::Ballistic {
+            self.plans.push((tick.time, s.plan.next_foot));
+        } else {
+            self.plans.clear();
+        }
+        if let Some((foot, plan, moved)) = self.pending {
+            let contact = match foot {
+                Foot::Left => tick.contacts.left,
+                Foot::Right => tick.contacts.right,
+            };
+            if let Some(c) = contact {
+                self.misses.push(((c.point - plan).xy().norm(), moved));
+                self.pending = None;
+            }
+        }
+        Ok(())
+    }
+}
+
+fn landings(flight_step: bool, push: f64) -> (Vec<(f64, f64)>, bool) {
+    let text = std::fs::read_to_string("assets/scenarios/run-in-place.toml").unwrap();
+    let text = text.split("[expect]").next().unwrap();
+    let text = format!(
+        "{text}\n[[events]]\nkind = \"push\"\ntime = 3.46\nlink = \"base_link\"\n\
+         impulse = [0.0, {push}, 0.0]\n\n[capability.bounds]\nflight_step = {flight_step}\n"
+    );
+    let scenario = Scenario::parse(&text, "run-in-place, pushed late in flight").unwrap();
+    let mut sink = Landings {
+        from: 3.3,
+        plans: Vec::new(),
+        pending: None,
+        misses: Vec::new(),
+    };
+    let summary = run_scenario(&scenario, None, &mut sink, false).unwrap();
+    (sink.misses, summary.fell)
+}
+
+#[test]
+fn in_flight_the_stepper_plans_the_footstep_the_swing_foot_reaches() {
+    // run-in-place pushed rightward late in flight (0.15 N·s at 3.46 s, 75 % of the step), and
+    // every landing from 3.3 s: the simulator's contact against the plan of the tick before.
+    let worst = |m: &[(f64, f64)]| m.iter().map(|x| x.0).fold(0.0, f64::max);
+    let (on, fell_on) = landings(true, -0.15);
+    let (off, fell_off) = landings(false, -0.15);
+    assert!(!fell_on && !fell_off && on.len() >= 8 && off.len() >= 8);
+    // Measured: 10.6 mm at the pushed landing and under 1.5 mm after, against 19.7 and 4–8 mm
+    // without the bound, whose plan runs ahead of the foot late in the flight.
+    assert!(worst(&on) < 0.015, "{on:?}");
+    assert!(worst(&on[2..]) < 0.002, "{on:?}");
+    assert!(worst(&off) > 1.5 * worst(&on), "{off:?} against {on:?}");
+    assert!(
+        worst(&off[2..]) > 2.0 * worst(&on[2..]),
+        "{off:?} against {on:?}"
+    );
+}
+
+#[test]
+fn the_swing_reach_is_the_bang_bang_double_integrator() {
+    let limits = bolt().step_limits();
+    let a = limits.swing_acceleration;
+    // Bolt's leg at 2.7 N·m, less the 3 % margin, at mid-swing (docs/measurements.md).
+    assert!(
+        a[0] > 100.0 && a[0] < 200.0 && a[1] > 100.0 && a[1] < 250.0,
+        "{a:?}"
+    );
+    for (p, v, t) in [(0.0, 0.0, 0.1), (0.02, 0.5, 0.05), (-0.1, -1.0, 0.08)] {
+        let [lo, hi] = limits.swing_reach(0, p, v, t).unwrap();
+        // Full acceleration toward an end, then full braking, ends at rest there.
+        for (end, sign) in [(hi, 1.0), (lo, -1.0)] {
+            let switch = 0.5 * (t - sign * v / a[0]);
+            let steps = 200_000;
+            let dt = t / steps as f64;
+            let (mut x, mut u) = (p, v);
+            for k in 0..steps {
+                let acc = if (k as f64 + 0.5) * dt < switch {
+                    sign
+                } else {
+                    -sign
+                } * a[0];
+                x += u * dt + 0.5 * acc * dt * dt;
+                u += acc * dt;
+            }
+            assert!(
+                (x - end).abs() < 1e-6 && u.abs() < 1e-4,
+                "{x} {u} against {end}"
+            );
+        }
+        // The shortest time to a goal within the foot's radius of an end is that time.
+        let goal = hi + limits.foot_radius;
+        let shortest = limits.swing_time(0, p, v, goal);
+        assert!((shortest - t).abs() < 1e-9, "{shortest} against {t}");
+    }
+    // Too fast to stop in time.
+    assert!(limits.swing_reach(0, 0.0, 20.0, 0.05).is_none());
+}

@@ -54,6 +54,7 @@ fn input(state: CentroidalState) -> StepperInput {
         state,
         yaw: 0.0,
         swing_foot: None,
+        swing_velocity: None,
         stance_foot: None,
         swing_contact: false,
     }

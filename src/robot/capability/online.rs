@@ -1,0 +1,175 @@
+//! What the step QP (30) takes from the robot every tick: a few numbers, computed once per
+//! robot and torque limit, from which the stepper forms bounds that depend on the state.
+//!
+//! ```text
+//! reach      ‖u_T + r·e_z − p_hip(touchdown)‖ ≤ R       R: the leg's longest hip-to-foot distance
+//! swing      the foot as a double integrator, |p̈_i| ≤ A_i per horizontal axis, from (p, v) now
+//!            to rest at u_T in T_r:   |u_T,i − p_i − v_i·T_r/2| ≤ A_i·T_r²/4 − v_i²/(4A_i)
+//! ```
+//!
+//! A_i is the acceleration the swing leg's joints give the foot along axis i at the torque limit
+//! less its margin, after holding the leg's own weight: A_i = min_j ((1 − margin)·τ_max,j −
+//! |g_j|)/|(M_leg J⁻¹ e_i)_j|, at
+//! mid-swing (the foot lifted by the swing height from standing, the base at rest). The
+//! bang-bang profile bounds every path: no swing reaches beyond it.
+
+use super::super::{BASE_DOFS, Dynamics, Kinematics};
+use super::{Capability, side};
+use crate::gait::Foot;
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Which of the robot's bounds the stepper's QP takes every tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OnlineBounds {
+    /// The footstep within the leg's reach from the hip at the predicted touchdown
+    /// (default: true).
+    pub reach: bool,
+    /// In stance, the footstep within what the swing foot reaches by touchdown, which a longer
+    /// stance extends (default: false: the walking stance then waits for a foot that chases a
+    /// diverging DCM, and falls; docs/measurements.md).
+    pub swing_time: bool,
+    /// In flight, the footstep within what the swing foot can still reach before touchdown
+    /// (default: true).
+    pub flight_step: bool,
+}
+
+impl Default for OnlineBounds {
+    fn default() -> Self {
+        Self {
+            reach: true,
+            swing_time: false,
+            flight_step: true,
+        }
+    }
+}
+
+/// The robot's numbers behind the stepper's online bounds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepLimits {
+    /// The longest hip-to-foot distance of the shorter leg, R [m].
+    pub reach: f64,
+    /// Each leg's hip-flexion joint relative to the CoM, standing, heading axes, left then
+    /// right [m].
+    pub hip: [Vector3<f64>; 2],
+    /// The foot sphere's radius r [m].
+    pub foot_radius: f64,
+    /// A_x, A_y: the swing foot's acceleration at the torque limit along each horizontal
+    /// axis [m/s²].
+    pub swing_acceleration: [f64; 2],
+    /// Which bounds are on.
+    pub bounds: OnlineBounds,
+}
+
+impl StepLimits {
+    /// The hip of `foot` relative to the CoM [m].
+    pub fn hip(&self, foot: Foot) -> Vector3<f64> {
+        self.hip[side(foot)]
+    }
+
+    /// The range of u_T along axis `i` (0 = x, 1 = y) that a foot at `p` moving at `v` can
+    /// reach and stop at in `t` seconds, or `None` when no stop is possible in time (|v| > A·t)
+    /// [m].
+    pub fn swing_reach(&self, i: usize, p: f64, v: f64, t: f64) -> Option<[f64; 2]> {
+        let a = self.swing_acceleration[i];
+        let t = t.max(0.0);
+        let half = a * t * t / 4.0 - v * v / (4.0 * a.max(1e-9));
+        let centre = p + v * t / 2.0;
+        (half >= 0.0).then_some([centre - half, centre + half])
+    }
+
+    /// The shortest time in which a foot at `p` moving at `v` stops within the foot's radius of
+    /// `goal`, along axis `i`, by bisection on [`Self::swing_reach`] [s]. Within the radius is
+    /// on it: the stepper takes the measured touchdown as the new stance CoP, and a bound that
+    /// asked for the exact point would chase the tracking error and never let a stance end.
+    pub fn swing_time(&self, i: usize, p: f64, v: f64, goal: f64) -> f64 {
+        let tol = self.foot_radius;
+        let reaches = |t: f64| {
+            self.swing_reach(i, p, v, t)
+                .is_some_and(|[lo, hi]| (lo - tol..=hi + tol).contains(&goal))
+        };
+        let mut hi = 0.05;
+        while !reaches(hi) && hi < 10.0 {
+            hi *= 2.0;
+        }
+        let mut lo = 0.0;
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            if reaches(mid) { hi = mid } else { lo = mid }
+        }
+        hi
+    }
+}
+
+impl Capability {
+    /// The numbers behind the stepper's online bounds.
+    pub fn step_limits(&self) -> StepLimits {
+        self.step_limits
+    }
+
+    /// Computes [`StepLimits`] for the robot and limits of `self`.
+    pub(super) fn compute_step_limits(&self) -> StepLimits {
+        let model = &self.model;
+        let mut kin = Kinematics::new(model);
+        kin.update(model, &self.standing);
+        let com = kin.com(model);
+        let rotation = self.standing.world_T_base.rotation.inverse();
+        let hip = [Foot::Left, Foot::Right].map(|foot| {
+            let hfe = model.dof_joint(self.layout.leg(foot).dofs[1]).child;
+            rotation * (kin.pose(hfe).translation.vector - com)
+        });
+        let reach = self.reach[0][1].min(self.reach[1][1]);
+        StepLimits {
+            reach,
+            hip,
+            foot_radius: self.layout.foot_radius,
+            swing_acceleration: self.swing_acceleration(Foot::Left),
+            bounds: self.config.bounds,
+        }
+    }
+
+    /// A_x, A_y of [`StepLimits`] for the leg of `foot` at mid-swing; 0 along an axis the leg
+    /// cannot move its foot in (a singular leg).
+    fn swing_acceleration(&self, foot: Foot) -> [f64; 2] {
+        let model = &self.model;
+        let leg = self.layout.leg(foot);
+        let mut kin = Kinematics::new(model);
+        let mut state = self.standing.clone();
+        state.qd.iter_mut().for_each(|v| *v = 0.0);
+        state.base_linear_velocity = Vector3::zeros();
+        state.base_angular_velocity = Vector3::zeros();
+        kin.update(model, &state);
+        let lifted = kin.pose(leg.foot_link).translation.vector
+            + Vector3::new(0.0, 0.0, self.motion.swing_height);
+        self.layout
+            .place_feet(model, &mut kin, &mut state, &[(foot, lifted)], 30);
+        kin.update(model, &state);
+        let mut dynamics = Dynamics::new(model, self.armature, 9.81);
+        dynamics.update(model, &kin, &state);
+        let n = model.dof_count();
+        let mut gravity = vec![0.0; BASE_DOFS + n];
+        dynamics.inverse_dynamics(model, &kin, &state, &vec![0.0; BASE_DOFS + n], &mut gravity);
+        let mut cols = vec![Vector3::zeros(); n];
+        let p = kin.pose(leg.foot_link).translation.vector;
+        kin.point_jacobian(model, leg.foot_link, &p, &mut cols);
+        let d = &leg.dofs;
+        let j = Matrix3::from_columns(&[cols[d[0]], cols[d[1]], cols[d[2]]]);
+        let m = dynamics.mass_matrix();
+        let m_leg = Matrix3::from_fn(|r, c| m[(BASE_DOFS + d[r], BASE_DOFS + d[c])]);
+        let Some(j_inv) = j.try_inverse() else {
+            return [0.0; 2];
+        };
+        [Vector3::x(), Vector3::y()].map(|axis| {
+            let per_unit = m_leg * j_inv * axis;
+            (0..3)
+                .filter(|&k| per_unit[k].abs() > 1e-12)
+                .map(|k| {
+                    let keep = (1.0 - self.config.torque_margin) * self.limits[d[k]];
+                    let spare = keep - gravity[BASE_DOFS + d[k]].abs();
+                    spare.max(0.0) / per_unit[k].abs()
+                })
+                .fold(f64::INFINITY, f64::min)
+        })
+    }
+}

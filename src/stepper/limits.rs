@@ -1,0 +1,165 @@
+//! The robot's own bounds on (30), formed every tick from the state and [`StepLimits`]: the
+//! point-mass model of §IV knows none of them.
+//!
+//! In the stance frame, with s = Δu − T_f·ṽ (the variable of (26)), the CoM at touchdown at
+//! x̃_xy + T_f·ṽ_xy (x̃ the predicted take-off CoM), p_hip = the hip's offset from the CoM:
+//!
+//! ```text
+//! reach         |s_i − x̃_i − p_hip,i| ≤ ρ_i,   ρ² = R² − (z_td + p_hip,z − r)²  (the leg's circle at
+//!               the touchdown height; ρ_i its chord at the plan's offset along the other axis)
+//! swing time    Γ ≥ e^{ω(t + T_sw − T_f)}      T_sw: the swing foot's shortest time to the plan's
+//!               footstep, from where it is and how fast it moves                 (in stance)
+//! flight step   u_T,i ∈ p_i + v_i·T_r/2 ± (A_i·T_r²/4 − v_i²/(4A_i)),  T_r = T_f − τ   (in flight)
+//! ```
+//!
+//! The T_f terms of the reach cancel: the foot and the hip both move with the flight. z_td is
+//! the predicted take-off height when walking and the gait's touchdown height z0 in the
+//! ballistic modes (T_f steers the CoM there). T_sw and T_r take the last tick's plan: the
+//! footstep and the flight time are this tick's unknowns. A bound that cannot hold together
+//! with the paper's gives way to them and says so in [`super::Relaxations`].
+
+use super::bounds::{FootstepBox, Interval, PhaseClock, Prediction, StepBounds};
+use crate::gait::NominalStep;
+use crate::robot::StepLimits;
+use nalgebra::Vector2;
+
+/// The swing foot's contact point and its velocity, stance frame [m], [m/s].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SwingFoot {
+    /// Position of the contact point relative to the stance CoP [m].
+    pub position: Vector2<f64>,
+    /// Horizontal velocity [m/s].
+    pub velocity: Vector2<f64>,
+}
+
+/// The plan of the last tick, stance frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct LastPlan {
+    /// Footstep relative to the stance CoP [m].
+    pub step: Vector2<f64>,
+    /// Γ.
+    pub gamma: f64,
+    /// Stance time Ts [s].
+    pub stance_time: f64,
+    /// Flight time T_f [s].
+    pub ballistic_time: f64,
+}
+
+/// Narrows `bounds` to what the robot can do this tick.
+pub(crate) fn bound_robot(
+    limits: &StepLimits,
+    nominal: &NominalStep,
+    clock: PhaseClock,
+    prediction: &Prediction,
+    swing: Option<&SwingFoot>,
+    last: &LastPlan,
+    bounds: &mut StepBounds,
+) {
+    let on = limits.bounds;
+    if on.reach {
+        bound_reach(limits, nominal, prediction, last, bounds);
+    }
+    let Some(swing) = swing else { return };
+    let omega = nominal.omega;
+    let (remaining, per_gamma_time) = match clock {
+        // T_r = Ts − t + T_f, and dT_r/dΓ = 1/(ωΓ_0) at the plan's Γ_0.
+        PhaseClock::Stance { t } if on.swing_time => (
+            last.stance_time - t + last.ballistic_time,
+            1.0 / (omega * last.gamma),
+        ),
+        PhaseClock::Ballistic { tau, .. } if on.flight_step => {
+            // The landing leg comes down with the CoM: the flight may end sooner than the
+            // descent to z0, but not hover past it to move the DCM over a footstep that the
+            // foot cannot move to.
+            let tf = &mut bounds.flight_time;
+            if !tf.is_pinned() {
+                tf.hi = tf.hi.min(prediction.flight_time_target.max(tf.lo));
+            }
+            (prediction.flight_time_target - tau, 0.0)
+        }
+        _ => return,
+    };
+    let remaining = remaining.max(0.0);
+    let v = prediction.takeoff_velocity.xy();
+    let tf = bounds.flight_time;
+    let reach = [bounds.step_x, bounds.step_y];
+    let mut footstep = FootstepBox {
+        at: [Interval::pinned(0.0); 2],
+        per_gamma: [[0.0; 2]; 2],
+        gamma: last.gamma,
+    };
+    for i in 0..2 {
+        let (p, u, a) = (
+            swing.position[i],
+            swing.velocity[i],
+            limits.swing_acceleration[i],
+        );
+        let [lo, hi] = limits
+            .swing_reach(i, p, u, remaining)
+            .unwrap_or([p + u * remaining / 2.0; 2]);
+        let widen = (0.5 * (MIN_WIDTH - (hi - lo))).max(0.0);
+        let (lo, hi) = (lo - widen, hi + widen);
+        // What (26) and (29) allow of u_T = s + T_f·ṽ along this axis.
+        let (ta, tb) = (tf.lo * v[i], tf.hi * v[i]);
+        let allowed = Interval::new(reach[i].lo + ta.min(tb), reach[i].hi + ta.max(tb));
+        let (lo, hi) = (lo.max(allowed.lo), hi.min(allowed.hi));
+        footstep.at[i] = if hi - lo >= MIN_WIDTH {
+            Interval::new(lo, hi)
+        } else {
+            bounds.relaxed.footstep = true;
+            let at = allowed
+                .clamp(0.5 * (lo + hi))
+                .min(allowed.hi - 0.5 * MIN_WIDTH)
+                .max(allowed.lo + 0.5 * MIN_WIDTH);
+            Interval::new(at - 0.5 * MIN_WIDTH, at + 0.5 * MIN_WIDTH)
+        };
+        // The tangents of the reach set's ends in T_r, d/dT (p + uT/2 ± (aT²/4 − u²/4a)):
+        // below the convex upper end and above the concave lower one, so never looser.
+        footstep.per_gamma[i] = [
+            (u / 2.0 - a * remaining / 2.0) * per_gamma_time,
+            (u / 2.0 + a * remaining / 2.0) * per_gamma_time,
+        ];
+    }
+    bounds.footstep = Some(footstep);
+}
+
+/// The narrowest footstep box: two rows a point apart would both be active and make the active
+/// set's system singular [m].
+const MIN_WIDTH: f64 = 1e-3;
+
+/// The reach at the predicted touchdown height, intersected with (26).
+fn bound_reach(
+    limits: &StepLimits,
+    nominal: &NominalStep,
+    prediction: &Prediction,
+    last: &LastPlan,
+    bounds: &mut StepBounds,
+) {
+    let hip = limits.hip(nominal.stance_foot.other());
+    let z_td = if nominal.mode.is_ballistic() {
+        nominal.com_height
+    } else {
+        prediction.takeoff_com.z
+    };
+    let drop = z_td + hip.z - limits.foot_radius;
+    let rho2 = limits.reach * limits.reach - drop * drop;
+    if rho2 <= 0.0 {
+        bounds.relaxed.reach = true;
+        return;
+    }
+    let centre = prediction.takeoff_com.xy() + hip.xy();
+    let offset = last.step - last.ballistic_time * prediction.takeoff_velocity.xy() - centre;
+    let mut narrowed = [bounds.step_x, bounds.step_y];
+    for (i, n) in narrowed.iter_mut().enumerate() {
+        // The chord at the plan's offset along the other axis, at least the inscribed square's.
+        let across = offset[1 - i].powi(2).min(rho2 / 2.0);
+        let half = (rho2 - across).sqrt();
+        let (lo, hi) = (n.lo.max(centre[i] - half), n.hi.min(centre[i] + half));
+        if hi - lo < MIN_WIDTH {
+            bounds.relaxed.reach = true;
+            return;
+        }
+        *n = Interval::new(lo, hi);
+    }
+    [bounds.step_x, bounds.step_y] = narrowed;
+}
