@@ -434,7 +434,11 @@ fn gait(args: GaitArgs) -> anyhow::Result<()> {
     } else {
         // What Bolt can do of it, at its URDF's torque limit.
         let capability = gaitlab::runner::bolt_capability(None, Default::default())?;
-        report::gait_table(&step) + "\n" + &report::robot_line(&capability, &gait)
+        report::gait_table(&step)
+            + "\n"
+            + &report::robot_line(&capability, &gait)
+            + "\n"
+            + &report::step_limits_line(&capability)
     };
     println!("{text}");
     Ok(())

@@ -76,3 +76,21 @@ pub fn robot_line(capability: &Capability, gait: &Gait) -> String {
         Err(e) => format!("{:<20} cannot, at {limit:.2} N·m: {e}", "robot"),
     }
 }
+
+/// The numbers behind the stepper's online bounds: the reach and the swing foot's acceleration.
+pub fn step_limits_line(capability: &Capability) -> String {
+    let l = capability.step_limits();
+    let on = l.bounds;
+    let state = |b: bool| if b { "on" } else { "off" };
+    format!(
+        "{:<20} hip to foot ≤ {:.3} m (reach {}), swing foot {:.0} m/s² along x and {:.0} along y \
+         (flight step {}, swing time {})",
+        "robot bounds",
+        l.reach,
+        state(on.reach),
+        l.swing_acceleration[0],
+        l.swing_acceleration[1],
+        state(on.flight_step),
+        state(on.swing_time)
+    )
+}
