@@ -8,6 +8,8 @@ mod all {
     pub mod cli;
     pub mod dynamics;
     pub mod gait;
+    #[cfg(feature = "mujoco")]
+    pub mod mujoco;
     pub mod replay;
     pub mod rng;
     pub mod robot;

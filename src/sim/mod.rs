@@ -1,4 +1,6 @@
-//! The simulated world: Bolt in rapier3d. This is the only module that imports rapier.
+//! The simulated world: Bolt in rapier3d. This is the only module that imports a physics engine:
+//! rapier, and MuJoCo behind the `mujoco` feature (`mujoco`, cross-checked, not yet stepped by
+//! the runner).
 //!
 //! - The robot is a reduced-coordinate multibody built by rapier3d-urdf, with a dynamic root (a
 //!   6-DoF floating base). Joints are driven by pure torques: rapier has no generalised-force
@@ -13,6 +15,8 @@
 //!   and speeds. Contacts are read for logging and fall detection only.
 
 mod fold;
+#[cfg(feature = "mujoco")]
+pub mod mujoco;
 mod terrain;
 mod world;
 
