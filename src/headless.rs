@@ -72,7 +72,9 @@ pub fn apply_event(runner: &mut Runner, event: &EventSpec) -> anyhow::Result<Str
             let model = &runner.robot().model;
             let base = runner.link_poses()[model.root()].translation.vector;
             let dir = Vector3::from(*direction).normalize();
-            runner.throw_ball(base - 0.3 * dir, *speed * dir, *mass);
+            runner
+                .throw_ball(base - 0.3 * dir, *speed * dir, *mass)
+                .context("the scenario's ball event is refused")?;
             Ok(format!(
                 "ball: {mass:.2} kg at {speed:.1} m/s along [{:+.2}, {:+.2}, {:+.2}]",
                 dir.x, dir.y, dir.z
@@ -135,6 +137,7 @@ pub fn run_scenario(
     }
     Ok(summary.finish(
         &scenario.name,
+        runner.sim().engine(),
         &scenario.file.expect,
         wall.elapsed().as_secs_f64(),
     ))

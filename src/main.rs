@@ -233,6 +233,10 @@ struct RunArgs {
     /// Record the run to this rerun file (.rrd).
     #[arg(long)]
     rrd: Option<std::path::PathBuf>,
+    /// The physics engine, instead of the scenario's `[sim] engine` (mujoco needs a build with
+    /// `--features mujoco`).
+    #[arg(long, value_enum)]
+    engine: Option<gaitlab::sim::Engine>,
 }
 
 /// Omitted flags take the paper's running gait (ω 10.18, Ts 0.1, z0 0.3, l_p 0.1235).
@@ -446,7 +450,10 @@ fn gait(args: GaitArgs) -> anyhow::Result<()> {
 
 /// `gaitlab run`: a scenario headless, its summary, and a recording with `--rrd`.
 fn run_headless(args: RunArgs) -> anyhow::Result<()> {
-    let scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
+    let mut scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
+    if let Some(engine) = args.engine {
+        scenario.file.sim.engine = engine;
+    }
     let summary = match &args.rrd {
         Some(path) => {
             let model = gaitlab::robot::RobotDescription::bolt().model;

@@ -7,7 +7,7 @@ use crate::centroidal::CentroidalState;
 use crate::controller::{Controller, ControllerConfig, ControllerError};
 use crate::gait::{Foot, GaitParams};
 use crate::robot::{JointVector, Kinematics, RobotDescription, RobotError, RobotState};
-use crate::sim::{ContactReport, Sim, SimConfig, SimError};
+use crate::sim::{ContactReport, SimConfig, SimError, World};
 use crate::stepper::{Phase, StepEvent, Stepper, StepperConfig, StepperError, StepperOutput};
 use crate::wbc::{Actuation, BipedLayout, WbcOutput};
 use nalgebra::{Isometry3, Vector3};
@@ -216,7 +216,7 @@ impl TickRecord {
 pub struct Runner {
     robot: RobotDescription,
     config: RunnerConfig,
-    sim: Sim,
+    sim: World,
     controller: Controller,
     start_height: f64,
     fall: Option<Fall>,
@@ -273,7 +273,7 @@ impl Runner {
             foot_x = com.x;
         }
         let initial = RobotState::at_rest(base, q);
-        let sim = Sim::new(
+        let sim = World::new(
             &robot,
             config.sim,
             &initial,
@@ -315,7 +315,7 @@ impl Runner {
     }
 
     /// The simulation (read-only).
-    pub fn sim(&self) -> &Sim {
+    pub fn sim(&self) -> &World {
         &self.sim
     }
 
@@ -379,9 +379,15 @@ impl Runner {
         self.sim.push_link(link, point, impulse);
     }
 
-    /// Throws a ball of `mass` [kg] from `from` with `velocity` [m/s].
-    pub fn throw_ball(&mut self, from: Vector3<f64>, velocity: Vector3<f64>, mass: f64) {
-        self.sim.throw_ball(from, velocity, mass, 0.03, 1.5);
+    /// Throws a ball of `mass` [kg] from `from` with `velocity` [m/s]; refused by an engine
+    /// without balls.
+    pub fn throw_ball(
+        &mut self,
+        from: Vector3<f64>,
+        velocity: Vector3<f64>,
+        mass: f64,
+    ) -> Result<(), SimError> {
+        self.sim.throw_ball(from, velocity, mass, 0.03, 1.5)
     }
 
     /// The terrain of this run, when the ground is uneven (fixed for the run).
@@ -427,12 +433,7 @@ impl Runner {
         self.sim.step(model, &out.wbc.torques);
         let sim_time = start.elapsed().as_secs_f64();
         let contacts = self.sim.contacts();
-        let balls = self
-            .sim
-            .balls()
-            .iter()
-            .filter_map(|b| Some((self.sim.ball_position(b)?, b.radius)))
-            .collect();
+        let balls = self.sim.balls();
         if self.fall.is_none() {
             let p = state.world_T_base.translation.vector;
             let height = p.z - self.sim.ground_height(p.x, p.y);

@@ -156,8 +156,10 @@ pub struct Summary {
     pub stepper_tick_median_us: f64,
     /// 99th percentile of the same [µs].
     pub stepper_tick_p99_us: f64,
-    /// Median time of the simulator's step per tick (rapier) [µs].
+    /// Median time of the simulator's step per tick [µs].
     pub sim_tick_median_us: f64,
+    /// The physics engine that simulated the run.
+    pub engine: crate::sim::Engine,
     /// Simulated seconds per wall-clock second.
     pub real_time_factor: f64,
     /// Unmet expectations, in words; empty when the run passed.
@@ -250,8 +252,9 @@ impl Summary {
         );
         let _ = writeln!(
             s,
-            "simulator per tick median {:.1} µs (rapier)",
-            self.sim_tick_median_us
+            "simulator per tick median {:.1} µs ({})",
+            self.sim_tick_median_us,
+            self.engine.name()
         );
         let _ = writeln!(
             s,
@@ -537,7 +540,13 @@ impl SummaryBuilder {
     }
 
     /// The summary, checked against `expect`; `wall` is the wall-clock time of the run [s].
-    pub fn finish(mut self, scenario: &str, expect: &Expectations, wall: f64) -> Summary {
+    pub fn finish(
+        mut self,
+        scenario: &str,
+        engine: crate::sim::Engine,
+        expect: &Expectations,
+        wall: f64,
+    ) -> Summary {
         let from = self.time - expect.window;
         let mean_speed = self.mean_speed(from);
         let window: Vec<_> = self.track.iter().filter(|(t, _, _)| *t >= from).collect();
@@ -594,6 +603,7 @@ impl SummaryBuilder {
             stepper_tick_median_us: stepper[0],
             stepper_tick_p99_us: stepper[1],
             sim_tick_median_us: percentile(&mut self.sim_us, 0.5),
+            engine,
             real_time_factor: if wall > 0.0 {
                 self.time / wall
             } else {

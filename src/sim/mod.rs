@@ -14,11 +14,13 @@
 //! - [`Sim::measure`] returns what the robot's sensors would: base pose and twist, joint angles
 //!   and speeds. Contacts are read for logging and fall detection only.
 
+mod engine;
 mod fold;
 #[cfg(feature = "mujoco")]
 pub mod mujoco;
 mod terrain;
 mod world;
 
+pub use engine::{Engine, World};
 pub use terrain::{Terrain, TerrainConfig};
 pub use world::{Ball, ContactReport, FootContact, Sim, SimConfig, SimError};

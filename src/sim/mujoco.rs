@@ -51,6 +51,8 @@ pub struct MujocoSettings {
     pub friction: f64,
     /// Rotor inertia added to every joint [kg·m²].
     pub armature: f64,
+    /// Viscous damping of every joint [N·m·s/rad].
+    pub joint_damping: f64,
     /// Torque limit of each joint, by degree of freedom [N·m].
     pub torque_limits: Vec<f64>,
     /// The feet: the links whose spheres touch the ground.
@@ -133,12 +135,14 @@ fn body(
     {
         let _ = writeln!(
             xml,
-            "{pad}  <joint name=\"{}\" type=\"hinge\" axis=\"{}\" range=\"{} {}\" armature=\"{}\"/>",
+            "{pad}  <joint name=\"{}\" type=\"hinge\" axis=\"{}\" range=\"{} {}\" armature=\"{}\" \
+             damping=\"{}\"/>",
             j.name,
             vec3(&axis),
             range[0],
             range[1],
-            settings.armature
+            settings.armature,
+            settings.joint_damping
         );
     }
     if l.mass > 0.0 {
@@ -297,5 +301,255 @@ impl MujocoSim {
             t_inv[(a, 6 + k)] = 1.0;
         }
         t_inv.transpose() * m * t_inv
+    }
+}
+
+/// Bolt's world in MuJoCo, as the runner steps it: the same calls as rapier's [`super::Sim`].
+pub struct MujocoWorld {
+    config: super::SimConfig,
+    sim: MujocoSim,
+    time: f64,
+    /// The body of each model link.
+    bodies: Vec<usize>,
+    /// The link of each geom that is a foot, by geom id.
+    foot_geoms: Vec<Option<usize>>,
+    feet: [usize; 2],
+    torque_limits: Vec<f64>,
+    /// The limit MuJoCo's motors clamp to, which a limit may not exceed [N·m].
+    ctrl_limits: Vec<f64>,
+    applied: Vec<f64>,
+    /// (body, force [N], point [m]) to apply during the next step.
+    pending: Vec<(usize, Vector3<f64>, Vector3<f64>)>,
+}
+
+impl MujocoWorld {
+    /// Builds the world with the robot in `initial`, at rest.
+    pub fn new(
+        robot: &crate::robot::RobotDescription,
+        config: super::SimConfig,
+        initial: &RobotState,
+        left_foot: &str,
+        right_foot: &str,
+    ) -> Result<Self, super::SimError> {
+        use super::SimError;
+        config.validate()?;
+        if config.terrain.is_some() {
+            return Err(SimError::Unsupported {
+                engine: "MuJoCo",
+                what: "simulate terrain yet (its heightfield is issue 18's next step)",
+            });
+        }
+        let model = &robot.model;
+        let foot = |name: &str| {
+            model.link_index(name).ok_or_else(|| SimError::MissingFoot {
+                source_name: robot.source.clone(),
+                link: name.into(),
+            })
+        };
+        let feet = [foot(left_foot)?, foot(right_foot)?];
+        let torque_limits: Vec<f64> = (0..model.dof_count())
+            .map(|d| match (config.torque_limit, model.dof_joint(d).kind) {
+                (Some(t), _) => t,
+                (None, JointKind::Revolute { effort_limit, .. }) => effort_limit,
+                (None, JointKind::Fixed) => 0.0,
+            })
+            .collect();
+        let settings = MujocoSettings {
+            dt: config.dt,
+            gravity: config.gravity,
+            friction: config.friction,
+            armature: config.armature,
+            joint_damping: config.joint_damping,
+            torque_limits: torque_limits.clone(),
+            feet: feet.to_vec(),
+        };
+        let mut sim =
+            MujocoSim::new(model, &settings).map_err(|e| SimError::Mujoco(e.to_string()))?;
+        let mj = sim.data.model().clone();
+        let bodies = model
+            .links()
+            .iter()
+            .map(|l| {
+                mj.name_to_id(MjtObjBase::mjOBJ_BODY, &l.name)
+                    .ok_or_else(|| SimError::MissingLink {
+                        source_name: robot.source.clone(),
+                        link: l.name.clone(),
+                    })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let foot_geoms = mj
+            .geom_bodyid()
+            .iter()
+            .map(|&b| feet.iter().copied().find(|&f| bodies[f] == b as usize))
+            .collect();
+        sim.set_state(initial);
+        Ok(Self {
+            config,
+            sim,
+            time: 0.0,
+            bodies,
+            foot_geoms,
+            feet,
+            ctrl_limits: torque_limits.clone(),
+            applied: vec![0.0; model.dof_count()],
+            torque_limits,
+            pending: Vec::new(),
+        })
+    }
+
+    /// Settings.
+    pub fn config(&self) -> &super::SimConfig {
+        &self.config
+    }
+
+    /// Simulated time [s].
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// The terrain: none, the ground is flat.
+    pub fn terrain(&self) -> Option<&super::Terrain> {
+        None
+    }
+
+    /// The ground's height: 0, flat.
+    pub fn ground_height(&self, _x: f64, _y: f64) -> f64 {
+        0.0
+    }
+
+    /// The torque limit of each joint [N·m].
+    pub fn torque_limits(&self) -> &[f64] {
+        &self.torque_limits
+    }
+
+    /// Sets the torque limit of every joint, up to the motors' ctrlrange [N·m].
+    pub(crate) fn set_torque_limit(&mut self, limit: f64) -> Result<(), super::SimError> {
+        super::world::SIM.check("torque_limit", limit, "positive", limit > 0.0)?;
+        if self.ctrl_limits.iter().any(|&c| limit > c + 1e-12) {
+            return Err(super::SimError::Unsupported {
+                engine: "MuJoCo",
+                what: "raise a torque limit above the one its motors were built with",
+            });
+        }
+        self.torque_limits.fill(limit);
+        self.config.torque_limit = Some(limit);
+        Ok(())
+    }
+
+    /// The torques applied in the last step, after clamping [N·m].
+    pub fn applied_torques(&self) -> &[f64] {
+        &self.applied
+    }
+
+    /// What the robot's sensors read.
+    pub fn measure(&self, _model: &RobotModel) -> RobotState {
+        self.sim.state()
+    }
+
+    /// World pose of every link, by model link index.
+    pub fn link_poses(&self) -> Vec<Isometry3<f64>> {
+        let (xpos, xquat) = (self.sim.data.xpos(), self.sim.data.xquat());
+        self.bodies
+            .iter()
+            .map(|&b| {
+                let (p, q) = (xpos[b], xquat[b]);
+                Isometry3::from_parts(
+                    Translation3::new(p[0], p[1], p[2]),
+                    UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                        q[0], q[1], q[2], q[3],
+                    )),
+                )
+            })
+            .collect()
+    }
+
+    /// Applies `impulse` [N·s] at `point` (world) on `link`, spread over the next step.
+    pub fn push_link(&mut self, link: usize, point: Vector3<f64>, impulse: Vector3<f64>) {
+        self.pending
+            .push((self.bodies[link], impulse / self.config.dt, point));
+    }
+
+    /// Picking by ray is not on MuJoCo yet: nothing is hit.
+    pub fn ray_cast(
+        &self,
+        _origin: &Vector3<f64>,
+        _direction: &Vector3<f64>,
+        _max: f64,
+    ) -> Option<(usize, Vector3<f64>)> {
+        None
+    }
+
+    /// What touches the ground, from the last step's contacts: only the feet have geoms that
+    /// collide.
+    pub fn contacts(&self) -> super::ContactReport {
+        let mut sums = [(Vector3::zeros(), Vector3::zeros(), 0usize); 2];
+        let data = &self.sim.data;
+        for (i, c) in data.contact().iter().enumerate() {
+            let (g1, g2) = (c.geom1 as usize, c.geom2 as usize);
+            let (foot, sign) = match (self.foot_geoms.get(g1), self.foot_geoms.get(g2)) {
+                (_, Some(Some(f))) => (*f, 1.0),
+                (Some(Some(f)), _) => (*f, -1.0),
+                _ => continue,
+            };
+            // The force in the contact frame (normal first) acts on geom2 along the frame.
+            let f = data.contact_force(i);
+            let r = &c.frame;
+            let world = Vector3::new(
+                f[0] * r[0] + f[1] * r[3] + f[2] * r[6],
+                f[0] * r[1] + f[1] * r[4] + f[2] * r[7],
+                f[0] * r[2] + f[1] * r[5] + f[2] * r[8],
+            );
+            let k = usize::from(foot != self.feet[0]);
+            sums[k].0 += Vector3::new(c.pos[0], c.pos[1], c.pos[2]);
+            sums[k].1 += sign * world;
+            sums[k].2 += 1;
+        }
+        let foot = |(p, f, n): (Vector3<f64>, Vector3<f64>, usize)| {
+            (n > 0).then(|| super::FootContact {
+                point: p / n as f64,
+                force: f,
+            })
+        };
+        super::ContactReport {
+            left: foot(sums[0]),
+            right: foot(sums[1]),
+            other_links: Vec::new(),
+            ball_hits: Vec::new(),
+        }
+    }
+
+    /// One step with joint torques `torques` [N·m], clamped to the limits.
+    pub fn step(&mut self, _model: &RobotModel, torques: &[f64]) {
+        for ((a, &t), &l) in self
+            .applied
+            .iter_mut()
+            .zip(torques)
+            .zip(&self.torque_limits)
+        {
+            *a = t.clamp(-l, l);
+        }
+        let xipos: Vec<[f64; 3]> = self.sim.data.xipos().to_vec();
+        {
+            let xfrc = self.sim.data.xfrc_applied_mut();
+            for (b, force, point) in self.pending.drain(..) {
+                let c = Vector3::from(xipos[b]);
+                let torque = (point - c).cross(&force);
+                for k in 0..3 {
+                    xfrc[b][k] += force[k];
+                    xfrc[b][3 + k] += torque[k];
+                }
+            }
+        }
+        let applied = self.applied.clone();
+        self.sim.step(&applied);
+        self.sim
+            .data
+            .xfrc_applied_mut()
+            .iter_mut()
+            .for_each(|f| *f = [0.0; 6]);
+        // mj_step leaves the poses of the state it started from; the contacts and their forces
+        // stay those of the step just taken, as in rapier's report.
+        self.sim.data.kinematics();
+        self.time += self.config.dt;
     }
 }

@@ -12,7 +12,7 @@ use std::collections::HashMap;
 use std::path::Path;
 
 /// The simulation section's range checks.
-const SIM: Checker = Checker::new("simulation");
+pub(super) const SIM: Checker = Checker::new("simulation");
 
 /// Simulation settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -37,6 +37,8 @@ pub struct SimConfig {
     /// rapier's `num_solver_iterations`, which in rapier 0.36 are substeps of dt, in [1, 64]
     /// (default: 1; rapier's 4 cost 4× the time for the same outcomes: docs/measurements.md).
     pub solver_iterations: usize,
+    /// The physics engine (default: rapier).
+    pub engine: super::Engine,
 }
 
 impl Default for SimConfig {
@@ -50,6 +52,7 @@ impl Default for SimConfig {
             joint_damping: 0.0,
             terrain: None,
             solver_iterations: 1,
+            engine: super::Engine::Rapier,
         }
     }
 }
@@ -76,6 +79,23 @@ pub enum SimError {
         /// The link.
         link: String,
     },
+    /// The engine asked for is not in this build.
+    #[error(
+        "this gaitlab was built without MuJoCo: run `source scripts/mujoco-env.sh`, then build \
+         with `--features mujoco`"
+    )]
+    EngineUnavailable,
+    /// The engine cannot do what was asked of it (yet).
+    #[error("{engine} cannot {what}")]
+    Unsupported {
+        /// The engine.
+        engine: &'static str,
+        /// What it cannot do.
+        what: &'static str,
+    },
+    /// MuJoCo refused to build the world.
+    #[error("MuJoCo: {0}")]
+    Mujoco(String),
 }
 
 /// Contact of one foot with the ground.

@@ -15,6 +15,7 @@ fn settings(model: &gaitlab::robot::RobotModel) -> MujocoSettings {
         gravity: 9.81,
         friction: 1.0,
         armature: 3.6e-4,
+        joint_damping: 0.0,
         torque_limits: vec![2.7; model.dof_count()],
         feet: ["FL_FOOT", "FR_FOOT"]
             .iter()
@@ -137,5 +138,61 @@ fn standing_in_mujoco_the_ground_impulse_is_the_momentum_change() {
     assert!(
         (impulse - weight - change).abs() < 0.005 * weight,
         "ground {impulse} − weight {weight} against the momentum change {change}"
+    );
+}
+
+/// The summed vertical ground force MuJoCo reports on the feet over the run's last 2 s [N·s],
+/// and the time it covers [s].
+struct Feet {
+    from: f64,
+    impulse: f64,
+    time: f64,
+    poses_agree: bool,
+}
+
+impl gaitlab::headless::TickSink for Feet {
+    fn tick(
+        &mut self,
+        runner: &gaitlab::runner::Runner,
+        tick: &gaitlab::runner::TickRecord,
+    ) -> anyhow::Result<()> {
+        let root = runner.robot().model.root();
+        let base =
+            tick.link_poses[root].translation.vector - tick.state.world_T_base.translation.vector;
+        self.poses_agree &= base.norm() < 1e-9;
+        if tick.time >= self.from {
+            let c = &tick.contacts;
+            for f in [c.left, c.right].into_iter().flatten() {
+                self.impulse += f.force.z * 0.001;
+            }
+            self.time += 0.001;
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn bolt_walks_forward_on_mujoco_and_its_feet_carry_its_weight() {
+    let mut scenario = gaitlab::scenario::Scenario::load("walk-forward").unwrap();
+    scenario.file.sim.engine = gaitlab::sim::Engine::Mujoco;
+    let mut feet = Feet {
+        from: 4.0,
+        impulse: 0.0,
+        time: 0.0,
+        poses_agree: true,
+    };
+    let summary = gaitlab::headless::run_scenario(&scenario, Some(6.0), &mut feet, false).unwrap();
+    assert!(!summary.fell, "{}", summary.report());
+    assert_eq!(summary.engine, gaitlab::sim::Engine::Mujoco);
+    assert!(
+        feet.poses_agree,
+        "the root link's pose is the measured base pose"
+    );
+    let weight = RobotDescription::bolt().model.total_mass() * 9.81;
+    let mean = feet.impulse / feet.time;
+    // Walking, the CoM's height returns each step: the mean ground force is the weight.
+    assert!(
+        (mean - weight).abs() < 0.03 * weight,
+        "{mean} N against {weight} N"
     );
 }

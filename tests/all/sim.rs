@@ -314,3 +314,30 @@ fn momentum_balance(config: SimConfig) {
         "ground impulse {impulse:?} against the momentum change {change:?}"
     );
 }
+
+#[test]
+fn an_unknown_engine_is_refused_by_name() {
+    let text = std::fs::read_to_string("assets/scenarios/walk-forward.toml").unwrap();
+    let text = text.replace("[sim]", "[sim]\nengine = \"bullet\"");
+    let e = gaitlab::scenario::Scenario::parse(&text, "walk-forward on bullet").unwrap_err();
+    let message = e.to_string();
+    assert!(
+        message.contains("bullet") && message.contains("rapier") && message.contains("mujoco"),
+        "{message}"
+    );
+}
+
+#[cfg(not(feature = "mujoco"))]
+#[test]
+fn mujoco_in_a_build_without_it_says_how_to_enable_it() {
+    let mut scenario = gaitlab::scenario::Scenario::load("walk-forward").unwrap();
+    scenario.file.sim.engine = gaitlab::sim::Engine::Mujoco;
+    let e = gaitlab::runner::Runner::new(RobotDescription::bolt(), scenario.runner_config())
+        .err()
+        .expect("no MuJoCo in this build");
+    let message = e.to_string();
+    assert!(
+        message.contains("--features mujoco") && message.contains("scripts/mujoco-env.sh"),
+        "{message}"
+    );
+}

@@ -1,0 +1,183 @@
+//! Which physics engine simulates Bolt, and the one world type the runner steps: rapier (the
+//! default), or MuJoCo in a build with the `mujoco` feature.
+
+use super::{Ball, ContactReport, Sim, SimConfig, SimError, Terrain};
+use crate::robot::{RobotDescription, RobotModel, RobotState};
+use nalgebra::{Isometry3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// A physics engine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Engine {
+    /// rapier3d 0.36 (f32), the default.
+    #[default]
+    Rapier,
+    /// MuJoCo 3.17 (f64); needs a build with `--features mujoco`.
+    Mujoco,
+}
+
+impl Engine {
+    /// Its name, as scenario files and the CLI write it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Rapier => "rapier",
+            Self::Mujoco => "mujoco",
+        }
+    }
+}
+
+/// Bolt in its world, in the engine the configuration names.
+// One per runner, built once and never moved in a loop: rapier's world stays inline.
+#[allow(clippy::large_enum_variant)]
+pub enum World {
+    /// rapier.
+    Rapier(Sim),
+    /// MuJoCo.
+    #[cfg(feature = "mujoco")]
+    Mujoco(Box<super::mujoco::MujocoWorld>),
+}
+
+/// Calls the same method on whichever engine holds the world.
+macro_rules! each {
+    ($self:ident, $w:ident => $e:expr) => {
+        match $self {
+            World::Rapier($w) => $e,
+            #[cfg(feature = "mujoco")]
+            World::Mujoco($w) => $e,
+        }
+    };
+}
+
+impl World {
+    /// Builds the world with the robot in `initial` (at rest), in `config.engine`.
+    pub fn new(
+        robot: &RobotDescription,
+        config: SimConfig,
+        initial: &RobotState,
+        left_foot: &str,
+        right_foot: &str,
+    ) -> Result<Self, SimError> {
+        match config.engine {
+            Engine::Rapier => Ok(Self::Rapier(Sim::new(
+                robot, config, initial, left_foot, right_foot,
+            )?)),
+            #[cfg(feature = "mujoco")]
+            Engine::Mujoco => Ok(Self::Mujoco(Box::new(super::mujoco::MujocoWorld::new(
+                robot, config, initial, left_foot, right_foot,
+            )?))),
+            #[cfg(not(feature = "mujoco"))]
+            Engine::Mujoco => Err(SimError::EngineUnavailable),
+        }
+    }
+
+    /// The engine.
+    pub fn engine(&self) -> Engine {
+        self.config().engine
+    }
+
+    /// Settings.
+    pub fn config(&self) -> &SimConfig {
+        each!(self, w => w.config())
+    }
+
+    /// Simulated time [s].
+    pub fn time(&self) -> f64 {
+        each!(self, w => w.time())
+    }
+
+    /// The terrain, when the ground is uneven.
+    pub fn terrain(&self) -> Option<&Terrain> {
+        each!(self, w => w.terrain())
+    }
+
+    /// The ground's height at (x, y) [m].
+    pub fn ground_height(&self, x: f64, y: f64) -> f64 {
+        each!(self, w => w.ground_height(x, y))
+    }
+
+    /// The torque limit of each joint [N·m].
+    pub fn torque_limits(&self) -> &[f64] {
+        each!(self, w => w.torque_limits())
+    }
+
+    /// Sets the torque limit of every joint [N·m].
+    pub(crate) fn set_torque_limit(&mut self, limit: f64) -> Result<(), SimError> {
+        each!(self, w => w.set_torque_limit(limit))
+    }
+
+    /// The torques applied in the last step, after clamping [N·m].
+    pub fn applied_torques(&self) -> &[f64] {
+        each!(self, w => w.applied_torques())
+    }
+
+    /// What the robot's sensors read: base pose and twist, joint angles and speeds.
+    pub fn measure(&self, model: &RobotModel) -> RobotState {
+        each!(self, w => w.measure(model))
+    }
+
+    /// World pose of every link, by model link index.
+    pub fn link_poses(&self) -> Vec<Isometry3<f64>> {
+        each!(self, w => w.link_poses())
+    }
+
+    /// Applies `impulse` [N·s] at `point` (world) on `link`, spread over the next step.
+    pub fn push_link(&mut self, link: usize, point: Vector3<f64>, impulse: Vector3<f64>) {
+        each!(self, w => w.push_link(link, point, impulse))
+    }
+
+    /// Throws a ball (see [`Sim::throw_ball`]); refused by an engine without balls.
+    pub fn throw_ball(
+        &mut self,
+        from: Vector3<f64>,
+        velocity: Vector3<f64>,
+        mass: f64,
+        radius: f64,
+        lifetime: f64,
+    ) -> Result<(), SimError> {
+        match self {
+            World::Rapier(w) => {
+                w.throw_ball(from, velocity, mass, radius, lifetime);
+                Ok(())
+            }
+            #[cfg(feature = "mujoco")]
+            World::Mujoco(_) => Err(SimError::Unsupported {
+                engine: "MuJoCo",
+                what: "throw balls yet",
+            }),
+        }
+    }
+
+    /// Balls in flight: centre [m] and radius [m].
+    pub fn balls(&self) -> Vec<(Vector3<f64>, f64)> {
+        match self {
+            World::Rapier(w) => w
+                .balls()
+                .iter()
+                .filter_map(|b: &Ball| Some((w.ball_position(b)?, b.radius)))
+                .collect(),
+            #[cfg(feature = "mujoco")]
+            World::Mujoco(_) => Vec::new(),
+        }
+    }
+
+    /// The first robot link hit by a ray (see [`Sim::ray_cast`]).
+    pub fn ray_cast(
+        &self,
+        origin: &Vector3<f64>,
+        direction: &Vector3<f64>,
+        max: f64,
+    ) -> Option<(usize, Vector3<f64>)> {
+        each!(self, w => w.ray_cast(origin, direction, max))
+    }
+
+    /// What touches the ground, from the last step's contacts.
+    pub fn contacts(&self) -> ContactReport {
+        each!(self, w => w.contacts())
+    }
+
+    /// One step with joint torques `torques` [N·m], clamped to the limits.
+    pub fn step(&mut self, model: &RobotModel, torques: &[f64]) {
+        each!(self, w => w.step(model, torques))
+    }
+}
