@@ -27,6 +27,48 @@ impl Engine {
     }
 }
 
+/// MuJoCo's contact parameters for the feet and the ground (`[sim.mujoco]`), as MJCF's
+/// `solref` and `solimp` (<https://mujoco.readthedocs.io/en/stable/modeling.html#solver-parameters>).
+/// The defaults are MuJoCo's own. rapier ignores them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MujocoContact {
+    /// solref: the contact's time constant [s] and damping ratio (default: [0.02, 1.0]).
+    pub solref: [f64; 2],
+    /// solimp: d0, d_width, width [m], midpoint, power (default: [0.9, 0.95, 0.001, 0.5, 2.0]).
+    pub solimp: [f64; 5],
+}
+
+impl Default for MujocoContact {
+    fn default() -> Self {
+        Self {
+            solref: [0.02, 1.0],
+            solimp: [0.9, 0.95, 0.001, 0.5, 2.0],
+        }
+    }
+}
+
+impl MujocoContact {
+    /// Checks each value against MuJoCo's ranges, the time constant against the step.
+    pub fn validate(&self, dt: f64) -> Result<(), crate::config::RangeError> {
+        let check = crate::config::Checker::new("simulation");
+        let [tc, ratio] = self.solref;
+        check.check(
+            "mujoco.solref[0]",
+            tc,
+            "at least 2·dt (MuJoCo's stable minimum) [s]",
+            tc >= 2.0 * dt,
+        )?;
+        check.check("mujoco.solref[1]", ratio, "positive", ratio > 0.0)?;
+        let [d0, dw, width, mid, power] = self.solimp;
+        check.check("mujoco.solimp[0]", d0, "in (0, 1)", d0 > 0.0 && d0 < 1.0)?;
+        check.check("mujoco.solimp[1]", dw, "in (0, 1)", dw > 0.0 && dw < 1.0)?;
+        check.check("mujoco.solimp[2]", width, "positive [m]", width > 0.0)?;
+        check.check("mujoco.solimp[3]", mid, "in (0, 1)", mid > 0.0 && mid < 1.0)?;
+        check.check("mujoco.solimp[4]", power, "at least 1", power >= 1.0)
+    }
+}
+
 /// Bolt in its world, in the engine the configuration names.
 // One per runner, built once and never moved in a loop: rapier's world stays inline.
 #[allow(clippy::large_enum_variant)]

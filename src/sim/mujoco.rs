@@ -57,6 +57,15 @@ pub struct MujocoSettings {
     pub torque_limits: Vec<f64>,
     /// The feet: the links whose spheres touch the ground.
     pub feet: Vec<usize>,
+    /// The contact parameters of the feet and the ground.
+    pub contact: super::MujocoContact,
+}
+
+/// solref and solimp as MJCF attributes.
+fn contact_attributes(c: &super::MujocoContact) -> String {
+    let [a, b] = c.solref;
+    let [d0, dw, w, m, p] = c.solimp;
+    format!("solref=\"{a} {b}\" solimp=\"{d0} {dw} {w} {m} {p}\"")
 }
 
 fn quat_wxyz(q: &UnitQuaternion<f64>) -> String {
@@ -84,8 +93,9 @@ pub fn mjcf(model: &RobotModel, settings: &MujocoSettings) -> String {
     let _ = writeln!(
         xml,
         "    <geom name=\"ground\" type=\"plane\" size=\"0 0 1\" friction=\"{} 0.005 0.0001\" \
-         contype=\"1\" conaffinity=\"1\"/>",
-        settings.friction
+         contype=\"1\" conaffinity=\"1\" {}/>",
+        settings.friction,
+        contact_attributes(&settings.contact)
     );
     body(model, settings, model.root(), None, 2, &mut xml);
     let _ = writeln!(xml, "  </worldbody>");
@@ -166,9 +176,10 @@ fn body(
                 let _ = writeln!(
                     xml,
                     "{pad}  <geom type=\"sphere\" size=\"{radius}\" pos=\"{}\" friction=\"{} 0.005 \
-                     0.0001\" contype=\"1\" conaffinity=\"1\"/>",
+                     0.0001\" contype=\"1\" conaffinity=\"1\" {}/>",
                     vec3(&v.origin.translation.vector),
-                    settings.friction
+                    settings.friction,
+                    contact_attributes(&settings.contact)
                 );
             }
         }
@@ -362,6 +373,7 @@ impl MujocoWorld {
             joint_damping: config.joint_damping,
             torque_limits: torque_limits.clone(),
             feet: feet.to_vec(),
+            contact: config.mujoco,
         };
         let mut sim =
             MujocoSim::new(model, &settings).map_err(|e| SimError::Mujoco(e.to_string()))?;

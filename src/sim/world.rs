@@ -39,6 +39,8 @@ pub struct SimConfig {
     pub solver_iterations: usize,
     /// The physics engine (default: rapier).
     pub engine: super::Engine,
+    /// MuJoCo's contact parameters (default: MuJoCo's own).
+    pub mujoco: super::MujocoContact,
 }
 
 impl Default for SimConfig {
@@ -53,6 +55,7 @@ impl Default for SimConfig {
             terrain: None,
             solver_iterations: 1,
             engine: super::Engine::Rapier,
+            mujoco: super::MujocoContact::default(),
         }
     }
 }
@@ -557,6 +560,7 @@ impl SimConfig {
         if let Some(t) = self.torque_limit {
             check("torque_limit", t, "positive", t > 0.0)?;
         }
+        self.mujoco.validate(self.dt)?;
         let iterations = self.solver_iterations;
         check(
             "solver_iterations",

@@ -21,6 +21,7 @@ fn settings(model: &gaitlab::robot::RobotModel) -> MujocoSettings {
             .iter()
             .map(|f| model.link_index(f).unwrap())
             .collect(),
+        contact: Default::default(),
     }
 }
 

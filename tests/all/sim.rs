@@ -341,3 +341,15 @@ fn mujoco_in_a_build_without_it_says_how_to_enable_it() {
         "{message}"
     );
 }
+
+#[test]
+fn mujocos_contact_parameters_are_checked_in_every_build() {
+    let text = std::fs::read_to_string("assets/scenarios/walk-forward.toml").unwrap();
+    let bad = format!("{text}\n[sim.mujoco]\nsolref = [0.001, 1.0]\n");
+    let e = gaitlab::scenario::Scenario::parse(&bad, "too stiff").unwrap_err();
+    assert!(e.to_string().contains("mujoco.solref[0]"), "{e}");
+    let good = format!("{text}\n[sim.mujoco]\nsolref = [0.005, 1.0]\n");
+    let scenario = gaitlab::scenario::Scenario::parse(&good, "stiffer").unwrap();
+    assert_eq!(scenario.file.sim.mujoco.solref, [0.005, 1.0]);
+    gaitlab::runner::Runner::new(RobotDescription::bolt(), scenario.runner_config()).unwrap();
+}
