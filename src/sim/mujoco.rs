@@ -358,13 +358,7 @@ impl MujocoWorld {
             })
         };
         let feet = [foot(left_foot)?, foot(right_foot)?];
-        let torque_limits: Vec<f64> = (0..model.dof_count())
-            .map(|d| match (config.torque_limit, model.dof_joint(d).kind) {
-                (Some(t), _) => t,
-                (None, JointKind::Revolute { effort_limit, .. }) => effort_limit,
-                (None, JointKind::Fixed) => 0.0,
-            })
-            .collect();
+        let torque_limits = config.torque_limits(model);
         let settings = MujocoSettings {
             dt: config.dt,
             gravity: config.gravity,

@@ -215,13 +215,7 @@ impl Sim {
         set_joints(&mut world, model, &bodies, &config, initial);
         let terrain = config.terrain.map(|t| Terrain::generate(&t, 0.02));
         let ground = insert_ground(&mut world, terrain.as_ref(), config.friction);
-        let torque_limits = (0..model.dof_count())
-            .map(|d| match (config.torque_limit, model.dof_joint(d).kind) {
-                (Some(t), _) => t,
-                (None, JointKind::Revolute { effort_limit, .. }) => effort_limit,
-                (None, JointKind::Fixed) => 0.0,
-            })
-            .collect();
+        let torque_limits = config.torque_limits(model);
         Ok(Self {
             config,
             world,
@@ -524,6 +518,18 @@ impl Sim {
 }
 
 impl SimConfig {
+    /// The torque limit of each degree of freedom of `model`: `torque_limit`, else the joint's
+    /// URDF effort limit [N·m].
+    pub(crate) fn torque_limits(&self, model: &RobotModel) -> Vec<f64> {
+        (0..model.dof_count())
+            .map(|d| match (self.torque_limit, model.dof_joint(d).kind) {
+                (Some(t), _) => t,
+                (None, JointKind::Revolute { effort_limit, .. }) => effort_limit,
+                (None, JointKind::Fixed) => 0.0,
+            })
+            .collect()
+    }
+
     /// Refuses settings out of range, naming the field and its range.
     pub fn validate(&self) -> Result<(), SimError> {
         let check = |name, value, range, ok| SIM.check(name, value, range, ok);
