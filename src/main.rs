@@ -133,6 +133,9 @@ struct PushSweepArgs {
     /// The pushed step is the first from this time on [s] (default: 2 s after the last gait change).
     #[arg(long)]
     after: Option<f64>,
+    /// The physics engine, instead of the scenario's `[sim] engine`.
+    #[arg(long, value_enum)]
+    engine: Option<gaitlab::sim::Engine>,
     #[command(flatten)]
     run: SweepRunArgs,
 }
@@ -355,7 +358,10 @@ fn render(args: RenderArgs) -> anyhow::Result<()> {
 
 /// `gaitlab sweep push`: a push-recovery envelope.
 fn sweep_push(args: PushSweepArgs) -> anyhow::Result<()> {
-    let scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
+    let mut scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
+    if let Some(engine) = args.engine {
+        scenario.file.sim.engine = engine;
+    }
     let spec = gaitlab::sweep::SweepSpec::Push(gaitlab::sweep::push::PushSpec {
         scenario: args.scenario.clone(),
         scenario_toml: toml::to_string(&scenario.file)?,

@@ -100,6 +100,18 @@ pub(crate) fn minimum_by_direction(points: impl Iterator<Item = (f64, f64)>) -> 
     by.into_iter().map(|(d, r)| (d as f64 * 1e-6, r)).collect()
 }
 
+/// What a push sweep pushed: the template, or the robot on its engine.
+fn pushed(spec: &super::push::PushSpec) -> String {
+    match spec.model {
+        super::push::Model::Template => "template".into(),
+        super::push::Model::Robot => {
+            let engine = crate::scenario::Scenario::parse(&spec.scenario_toml, &spec.scenario)
+                .map_or("?", |s| s.file.sim.engine.name());
+            format!("robot on {engine}")
+        }
+    }
+}
+
 /// Two push sweeps of the same cells side by side (say the robot's and the template's): the
 /// first drawn in full, the second's minimum over the phases on top.
 pub fn compare(first: &Merged, second: &Merged) -> anyhow::Result<String> {
@@ -116,10 +128,12 @@ pub fn compare(first: &Merged, second: &Merged) -> anyhow::Result<String> {
         );
     }
     let title = format!(
-        "Push recovery: {} ({:?}) against {:?}, largest Δv [m/s]",
-        a.scenario, a.model, b.model
+        "Push recovery: {} ({}) against {}, largest Δv [m/s]",
+        a.scenario,
+        pushed(a),
+        pushed(b)
     );
-    let label = format!("{:?}: minimum over the phases", b.model);
+    let label = format!("{}: minimum over the phases", pushed(b));
     push_envelope(
         &first.push_cells()?,
         a.phases,

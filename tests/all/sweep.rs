@@ -104,7 +104,8 @@ fn the_robot_recovers_small_pushes_and_falls_past_its_envelope() {
     )
     .unwrap();
     let svg = gaitlab::sweep::plot::compare(&read(&dir), &read(&tdir)).unwrap();
-    assert!(svg.contains("Template: minimum over the phases"));
+    assert!(svg.contains("template: minimum over the phases"), "{svg}");
+    assert!(svg.contains("(robot on rapier) against template"), "{svg}");
     assert!(!gaitlab::sweep::plot::rasterise(&svg).unwrap().is_empty());
     assert!(csv.starts_with("index,direction_deg,phase,part,push_time,max_impulse,max_dv"));
 }
