@@ -421,10 +421,6 @@ fn the_swing_reach_is_the_bang_bang_double_integrator() {
                 "{x} {u} against {end}"
             );
         }
-        // The shortest time to a goal within the foot's radius of an end is that time.
-        let goal = hi + limits.foot_radius;
-        let shortest = limits.swing_time(0, p, v, goal);
-        assert!((shortest - t).abs() < 1e-9, "{shortest} against {t}");
     }
     // Too fast to stop in time.
     assert!(limits.swing_reach(0, 0.0, 20.0, 0.05).is_none());

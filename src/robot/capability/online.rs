@@ -78,28 +78,6 @@ impl StepLimits {
         let centre = p + v * t / 2.0;
         (half >= 0.0).then_some([centre - half, centre + half])
     }
-
-    /// The shortest time in which a foot at `p` moving at `v` stops within the foot's radius of
-    /// `goal`, along axis `i`, by bisection on [`Self::swing_reach`] [s]. Within the radius is
-    /// on it: the stepper takes the measured touchdown as the new stance CoP, and a bound that
-    /// asked for the exact point would chase the tracking error and never let a stance end.
-    pub fn swing_time(&self, i: usize, p: f64, v: f64, goal: f64) -> f64 {
-        let tol = self.foot_radius;
-        let reaches = |t: f64| {
-            self.swing_reach(i, p, v, t)
-                .is_some_and(|[lo, hi]| (lo - tol..=hi + tol).contains(&goal))
-        };
-        let mut hi = 0.05;
-        while !reaches(hi) && hi < 10.0 {
-            hi *= 2.0;
-        }
-        let mut lo = 0.0;
-        for _ in 0..40 {
-            let mid = 0.5 * (lo + hi);
-            if reaches(mid) { hi = mid } else { lo = mid }
-        }
-        hi
-    }
 }
 
 impl Capability {
