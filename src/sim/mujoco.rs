@@ -292,7 +292,7 @@ impl MujocoSim {
 
     /// MuJoCo's mass matrix of the last [`Self::set_state`], in the controller's ν
     /// (the module doc): T⁻ᵀ·M_mujoco·T⁻¹.
-    pub fn mass_matrix(&self, state: &RobotState) -> DMatrix<f64> {
+    pub fn mass_matrix(&self) -> DMatrix<f64> {
         let nv = 6 + self.dofs.len();
         let mut full = vec![0.0; nv * nv];
         self.data
@@ -301,7 +301,7 @@ impl MujocoSim {
         let m = DMatrix::from_row_slice(nv, nv, &full);
         // qvel = T⁻¹·ν: v the same, ω_body = Rᵀ·ω_world, the joints by address.
         let mut t_inv = DMatrix::zeros(nv, nv);
-        let r = state.world_T_base.rotation.to_rotation_matrix();
+        let r = self.state().world_T_base.rotation.to_rotation_matrix();
         for i in 0..3 {
             t_inv[(i, i)] = 1.0;
             for j in 0..3 {
@@ -351,13 +351,7 @@ impl MujocoWorld {
             });
         }
         let model = &robot.model;
-        let foot = |name: &str| {
-            model.link_index(name).ok_or_else(|| SimError::MissingFoot {
-                source_name: robot.source.clone(),
-                link: name.into(),
-            })
-        };
-        let feet = [foot(left_foot)?, foot(right_foot)?];
+        let feet = super::world::foot_links(robot, left_foot, right_foot)?;
         let torque_limits = config.torque_limits(model);
         let settings = MujocoSettings {
             dt: config.dt,
@@ -534,25 +528,24 @@ impl MujocoWorld {
         {
             *a = t.clamp(-l, l);
         }
-        let xipos: Vec<[f64; 3]> = self.sim.data.xipos().to_vec();
-        {
-            let xfrc = self.sim.data.xfrc_applied_mut();
-            for (b, force, point) in self.pending.drain(..) {
-                let c = Vector3::from(xipos[b]);
-                let torque = (point - c).cross(&force);
-                for k in 0..3 {
-                    xfrc[b][k] += force[k];
-                    xfrc[b][3 + k] += torque[k];
-                }
+        let pushed = !self.pending.is_empty();
+        for (b, force, point) in self.pending.drain(..) {
+            let c = Vector3::from(self.sim.data.xipos()[b]);
+            let torque = (point - c).cross(&force);
+            let xfrc = &mut self.sim.data.xfrc_applied_mut()[b];
+            for k in 0..3 {
+                xfrc[k] += force[k];
+                xfrc[3 + k] += torque[k];
             }
         }
-        let applied = self.applied.clone();
-        self.sim.step(&applied);
-        self.sim
-            .data
-            .xfrc_applied_mut()
-            .iter_mut()
-            .for_each(|f| *f = [0.0; 6]);
+        self.sim.step(&self.applied);
+        if pushed {
+            self.sim
+                .data
+                .xfrc_applied_mut()
+                .iter_mut()
+                .for_each(|f| *f = [0.0; 6]);
+        }
         // mj_step leaves the poses of the state it started from; the contacts and their forces
         // stay those of the step just taken, as in rapier's report.
         self.sim.data.kinematics();

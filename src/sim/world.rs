@@ -180,6 +180,24 @@ fn from_pose(p: &Pose3) -> Isometry3<f64> {
     )
 }
 
+/// The links of the feet named `left` and `right`, or which one the URDF lacks.
+pub(super) fn foot_links(
+    robot: &RobotDescription,
+    left: &str,
+    right: &str,
+) -> Result<[usize; 2], SimError> {
+    let find = |link: &str| {
+        robot
+            .model
+            .link_index(link)
+            .ok_or_else(|| SimError::MissingFoot {
+                source_name: robot.source.clone(),
+                link: link.into(),
+            })
+    };
+    Ok([find(left)?, find(right)?])
+}
+
 impl Sim {
     /// Builds the world with the robot in `initial` (at rest). The foot links are named
     /// `left_foot` and `right_foot`.
@@ -192,18 +210,7 @@ impl Sim {
     ) -> Result<Self, SimError> {
         config.validate()?;
         let model = &robot.model;
-        let missing_foot = |link: &str| SimError::MissingFoot {
-            source_name: robot.source.clone(),
-            link: link.into(),
-        };
-        let feet = [
-            model
-                .link_index(left_foot)
-                .ok_or_else(|| missing_foot(left_foot))?,
-            model
-                .link_index(right_foot)
-                .ok_or_else(|| missing_foot(right_foot))?,
-        ];
+        let feet = foot_links(robot, left_foot, right_foot)?;
 
         let mut world = PhysicsWorld::new();
         world.gravity = Vec3::new(0.0, 0.0, -config.gravity as f32);

@@ -36,7 +36,7 @@ fn mujocos_mass_matrix_is_the_controllers_at_random_states() {
     for seed in 0..20 {
         let state = random_state(700 + seed);
         sim.set_state(&state);
-        let theirs = sim.mass_matrix(&state);
+        let theirs = sim.mass_matrix();
         kin.update(model, &state);
         dynamics.update(model, &kin, &state);
         let ours = dynamics.mass_matrix();
