@@ -164,6 +164,10 @@ struct GaitSweepArgs {
     /// Only the nominal gait and the stepper's verdict, no closed-loop run.
     #[arg(long)]
     nominal_only: bool,
+    /// The physics engine of the closed-loop runs (mujoco needs a build with `--features
+    /// mujoco`).
+    #[arg(long, value_enum, default_value = "rapier")]
+    engine: gaitlab::sim::Engine,
     #[command(flatten)]
     run: SweepRunArgs,
 }
@@ -189,6 +193,10 @@ struct ViewArgs {
     /// Close the window after this many seconds (demos, smoke tests).
     #[arg(long)]
     quit_after: Option<f64>,
+    /// The physics engine, instead of the scenario's `[sim] engine`, kept for every scenario
+    /// loaded in the viewer (mujoco needs a build with `--features mujoco`).
+    #[arg(long, value_enum)]
+    engine: Option<gaitlab::sim::Engine>,
 }
 
 #[derive(clap::Args)]
@@ -314,6 +322,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     let command = cli.command.unwrap_or(Command::View(ViewArgs {
         scenario: DEFAULT_SCENARIO.into(),
         quit_after: None,
+        engine: None,
     }));
     match command {
         Command::View(args) => view(args),
@@ -329,13 +338,16 @@ fn run(cli: Cli) -> anyhow::Result<()> {
 
 /// `gaitlab view`: the viewer on a scenario.
 fn view(args: ViewArgs) -> anyhow::Result<()> {
-    let scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
+    let mut scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
     if let Some(s) = args.quit_after
         && !(s.is_finite() && s >= 0.0)
     {
         anyhow::bail!("--quit-after {s} must be a non-negative number of seconds");
     }
-    gaitlab::viewer::app::run(scenario, args.quit_after)?;
+    if let Some(engine) = args.engine {
+        scenario.file.sim.engine = engine;
+    }
+    gaitlab::viewer::app::run(scenario, args.engine, args.quit_after)?;
     Ok(())
 }
 
@@ -399,6 +411,7 @@ fn sweep_gait(args: GaitSweepArgs) -> anyhow::Result<()> {
         switch_at: gaitlab::sweep::gait::SWITCH_AT,
         run_for: gaitlab::sweep::gait::RUN_FOR,
         nominal_only: args.nominal_only,
+        engine: args.engine,
     });
     args.run.run(&spec)?;
     Ok(())

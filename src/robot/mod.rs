@@ -16,7 +16,7 @@ pub use dynamics::{BASE_DOFS, Dynamics, MAX_VELOCITIES, skew};
 pub use joints::{JointVector, MAX_DOFS};
 pub use layout::{BipedLayout, LegLayout};
 pub use model::{
-    JointKind, JointModel, Kinematics, LinkModel, RobotModel, RobotState, Shape, Visual,
+    Collision, JointKind, JointModel, Kinematics, LinkModel, RobotModel, RobotState, Shape, Visual,
 };
 pub use urdf::RobotError;
 pub(crate) use urdf::pose as urdf_pose;

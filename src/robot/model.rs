@@ -49,6 +49,16 @@ pub struct Visual {
     pub rgba: [f32; 4],
 }
 
+/// A collision shape of a link (the URDF's `<collision>`): what an engine that builds its own
+/// model of the robot (MuJoCo) gives the link.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Collision {
+    /// The shape.
+    pub shape: Shape,
+    /// Pose of the shape in the link frame.
+    pub origin: Isometry3<f64>,
+}
+
 /// A rigid link.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinkModel {
@@ -64,6 +74,8 @@ pub struct LinkModel {
     pub parent_joint: Option<usize>,
     /// Shapes to draw.
     pub visuals: Vec<Visual>,
+    /// Shapes that collide.
+    pub collisions: Vec<Collision>,
 }
 
 /// What a joint allows.

@@ -1,6 +1,6 @@
 //! Reading a URDF into a [`RobotModel`], with errors that name the file and the element.
 
-use super::model::{JointKind, JointModel, LinkModel, RobotModel, Shape, Visual};
+use super::model::{Collision, JointKind, JointModel, LinkModel, RobotModel, Shape, Visual};
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 use std::collections::HashMap;
 use std::path::Path;
@@ -168,7 +168,8 @@ impl RobotModel {
     }
 }
 
-/// The model of one `<link>`: mass, CoM, inertia about the CoM in link axes, and its visuals.
+/// The model of one `<link>`: mass, CoM, inertia about the CoM in link axes, its visuals and
+/// its collision shapes.
 fn link_model(
     l: &urdf_rs::Link,
     colors: &HashMap<&str, [f32; 4]>,
@@ -207,6 +208,16 @@ fn link_model(
         .iter()
         .map(|v| visual(v, colors).map_err(err))
         .collect::<Result<Vec<_>, _>>()?;
+    let collisions = l
+        .collision
+        .iter()
+        .map(|c| {
+            Ok(Collision {
+                shape: shape(&c.geometry).map_err(err)?,
+                origin: pose(&c.origin),
+            })
+        })
+        .collect::<Result<Vec<_>, RobotError>>()?;
     Ok(LinkModel {
         name: l.name.clone(),
         mass: i.mass.value,
@@ -217,12 +228,33 @@ fn link_model(
             * frame.rotation.to_rotation_matrix().transpose(),
         parent_joint: None,
         visuals,
+        collisions,
     })
 }
 
 /// One `<visual>`: its shape, pose and colour (its own, its named material's, or grey).
 fn visual(v: &urdf_rs::Visual, colors: &HashMap<&str, [f32; 4]>) -> Result<Visual, String> {
-    let shape = match &v.geometry {
+    let shape = shape(&v.geometry)?;
+    let rgba = v
+        .material
+        .as_ref()
+        .and_then(|m| {
+            m.color
+                .as_ref()
+                .map(|c| c.rgba.0.map(|x| x as f32))
+                .or_else(|| colors.get(m.name.as_str()).copied())
+        })
+        .unwrap_or([0.7, 0.7, 0.7, 1.0]);
+    Ok(Visual {
+        shape,
+        origin: pose(&v.origin),
+        rgba,
+    })
+}
+
+/// A URDF geometry as a primitive shape; meshes are refused.
+fn shape(geometry: &urdf_rs::Geometry) -> Result<Shape, String> {
+    Ok(match geometry {
         urdf_rs::Geometry::Box { size } => Shape::Box {
             half_extents: Vector3::from(size.0) * 0.5,
         },
@@ -240,21 +272,6 @@ fn visual(v: &urdf_rs::Visual, colors: &HashMap<&str, [f32; 4]>) -> Result<Visua
                 "mesh `{filename}` is not supported: use boxes, cylinders, capsules or spheres"
             ));
         }
-    };
-    let rgba = v
-        .material
-        .as_ref()
-        .and_then(|m| {
-            m.color
-                .as_ref()
-                .map(|c| c.rgba.0.map(|x| x as f32))
-                .or_else(|| colors.get(m.name.as_str()).copied())
-        })
-        .unwrap_or([0.7, 0.7, 0.7, 1.0]);
-    Ok(Visual {
-        shape,
-        origin: pose(&v.origin),
-        rgba,
     })
 }
 

@@ -25,25 +25,69 @@ impl Engine {
             Self::Mujoco => "mujoco",
         }
     }
+
+    /// Whether this build can simulate on it.
+    pub fn available(&self) -> bool {
+        match self {
+            Self::Rapier => true,
+            Self::Mujoco => cfg!(feature = "mujoco"),
+        }
+    }
 }
 
-/// MuJoCo's contact parameters for the feet and the ground (`[sim.mujoco]`), as MJCF's
-/// `solref` and `solimp` (<https://mujoco.readthedocs.io/en/stable/modeling.html#solver-parameters>).
-/// The defaults are MuJoCo's own. rapier ignores them.
+/// MuJoCo's friction cone (MJCF `option/cone`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MujocoCone {
+    /// |f_t1| + |f_t2| ≤ μ·f_n, MuJoCo's default: a pyramid inside the Coulomb cone.
+    Pyramidal,
+    /// ‖f_t‖ ≤ μ·f_n, the Coulomb cone itself.
+    Elliptic,
+}
+
+/// MuJoCo's constraint solver (MJCF `option/solver`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MujocoSolver {
+    /// Projected Gauss–Seidel on the dual.
+    Pgs,
+    /// Conjugate gradient on the primal.
+    Cg,
+    /// Newton's method on the primal, MuJoCo's default.
+    Newton,
+}
+
+/// MuJoCo's contact and solver settings (`[sim.mujoco]`), as MJCF's `solref`, `solimp`,
+/// `cone`, `solver` and `iterations`
+/// (<https://mujoco.readthedocs.io/en/stable/modeling.html#solver-parameters>). rapier ignores
+/// them. Why each default: docs/measurements.md, "MuJoCo's contact parameters".
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MujocoContact {
-    /// solref: the contact's time constant [s] and damping ratio (default: [0.02, 1.0]).
+    /// solref: the contact's time constant [s] and damping ratio (default: [0.005, 1.0]: with
+    /// MuJoCo's 0.02 a loaded foot sinks 17.5 mm, more than its 16 mm radius; at 0.005 it sinks
+    /// 1.2 mm, as rapier's 1.5; critically damped, MuJoCo's).
     pub solref: [f64; 2],
-    /// solimp: d0, d_width, width [m], midpoint, power (default: [0.9, 0.95, 0.001, 0.5, 2.0]).
+    /// solimp: d0, d_width, width [m], midpoint, power (default: [0.9, 0.95, 0.001, 0.5, 2.0],
+    /// MuJoCo's).
     pub solimp: [f64; 5],
+    /// The friction cone (default: elliptic, the Coulomb cone rapier's contacts and the
+    /// controller's friction bound are judged against).
+    pub cone: MujocoCone,
+    /// The solver (default: Newton, MuJoCo's).
+    pub solver: MujocoSolver,
+    /// The solver's iteration limit per step, in [1, 1000] (default: 100, MuJoCo's).
+    pub iterations: usize,
 }
 
 impl Default for MujocoContact {
     fn default() -> Self {
         Self {
-            solref: [0.02, 1.0],
+            solref: [0.005, 1.0],
             solimp: [0.9, 0.95, 0.001, 0.5, 2.0],
+            cone: MujocoCone::Elliptic,
+            solver: MujocoSolver::Newton,
+            iterations: 100,
         }
     }
 }
@@ -65,7 +109,13 @@ impl MujocoContact {
         check.check("mujoco.solimp[1]", dw, "in (0, 1)", dw > 0.0 && dw < 1.0)?;
         check.check("mujoco.solimp[2]", width, "positive [m]", width > 0.0)?;
         check.check("mujoco.solimp[3]", mid, "in (0, 1)", mid > 0.0 && mid < 1.0)?;
-        check.check("mujoco.solimp[4]", power, "at least 1", power >= 1.0)
+        check.check("mujoco.solimp[4]", power, "at least 1", power >= 1.0)?;
+        check.check(
+            "mujoco.iterations",
+            self.iterations as f64,
+            "in [1, 1000]",
+            (1..=1000).contains(&self.iterations),
+        )
     }
 }
 
@@ -183,10 +233,7 @@ impl World {
                 Ok(())
             }
             #[cfg(feature = "mujoco")]
-            World::Mujoco(_) => Err(SimError::Unsupported {
-                engine: "MuJoCo",
-                what: "throw balls yet",
-            }),
+            World::Mujoco(w) => w.throw_ball(from, velocity, mass, radius, lifetime),
         }
     }
 
@@ -199,7 +246,7 @@ impl World {
                 .filter_map(|b: &Ball| Some((w.ball_position(b)?, b.radius)))
                 .collect(),
             #[cfg(feature = "mujoco")]
-            World::Mujoco(_) => Vec::new(),
+            World::Mujoco(w) => w.balls(),
         }
     }
 

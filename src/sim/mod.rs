@@ -21,6 +21,6 @@ pub mod mujoco;
 mod terrain;
 mod world;
 
-pub use engine::{Engine, MujocoContact, World};
+pub use engine::{Engine, MujocoCone, MujocoContact, MujocoSolver, World};
 pub use terrain::{Terrain, TerrainConfig};
 pub use world::{Ball, ContactReport, FootContact, Sim, SimConfig, SimError};

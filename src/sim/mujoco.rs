@@ -10,8 +10,12 @@
 //! - a fixed joint is a body without a joint;
 //! - the root has a free joint.
 //!
-//! Only the feet's spheres touch the ground, with the scenario's friction. Each joint has a
-//! `motor` whose `ctrlrange` is its torque limit, so MuJoCo clamps as rapier's joint limit does.
+//! Every link's URDF collision shapes touch the ground and the balls, with the scenario's
+//! friction and contact parameters, never each other (as in rapier). The ground is a plane, or
+//! the terrain as an `hfield`. A thrown ball is a free body: MuJoCo's model is fixed once
+//! compiled, so a throw (and a ball's removal) rebuilds it and carries the state over. Each
+//! joint has a `motor` whose `ctrlrange` is its torque limit, so MuJoCo clamps as rapier's joint
+//! limit does.
 //!
 //! Coordinates: MuJoCo's free joint has qpos = (p, q_wxyz) and qvel = (v_world, ω_body). The
 //! controller's ν = (v_B, ω_world, q̇), so ν = T·qvel with T = diag(1₃, R, P) (R the base's
@@ -47,7 +51,7 @@ pub struct MujocoSettings {
     pub dt: f64,
     /// Gravity, pointing down [m/s²].
     pub gravity: f64,
-    /// Sliding friction coefficient of the feet on the ground.
+    /// Sliding friction coefficient of every contact.
     pub friction: f64,
     /// Rotor inertia added to every joint [kg·m²].
     pub armature: f64,
@@ -55,11 +59,31 @@ pub struct MujocoSettings {
     pub joint_damping: f64,
     /// Torque limit of each joint, by degree of freedom [N·m].
     pub torque_limits: Vec<f64>,
-    /// The feet: the links whose spheres touch the ground.
-    pub feet: Vec<usize>,
-    /// The contact parameters of the feet and the ground.
+    /// The contact parameters of the robot and the ground.
     pub contact: super::MujocoContact,
+    /// The ground's heightfield; a plane at z = 0 without one.
+    pub terrain: Option<super::Terrain>,
+    /// Thrown balls, free bodies.
+    pub balls: Vec<BallBody>,
 }
+
+/// A thrown ball: a free body with a sphere.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BallBody {
+    /// Its centre when the model is built, world frame [m].
+    pub position: Vector3<f64>,
+    /// Mass [kg].
+    pub mass: f64,
+    /// Radius [m].
+    pub radius: f64,
+}
+
+/// What collides with what (MJCF's contype and conaffinity bits): the ground with the robot and
+/// the balls, the balls with the robot; never the robot with itself (rapier's multibody is built
+/// with self-contacts off) nor a ball with a ball.
+const GROUND_BITS: (u32, u32) = (1, 0);
+const ROBOT_BITS: (u32, u32) = (2, 1);
+const BALL_BITS: (u32, u32) = (4, 3);
 
 /// solref and solimp as MJCF attributes.
 fn contact_attributes(c: &super::MujocoContact) -> String {
@@ -76,6 +100,45 @@ fn vec3(v: &Vector3<f64>) -> String {
     format!("{} {} {}", v.x, v.y, v.z)
 }
 
+/// A shape as MJCF geom attributes (cylinders and capsules along z in both).
+fn geom_shape(shape: &crate::robot::Shape) -> String {
+    use crate::robot::Shape;
+    match *shape {
+        Shape::Box { half_extents } => format!("type=\"box\" size=\"{}\"", vec3(&half_extents)),
+        Shape::Cylinder { radius, length } => {
+            format!("type=\"cylinder\" size=\"{radius} {}\"", length / 2.0)
+        }
+        Shape::Capsule { radius, length } => {
+            format!("type=\"capsule\" size=\"{radius} {}\"", length / 2.0)
+        }
+        Shape::Sphere { radius } => format!("type=\"sphere\" size=\"{radius}\""),
+    }
+}
+
+/// The terrain as an MJCF hfield: MuJoCo scales elevations in [0, 1] by size[2] and puts the
+/// geom's origin at the lowest point. MJCF's `elevation` is written as an image, its first row
+/// at +y (MuJoCo flips it into `hfield_data`); [`super::Terrain`]'s first row is at −y.
+fn hfield(t: &super::Terrain) -> (String, f64) {
+    let lo = t.heights.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = t.heights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    // A flat field still needs a positive elevation scale.
+    let span = (hi - lo).max(1e-6);
+    let mut elevation = String::with_capacity(t.heights.len() * 9);
+    for row in t.heights.chunks(t.samples).rev() {
+        for h in row {
+            let _ = write!(elevation, "{:.6} ", (h - lo) / span);
+        }
+    }
+    let half = t.size / 2.0;
+    let xml = format!(
+        "    <hfield name=\"terrain\" nrow=\"{n}\" ncol=\"{n}\" size=\"{half} {half} {span} 0.1\" \
+         elevation=\"{}\"/>",
+        elevation.trim_end(),
+        n = t.samples
+    );
+    (xml, lo)
+}
+
 /// Bolt's MJCF, generated from `model` (see the module doc).
 pub fn mjcf(model: &RobotModel, settings: &MujocoSettings) -> String {
     let mut xml = String::new();
@@ -84,20 +147,59 @@ pub fn mjcf(model: &RobotModel, settings: &MujocoSettings) -> String {
         xml,
         "  <compiler angle=\"radian\" inertiafromgeom=\"false\" autolimits=\"true\"/>"
     );
+    let c = &settings.contact;
+    let cone = match c.cone {
+        super::MujocoCone::Pyramidal => "pyramidal",
+        super::MujocoCone::Elliptic => "elliptic",
+    };
+    let solver = match c.solver {
+        super::MujocoSolver::Pgs => "PGS",
+        super::MujocoSolver::Cg => "CG",
+        super::MujocoSolver::Newton => "Newton",
+    };
     let _ = writeln!(
         xml,
-        "  <option timestep=\"{}\" gravity=\"0 0 {}\"/>",
-        settings.dt, -settings.gravity
+        "  <option timestep=\"{}\" gravity=\"0 0 {}\" cone=\"{cone}\" solver=\"{solver}\" \
+         iterations=\"{}\"/>",
+        settings.dt, -settings.gravity, c.iterations
     );
-    let _ = writeln!(xml, "  <worldbody>");
     let _ = writeln!(
         xml,
-        "    <geom name=\"ground\" type=\"plane\" size=\"0 0 1\" friction=\"{} 0.005 0.0001\" \
-         contype=\"1\" conaffinity=\"1\" {}/>",
+        "  <default><geom friction=\"{} 0.005 0.0001\" {}/></default>",
         settings.friction,
         contact_attributes(&settings.contact)
     );
+    let (ct, ca) = GROUND_BITS;
+    let ground = match &settings.terrain {
+        None => format!(
+            "    <geom name=\"ground\" type=\"plane\" size=\"0 0 1\" contype=\"{ct}\" \
+             conaffinity=\"{ca}\" group=\"0\"/>"
+        ),
+        Some(t) => {
+            let (asset, lowest) = hfield(t);
+            let _ = writeln!(xml, "  <asset>\n{asset}\n  </asset>");
+            format!(
+                "    <geom name=\"ground\" type=\"hfield\" hfield=\"terrain\" pos=\"0 0 {lowest}\" \
+                 contype=\"{ct}\" conaffinity=\"{ca}\" group=\"0\"/>"
+            )
+        }
+    };
+    let _ = writeln!(xml, "  <worldbody>\n{ground}");
     body(model, settings, model.root(), None, 2, &mut xml);
+    let (ct, ca) = BALL_BITS;
+    for (k, b) in settings.balls.iter().enumerate() {
+        let inertia = 0.4 * b.mass * b.radius * b.radius;
+        let _ = writeln!(
+            xml,
+            "    <body name=\"ball{k}\" pos=\"{}\">\n      <freejoint name=\"ball{k}\"/>\n      \
+             <inertial pos=\"0 0 0\" mass=\"{}\" diaginertia=\"{inertia} {inertia} {inertia}\"/>\n      \
+             <geom type=\"sphere\" size=\"{}\" contype=\"{ct}\" conaffinity=\"{ca}\" group=\"2\"/>\n    \
+             </body>",
+            vec3(&b.position),
+            b.mass,
+            b.radius
+        );
+    }
     let _ = writeln!(xml, "  </worldbody>");
     let _ = writeln!(xml, "  <actuator>");
     for joint in model.joints() {
@@ -170,19 +272,15 @@ fn body(
             i[(1, 2)]
         );
     }
-    if settings.feet.contains(&link) {
-        for v in &l.visuals {
-            if let crate::robot::Shape::Sphere { radius } = v.shape {
-                let _ = writeln!(
-                    xml,
-                    "{pad}  <geom type=\"sphere\" size=\"{radius}\" pos=\"{}\" friction=\"{} 0.005 \
-                     0.0001\" contype=\"1\" conaffinity=\"1\" {}/>",
-                    vec3(&v.origin.translation.vector),
-                    settings.friction,
-                    contact_attributes(&settings.contact)
-                );
-            }
-        }
+    let (ct, ca) = ROBOT_BITS;
+    for c in &l.collisions {
+        let _ = writeln!(
+            xml,
+            "{pad}  <geom {} pos=\"{}\" quat=\"{}\" contype=\"{ct}\" conaffinity=\"{ca}\" group=\"1\"/>",
+            geom_shape(&c.shape),
+            vec3(&c.origin.translation.vector),
+            quat_wxyz(&c.origin.rotation)
+        );
     }
     for j in model.joints().iter().filter(|j| j.parent == link) {
         body(model, settings, j.child, Some(&j.origin), depth + 1, xml);
@@ -198,7 +296,13 @@ pub struct MujocoSim {
     dofs: Vec<(usize, usize)>,
     /// The motor of each degree of freedom.
     actuators: Vec<usize>,
+    /// (qpos address, qvel address) of each ball's free joint, in the settings' order.
+    balls: Vec<(usize, usize)>,
 }
+
+/// A ball's free-joint state: position [m], orientation (w, x, y, z), linear velocity [m/s],
+/// angular velocity in its own frame [rad/s], as MuJoCo holds them.
+pub type BallState = ([f64; 7], [f64; 6]);
 
 impl MujocoSim {
     /// Builds Bolt in MuJoCo from the controller's model.
@@ -223,11 +327,41 @@ impl MujocoSim {
                     .ok_or_else(missing)?;
             }
         }
+        let balls = (0..settings.balls.len())
+            .map(|k| {
+                let name = format!("ball{k}");
+                let id = mj
+                    .name_to_id(MjtObjBase::mjOBJ_JOINT, &name)
+                    .ok_or(MujocoError::Joint(name))?;
+                Ok((mj.jnt_qposadr()[id] as usize, mj.jnt_dofadr()[id] as usize))
+            })
+            .collect::<Result<_, MujocoError>>()?;
+        let mut data = MjData::new(Arc::new(mj));
+        // The poses of the initial state, for a ray before the first step.
+        data.forward();
         Ok(Self {
-            data: MjData::new(Arc::new(mj)),
+            data,
             dofs,
             actuators,
+            balls,
         })
+    }
+
+    /// Ball `k`'s state.
+    pub fn ball(&self, k: usize) -> BallState {
+        let (p, v) = self.balls[k];
+        let (mut pos, mut vel) = ([0.0; 7], [0.0; 6]);
+        pos.copy_from_slice(&self.data.qpos()[p..p + 7]);
+        vel.copy_from_slice(&self.data.qvel()[v..v + 6]);
+        (pos, vel)
+    }
+
+    /// Sets ball `k`'s state and runs the forward pass.
+    pub fn set_ball(&mut self, k: usize, (pos, vel): &BallState) {
+        let (p, v) = self.balls[k];
+        self.data.qpos_mut()[p..p + 7].copy_from_slice(pos);
+        self.data.qvel_mut()[v..v + 6].copy_from_slice(vel);
+        self.data.forward();
     }
 
     /// Sets MuJoCo's state to `state` and runs its forward pass.
@@ -283,6 +417,30 @@ impl MujocoSim {
         state
     }
 
+    /// The ground's height under (x, y), as MuJoCo's ray from 10 m above finds it [m]; `None`
+    /// off the ground.
+    pub fn ground_height(&self, x: f64, y: f64) -> Option<f64> {
+        let top = 10.0;
+        // Only group 0, the ground; static geoms included.
+        let groups: [u8; 6] = [1, 0, 0, 0, 0, 0];
+        let mut geom = -1;
+        // SAFETY: as in `MujocoWorld::ray_cast`.
+        let distance = unsafe {
+            mujoco_rs::mujoco_c::mj_ray(
+                self.data.model().ffi(),
+                self.data.ffi(),
+                &[x, y, top],
+                &[0.0, 0.0, -1.0],
+                groups.as_ptr(),
+                true,
+                -1,
+                &mut geom,
+                std::ptr::null_mut(),
+            )
+        };
+        (geom >= 0 && distance >= 0.0).then_some(top - distance)
+    }
+
     /// The summed normal force of every contact of the last step [N].
     pub fn normal_force(&self) -> f64 {
         (0..self.data.ncon() as usize)
@@ -315,22 +473,40 @@ impl MujocoSim {
     }
 }
 
+/// Who owns a geom of the world.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Owner {
+    Ground,
+    Link(usize),
+    Ball,
+}
+
+/// A ball in flight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Thrown {
+    /// When it is removed [s].
+    expires: f64,
+}
+
 /// Bolt's world in MuJoCo, as the runner steps it: the same calls as rapier's [`super::Sim`].
 pub struct MujocoWorld {
     config: super::SimConfig,
+    /// The robot, kept to rebuild the model when a ball comes or goes.
+    model: RobotModel,
+    settings: MujocoSettings,
     sim: MujocoSim,
     time: f64,
     /// The body of each model link.
     bodies: Vec<usize>,
-    /// The link of each geom that is a foot, by geom id.
-    foot_geoms: Vec<Option<usize>>,
+    /// The owner of each geom, by geom id.
+    owners: Vec<Owner>,
     feet: [usize; 2],
     torque_limits: Vec<f64>,
-    /// The limit MuJoCo's motors clamp to, which a limit may not exceed [N·m].
-    ctrl_limits: Vec<f64>,
     applied: Vec<f64>,
     /// (body, force [N], point [m]) to apply during the next step.
     pending: Vec<(usize, Vector3<f64>, Vector3<f64>)>,
+    /// The balls in flight, in the settings' order.
+    thrown: Vec<Thrown>,
 }
 
 impl MujocoWorld {
@@ -342,14 +518,7 @@ impl MujocoWorld {
         left_foot: &str,
         right_foot: &str,
     ) -> Result<Self, super::SimError> {
-        use super::SimError;
         config.validate()?;
-        if config.terrain.is_some() {
-            return Err(SimError::Unsupported {
-                engine: "MuJoCo",
-                what: "simulate terrain yet (its heightfield is issue 18's next step)",
-            });
-        }
         let model = &robot.model;
         let feet = super::world::foot_links(robot, left_foot, right_foot)?;
         let torque_limits = config.torque_limits(model);
@@ -360,41 +529,48 @@ impl MujocoWorld {
             armature: config.armature,
             joint_damping: config.joint_damping,
             torque_limits: torque_limits.clone(),
-            feet: feet.to_vec(),
             contact: config.mujoco,
+            // rapier's terrain, sampled as rapier samples it.
+            terrain: config
+                .terrain
+                .map(|t| super::Terrain::generate(&t, super::world::TERRAIN_CELL)),
+            balls: Vec::new(),
         };
-        let mut sim =
-            MujocoSim::new(model, &settings).map_err(|e| SimError::Mujoco(e.to_string()))?;
-        let mj = sim.data.model().clone();
-        let bodies = model
-            .links()
-            .iter()
-            .map(|l| {
-                mj.name_to_id(MjtObjBase::mjOBJ_BODY, &l.name)
-                    .ok_or_else(|| SimError::MissingLink {
-                        source_name: robot.source.clone(),
-                        link: l.name.clone(),
-                    })
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        let foot_geoms = mj
-            .geom_bodyid()
-            .iter()
-            .map(|&b| feet.iter().copied().find(|&f| bodies[f] == b as usize))
-            .collect();
+        let mut sim = MujocoSim::new(model, &settings).map_err(mujoco_error)?;
         sim.set_state(initial);
+        let (bodies, owners) = owners(model, &sim, &robot.source)?;
         Ok(Self {
             config,
+            model: model.clone(),
+            settings,
             sim,
             time: 0.0,
             bodies,
-            foot_geoms,
+            owners,
             feet,
-            ctrl_limits: torque_limits.clone(),
             applied: vec![0.0; model.dof_count()],
             torque_limits,
             pending: Vec::new(),
+            thrown: Vec::new(),
         })
+    }
+
+    /// Rebuilds MuJoCo's model from the settings (a ball came or went) and carries over the
+    /// robot's state and that of the balls listed in `kept` (old indices) as the first balls of
+    /// the new model. The solver's warm start is lost.
+    fn rebuild(&mut self, kept: &[usize]) -> Result<(), super::SimError> {
+        let robot = self.sim.state();
+        let balls: Vec<BallState> = kept.iter().map(|&k| self.sim.ball(k)).collect();
+        let mut sim = MujocoSim::new(&self.model, &self.settings).map_err(mujoco_error)?;
+        sim.set_state(&robot);
+        for (k, b) in balls.iter().enumerate() {
+            sim.set_ball(k, b);
+        }
+        let (bodies, owners) = owners(&self.model, &sim, "the rebuilt model")?;
+        self.sim = sim;
+        self.bodies = bodies;
+        self.owners = owners;
+        Ok(())
     }
 
     /// Settings.
@@ -407,14 +583,14 @@ impl MujocoWorld {
         self.time
     }
 
-    /// The terrain: none, the ground is flat.
+    /// The terrain, if the ground is not flat.
     pub fn terrain(&self) -> Option<&super::Terrain> {
-        None
+        self.settings.terrain.as_ref()
     }
 
-    /// The ground's height: 0, flat.
-    pub fn ground_height(&self, _x: f64, _y: f64) -> f64 {
-        0.0
+    /// Ground height at (x, y) [m].
+    pub fn ground_height(&self, x: f64, y: f64) -> f64 {
+        self.terrain().map_or(0.0, |t| t.height_at(x, y))
     }
 
     /// The torque limit of each joint [N·m].
@@ -425,7 +601,12 @@ impl MujocoWorld {
     /// Sets the torque limit of every joint, up to the motors' ctrlrange [N·m].
     pub(crate) fn set_torque_limit(&mut self, limit: f64) -> Result<(), super::SimError> {
         super::world::SIM.check("torque_limit", limit, "positive", limit > 0.0)?;
-        if self.ctrl_limits.iter().any(|&c| limit > c + 1e-12) {
+        if self
+            .settings
+            .torque_limits
+            .iter()
+            .any(|&c| limit > c + 1e-12)
+        {
             return Err(super::SimError::Unsupported {
                 engine: "MuJoCo",
                 what: "raise a torque limit above the one its motors were built with",
@@ -469,27 +650,117 @@ impl MujocoWorld {
             .push((self.bodies[link], impulse / self.config.dt, point));
     }
 
-    /// Picking by ray is not on MuJoCo yet: nothing is hit.
-    pub fn ray_cast(
-        &self,
-        _origin: &Vector3<f64>,
-        _direction: &Vector3<f64>,
-        _max: f64,
-    ) -> Option<(usize, Vector3<f64>)> {
-        None
+    /// Throws a ball of `mass` [kg] and `radius` [m] from `from` with `velocity` [m/s]; it is
+    /// removed after `lifetime` seconds.
+    pub fn throw_ball(
+        &mut self,
+        from: Vector3<f64>,
+        velocity: Vector3<f64>,
+        mass: f64,
+        radius: f64,
+        lifetime: f64,
+    ) -> Result<(), super::SimError> {
+        self.settings.balls.push(BallBody {
+            position: from,
+            mass,
+            radius,
+        });
+        let kept: Vec<usize> = (0..self.thrown.len()).collect();
+        if let Err(e) = self.rebuild(&kept) {
+            self.settings.balls.pop();
+            return Err(e);
+        }
+        let k = self.thrown.len();
+        let state = (
+            [from.x, from.y, from.z, 1.0, 0.0, 0.0, 0.0],
+            [velocity.x, velocity.y, velocity.z, 0.0, 0.0, 0.0],
+        );
+        self.sim.set_ball(k, &state);
+        self.thrown.push(Thrown {
+            expires: self.time + lifetime,
+        });
+        Ok(())
     }
 
-    /// What touches the ground, from the last step's contacts: only the feet have geoms that
-    /// collide.
+    /// Balls in flight: centre [m] and radius [m].
+    pub fn balls(&self) -> Vec<(Vector3<f64>, f64)> {
+        (0..self.thrown.len())
+            .map(|k| {
+                let (p, _) = self.sim.ball(k);
+                (
+                    Vector3::new(p[0], p[1], p[2]),
+                    self.settings.balls[k].radius,
+                )
+            })
+            .collect()
+    }
+
+    /// The first robot link hit by a ray from `origin` along `direction` within `max` metres:
+    /// the link's index and the hit point, world frame (MuJoCo's `mj_ray` on the robot's geoms).
+    pub fn ray_cast(
+        &self,
+        origin: &Vector3<f64>,
+        direction: &Vector3<f64>,
+        max: f64,
+    ) -> Option<(usize, Vector3<f64>)> {
+        let norm = direction.norm();
+        if !(norm.is_finite() && norm > 0.0 && origin.iter().all(|v| v.is_finite())) {
+            return None;
+        }
+        let dir = direction / norm;
+        // Only group 1, the robot's geoms; no static geom (the ground).
+        let groups: [u8; 6] = [0, 1, 0, 0, 0, 0];
+        let mut geom = -1;
+        let data = &self.sim.data;
+        // SAFETY: the model and data are MuJoCo's own, alive for the call; mj_ray only reads
+        // them and writes `geom`; the normal is not asked for.
+        let distance = unsafe {
+            mujoco_rs::mujoco_c::mj_ray(
+                data.model().ffi(),
+                data.ffi(),
+                &[origin.x, origin.y, origin.z],
+                &[dir.x, dir.y, dir.z],
+                groups.as_ptr(),
+                false,
+                -1,
+                &mut geom,
+                std::ptr::null_mut(),
+            )
+        };
+        if geom < 0 || !(0.0..=max).contains(&distance) {
+            return None;
+        }
+        match self.owners.get(geom as usize) {
+            Some(&Owner::Link(link)) => Some((link, origin + dir * distance)),
+            _ => None,
+        }
+    }
+
+    /// What touches the ground and what the balls touch, from the last step's contacts.
     pub fn contacts(&self) -> super::ContactReport {
+        let mut report = super::ContactReport::default();
         let mut sums = [(Vector3::zeros(), Vector3::zeros(), 0usize); 2];
         let data = &self.sim.data;
+        let owner = |g: i32| self.owners.get(g as usize).copied();
         for (i, c) in data.contact().iter().enumerate() {
-            let (g1, g2) = (c.geom1 as usize, c.geom2 as usize);
-            let (foot, sign) = match (self.foot_geoms.get(g1), self.foot_geoms.get(g2)) {
-                (_, Some(Some(f))) => (*f, 1.0),
-                (Some(Some(f)), _) => (*f, -1.0),
+            let (link, sign, ground) = match (owner(c.geom1), owner(c.geom2)) {
+                (Some(Owner::Ground), Some(Owner::Link(l))) => (l, 1.0, true),
+                (Some(Owner::Link(l)), Some(Owner::Ground)) => (l, -1.0, true),
+                (Some(Owner::Ball), Some(Owner::Link(l)))
+                | (Some(Owner::Link(l)), Some(Owner::Ball)) => (l, 1.0, false),
                 _ => continue,
+            };
+            if !ground {
+                if !report.ball_hits.contains(&link) {
+                    report.ball_hits.push(link);
+                }
+                continue;
+            }
+            let Some(k) = self.feet.iter().position(|&f| f == link) else {
+                if !report.other_links.contains(&link) {
+                    report.other_links.push(link);
+                }
+                continue;
             };
             // The force in the contact frame (normal first) acts on geom2 along the frame.
             let f = data.contact_force(i);
@@ -499,7 +770,6 @@ impl MujocoWorld {
                 f[0] * r[1] + f[1] * r[4] + f[2] * r[7],
                 f[0] * r[2] + f[1] * r[5] + f[2] * r[8],
             );
-            let k = usize::from(foot != self.feet[0]);
             sums[k].0 += Vector3::new(c.pos[0], c.pos[1], c.pos[2]);
             sums[k].1 += sign * world;
             sums[k].2 += 1;
@@ -510,12 +780,9 @@ impl MujocoWorld {
                 force: f,
             })
         };
-        super::ContactReport {
-            left: foot(sums[0]),
-            right: foot(sums[1]),
-            other_links: Vec::new(),
-            ball_hits: Vec::new(),
-        }
+        report.left = foot(sums[0]);
+        report.right = foot(sums[1]);
+        report
     }
 
     /// One step with joint torques `torques` [N·m], clamped to the limits.
@@ -550,5 +817,53 @@ impl MujocoWorld {
         // stay those of the step just taken, as in rapier's report.
         self.sim.data.kinematics();
         self.time += self.config.dt;
+        if self.thrown.iter().any(|b| b.expires <= self.time) {
+            let kept: Vec<usize> = (0..self.thrown.len())
+                .filter(|&k| self.thrown[k].expires > self.time)
+                .collect();
+            let balls = kept.iter().map(|&k| self.settings.balls[k]).collect();
+            let thrown = kept.iter().map(|&k| self.thrown[k]).collect();
+            let all = std::mem::replace(&mut self.settings.balls, balls);
+            // The same robot with fewer balls compiled before; should it not, the balls stay.
+            if self.rebuild(&kept).is_ok() {
+                self.thrown = thrown;
+            } else {
+                self.settings.balls = all;
+            }
+        }
     }
+}
+
+fn mujoco_error(e: MujocoError) -> super::SimError {
+    super::SimError::Mujoco(e.to_string())
+}
+
+/// The body of each model link and the owner of each geom.
+fn owners(
+    model: &RobotModel,
+    sim: &MujocoSim,
+    source: &str,
+) -> Result<(Vec<usize>, Vec<Owner>), super::SimError> {
+    let mj = sim.data.model();
+    let bodies = model
+        .links()
+        .iter()
+        .map(|l| {
+            mj.name_to_id(MjtObjBase::mjOBJ_BODY, &l.name)
+                .ok_or_else(|| super::SimError::MissingLink {
+                    source_name: source.into(),
+                    link: l.name.clone(),
+                })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let owners = mj
+        .geom_bodyid()
+        .iter()
+        .map(|&b| match bodies.iter().position(|&x| x == b as usize) {
+            Some(link) => Owner::Link(link),
+            None if b == 0 => Owner::Ground,
+            None => Owner::Ball,
+        })
+        .collect();
+    Ok((bodies, owners))
 }

@@ -56,7 +56,7 @@ fn hash(seed: u64, i: i64, j: i64) -> f64 {
 
 impl Terrain {
     /// Generates the terrain of `config`, sampled every `cell` metres.
-    pub(crate) fn generate(config: &TerrainConfig, cell: f64) -> Self {
+    pub fn generate(config: &TerrainConfig, cell: f64) -> Self {
         let samples = (config.size / cell).round() as usize + 1;
         let half = config.size / 2.0;
         let mut heights = Vec::with_capacity(samples * samples);
@@ -85,7 +85,7 @@ impl Terrain {
     }
 
     /// Height at (x, y), bilinear between samples; 0 outside the patch [m].
-    pub(crate) fn height_at(&self, x: f64, y: f64) -> f64 {
+    pub fn height_at(&self, x: f64, y: f64) -> f64 {
         let half = self.size / 2.0;
         let (u, v) = ((x + half) / self.cell, (y + half) / self.cell);
         if u < 0.0 || v < 0.0 || u >= (self.samples - 1) as f64 || v >= (self.samples - 1) as f64 {

@@ -14,6 +14,9 @@ use std::path::Path;
 /// The simulation section's range checks.
 pub(super) const SIM: Checker = Checker::new("simulation");
 
+/// The terrain's sample spacing [m], the same for every engine.
+pub(super) const TERRAIN_CELL: f64 = 0.02;
+
 /// Simulation settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -220,7 +223,7 @@ impl Sim {
         let (bodies, link_offsets, link_of_collider) =
             insert_robot(&mut world, robot, &config, initial)?;
         set_joints(&mut world, model, &bodies, &config, initial);
-        let terrain = config.terrain.map(|t| Terrain::generate(&t, 0.02));
+        let terrain = config.terrain.map(|t| Terrain::generate(&t, TERRAIN_CELL));
         let ground = insert_ground(&mut world, terrain.as_ref(), config.friction);
         let torque_limits = config.torque_limits(model);
         Ok(Self {

@@ -50,6 +50,9 @@ pub struct GaitSweepSpec {
     pub run_for: f64,
     /// Without a closed-loop run: only the nominal gait and the stepper's verdict.
     pub nominal_only: bool,
+    /// The physics engine of the closed-loop runs (default: rapier).
+    #[serde(default)]
+    pub engine: crate::sim::Engine,
 }
 
 fn pelvis_width() -> f64 {
@@ -322,6 +325,7 @@ impl Prepared {
         )
         .context("no preset has this gravity")?;
         file.sim.torque_limit = Some(self.spec.torque_limit);
+        file.sim.engine = self.spec.engine;
         file.stepper = self.spec.stepper;
         let text = toml::to_string(&file)?;
         Ok(Scenario::parse(&text, "gait map cell")?)

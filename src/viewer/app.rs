@@ -28,11 +28,16 @@ use winit::window::{Window, WindowId};
 const PANEL_WIDTH: f32 = 330.0;
 
 /// Opens the viewer on `scenario` and runs until the window closes, or for `quit_after`
-/// seconds of wall time when given (demos, smoke tests).
-pub fn run(scenario: Scenario, quit_after: Option<f64>) -> anyhow::Result<()> {
+/// seconds of wall time when given (demos, smoke tests). `engine`, when given, is kept for
+/// every scenario loaded.
+pub fn run(
+    scenario: Scenario,
+    engine: Option<crate::sim::Engine>,
+    quit_after: Option<f64>,
+) -> anyhow::Result<()> {
     let event_loop = EventLoop::new().map_err(|e| ViewerError::NoDisplay(e.to_string()))?;
     event_loop.set_control_flow(ControlFlow::Poll);
-    let mut app = App::new(scenario)?;
+    let mut app = App::new(scenario, engine)?;
     app.quit_after = quit_after.map(|s| (Instant::now(), s));
     let ran = event_loop.run_app(&mut app);
     // Quitting, or an error, closes a recording in progress cleanly.
@@ -117,9 +122,12 @@ struct App {
 }
 
 impl App {
-    fn new(scenario: Scenario) -> anyhow::Result<Self> {
+    fn new(scenario: Scenario, engine: Option<crate::sim::Engine>) -> anyhow::Result<Self> {
         let name = scenario.name.clone();
-        let session = Session::new(scenario)?;
+        let mut session = Session::new(scenario)?;
+        if let Some(engine) = engine {
+            session.keep_engine(engine);
+        }
         let controls = Controls::new(&name, session.runner());
         let kin = Kinematics::new(&session.runner().robot().model);
         Ok(Self {
@@ -212,7 +220,7 @@ impl App {
     fn command(&mut self, command: Command) {
         let reloads = matches!(
             command,
-            Command::Reset | Command::Load(_) | Command::SetTerrain(_)
+            Command::Reset | Command::Load(_) | Command::SetTerrain(_) | Command::SetEngine(_)
         );
         let mut live = self.physics.lock();
         let applied = live.session.apply(command);
@@ -223,6 +231,7 @@ impl App {
             self.controls.stepper = config.controller.stepper;
             self.controls.torque_limit = session.runner().torque_limit();
             self.controls.scenario = session.scenario.name.clone();
+            self.controls.engine = config.sim.engine;
         }
         match applied {
             Ok(()) => {
@@ -691,6 +700,7 @@ fn draw_panels(ui: &mut egui::Ui, s: &mut PanelState, v: &PanelViews) -> Request
                         .as_ref()
                         .map(|k| *k.config())
                         .unwrap_or_default();
+                    s.explorer.engine = c.engine;
                     r.gait = explorer_panel(ui, s.explorer, &c.gait, &c.stepper, v.torque_limit);
                 });
                 if let Some(refused) = &c.refused {

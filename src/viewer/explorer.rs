@@ -94,6 +94,8 @@ pub struct Explorer {
     pub error: Option<String>,
     /// How the robot's limits judge the cells: the session's, set by the window.
     pub capability: crate::robot::CapabilityConfig,
+    /// The engine of the closed-loop runs: the viewer's.
+    pub engine: crate::sim::Engine,
 }
 
 impl Default for Explorer {
@@ -106,6 +108,7 @@ impl Default for Explorer {
             job: None,
             error: None,
             capability: Default::default(),
+            engine: Default::default(),
         }
     }
 }
@@ -150,6 +153,7 @@ impl Explorer {
             switch_at: crate::sweep::gait::SWITCH_AT,
             run_for: crate::sweep::gait::RUN_FOR,
             nominal_only,
+            engine: self.engine,
         }
     }
 

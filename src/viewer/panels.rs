@@ -34,6 +34,8 @@ pub struct Controls {
     pub terrain_amplitude: f64,
     /// Torque limit of every joint [N·m], 0.5–10.
     pub torque_limit: f64,
+    /// The physics engine.
+    pub engine: crate::sim::Engine,
     /// Impulse of a click push [N·s].
     pub push_impulse: f64,
     /// Speed of a thrown ball [m/s].
@@ -68,6 +70,7 @@ impl Controls {
             gait: config.controller.gait,
             stepper: config.controller.stepper,
             torque_limit: runner.torque_limit(),
+            engine: config.sim.engine,
             paused: false,
             single_step: false,
             speed: 1.0,
@@ -269,7 +272,7 @@ pub(crate) fn stepper_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
 }
 
 /// The simulation panel: pause, step, speed, reset, scenario, terrain.
-pub(crate) fn simulation_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
+pub fn simulation_panel(ui: &mut Ui, c: &mut Controls) -> Vec<Command> {
     let mut out = Vec::new();
     ui.heading("Simulation");
     ui.horizontal(|ui| {
@@ -343,8 +346,28 @@ fn file_buttons(ui: &mut Ui, c: &mut Controls, out: &mut Vec<Command>) {
     });
 }
 
-/// The torque limit and the terrain.
+/// The engine, the torque limit and the terrain.
 fn world_controls(ui: &mut Ui, c: &mut Controls, out: &mut Vec<Command>) {
+    use crate::sim::Engine;
+    ui.horizontal(|ui| {
+        ui.label("engine");
+        for engine in [Engine::Rapier, Engine::Mujoco] {
+            let available = engine.available();
+            let button = ui
+                .add_enabled(
+                    available,
+                    egui::RadioButton::new(c.engine == engine, engine.name()),
+                )
+                .on_disabled_hover_text(
+                    "this build has no MuJoCo: build with `--features mujoco` after \
+                     `source scripts/mujoco-env.sh` (README)",
+                );
+            if button.clicked() && c.engine != engine {
+                c.engine = engine;
+                out.push(Command::SetEngine(engine));
+            }
+        }
+    });
     let limit = ui.add(
         egui::Slider::new(&mut c.torque_limit, 0.5..=10.0)
             .text("torque limit [N·m]")

@@ -39,6 +39,8 @@ pub enum Command {
     /// The torque limit of every joint [N·m], in the simulator and the controller, from the
     /// next tick; kept across resets.
     SetTorqueLimit(f64),
+    /// The physics engine. Restarts the scenario on it; kept across resets and loads.
+    SetEngine(crate::sim::Engine),
     /// An impulse [N·s] on `link` at `point` (world frame).
     Push {
         /// Link index.
@@ -98,6 +100,8 @@ pub struct Session {
     terrain: Option<f64>,
     /// Torque-limit override [N·m], kept across resets.
     torque_limit: Option<f64>,
+    /// Engine override, kept across resets and loads.
+    engine: Option<crate::sim::Engine>,
     /// What the controller's limits cost and how well the constraint holds.
     pub stats: LiveStats,
     /// The runner's settings at the last reset.
@@ -193,6 +197,7 @@ impl Session {
             push_times: Vec::new(),
             terrain: None,
             torque_limit: None,
+            engine: None,
             stats: LiveStats::default(),
             start,
             history: Vec::new(),
@@ -478,6 +483,12 @@ impl Session {
         Ok(self.last_tick.insert(frame))
     }
 
+    /// Keeps `engine` for every reset and scenario loaded from now on (the run in progress is
+    /// left as it is).
+    pub fn keep_engine(&mut self, engine: crate::sim::Engine) {
+        self.engine = Some(engine);
+    }
+
     /// Runs until `time` [s] (or a fall).
     pub fn run_until(&mut self, time: f64) -> anyhow::Result<()> {
         while self.time() < time - 1e-9 {
@@ -519,6 +530,15 @@ impl Session {
                 self.torque_limit = Some(limit);
                 self.note(what);
             }
+            Command::SetEngine(engine) => {
+                // A refused engine (a build without it) leaves the run as it was.
+                let before = self.engine.replace(engine);
+                if let Err(e) = self.restart() {
+                    self.engine = before;
+                    return Err(e);
+                }
+                self.note(format!("restarted on {}", engine.name()));
+            }
             Command::Push {
                 link,
                 point,
@@ -540,7 +560,11 @@ impl Session {
     /// this one running.
     fn load(&mut self, name: &str) -> anyhow::Result<()> {
         let scenario = Scenario::load(name)?;
-        let runner = Runner::new(RobotDescription::bolt(), scenario.runner_config())
+        let mut config = scenario.runner_config();
+        if let Some(engine) = self.engine {
+            config.sim.engine = engine;
+        }
+        let runner = Runner::new(RobotDescription::bolt(), config)
             .with_context(|| format!("scenario `{}` cannot start", scenario.name))?;
         self.scenario = scenario;
         self.terrain = None;
@@ -683,6 +707,9 @@ impl Session {
         }
         if let Some(limit) = self.torque_limit {
             config.sim.torque_limit = Some(limit);
+        }
+        if let Some(engine) = self.engine {
+            config.sim.engine = engine;
         }
         let runner = Runner::new(RobotDescription::bolt(), config)
             .with_context(|| format!("scenario `{}` cannot start", self.scenario.name))?;

@@ -17,11 +17,9 @@ fn settings(model: &gaitlab::robot::RobotModel) -> MujocoSettings {
         armature: 3.6e-4,
         joint_damping: 0.0,
         torque_limits: vec![2.7; model.dof_count()],
-        feet: ["FL_FOOT", "FR_FOOT"]
-            .iter()
-            .map(|f| model.link_index(f).unwrap())
-            .collect(),
         contact: Default::default(),
+        terrain: None,
+        balls: Vec::new(),
     }
 }
 
@@ -196,4 +194,307 @@ fn bolt_walks_forward_on_mujoco_and_its_feet_carry_its_weight() {
         (mean - weight).abs() < 0.03 * weight,
         "{mean} N against {weight} N"
     );
+}
+
+#[test]
+fn mujocos_heightfield_is_the_terrains_heights() {
+    let robot = RobotDescription::bolt();
+    let model = &robot.model;
+    let terrain = gaitlab::sim::Terrain::generate(
+        &gaitlab::sim::TerrainConfig {
+            amplitude: 0.02,
+            seed: 5,
+            ..Default::default()
+        },
+        0.02,
+    );
+    let mut s = settings(model);
+    s.terrain = Some(terrain.clone());
+    let sim = MujocoSim::new(model, &s).unwrap();
+    let mut rng = super::rng::Rng::new(11);
+    let (mut worst, mut highest): (f64, f64) = (0.0, 0.0);
+    for _ in 0..300 {
+        let (x, y) = (rng.uniform(-5.5, 5.5), rng.uniform(-5.5, 5.5));
+        let ours = terrain.height_at(x, y);
+        let theirs = sim.ground_height(x, y).expect("the ray meets the ground");
+        worst = worst.max((ours - theirs).abs());
+        highest = highest.max(ours.abs());
+    }
+    // MuJoCo's field is two triangles per 2 cm cell, the terrain's bilinear: they differ by the
+    // cell's twist, a fraction of a millimetre on features of 0.25 m.
+    assert!(highest > 0.01, "the terrain is not flat: {highest} m");
+    assert!(
+        worst < 3e-4,
+        "the hfield differs from the terrain by {worst} m"
+    );
+}
+
+/// Bolt in `config` (the engine it names), standing, its base at `height`.
+fn world(config: gaitlab::sim::SimConfig, height: f64) -> (RobotDescription, gaitlab::sim::World) {
+    let robot = RobotDescription::bolt();
+    let state = RobotState::at_rest(Isometry3::translation(0.0, 0.0, height), standing());
+    let world = gaitlab::sim::World::new(&robot, config, &state, "FL_FOOT", "FR_FOOT").unwrap();
+    (robot, world)
+}
+
+fn on(engine: gaitlab::sim::Engine) -> gaitlab::sim::SimConfig {
+    gaitlab::sim::SimConfig {
+        engine,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn a_ray_picks_the_same_link_at_the_same_point_on_both_engines() {
+    use gaitlab::sim::Engine;
+    let (robot, mut rapier) = world(on(Engine::Rapier), 0.5);
+    let (_, mut mujoco) = world(on(Engine::Mujoco), 0.5);
+    // rapier's ray queries see the colliders from the first step on.
+    rapier.step(&robot.model, &[0.0; 6]);
+    mujoco.step(&robot.model, &[0.0; 6]);
+    let mut rng = super::rng::Rng::new(3);
+    let mut hits = std::collections::BTreeSet::new();
+    for _ in 0..200 {
+        let origin = nalgebra::Vector3::new(1.0, rng.uniform(-0.5, 0.5), rng.uniform(0.0, 1.0));
+        let target = nalgebra::Vector3::new(0.0, rng.uniform(-0.1, 0.1), rng.uniform(0.1, 0.55));
+        let dir = target - origin;
+        let (a, b) = (
+            rapier.ray_cast(&origin, &dir, 5.0),
+            mujoco.ray_cast(&origin, &dir, 5.0),
+        );
+        assert_eq!(
+            a.map(|h| h.0),
+            b.map(|h| h.0),
+            "from {origin:?} to {target:?}"
+        );
+        if let (Some((link, p)), Some((_, q))) = (a, b) {
+            // parry casts on a cylinder by GJK on its support map, in f32: a fraction of a mm.
+            assert!((p - q).norm() < 1e-3, "{p:?} against {q:?}");
+            hits.insert(robot.model.links()[link].name.clone());
+        }
+    }
+    assert!(hits.len() >= 4, "the rays hit only {hits:?}");
+}
+
+#[test]
+fn a_robot_lying_on_the_ground_touches_it_with_the_same_links_on_both_engines() {
+    use gaitlab::sim::Engine;
+    let lying = |engine| {
+        // On its back, the legs folded up: the base and the shoulders touch the ground.
+        let (robot, mut w) = world(on(engine), 0.5);
+        let pose = Isometry3::from_parts(
+            nalgebra::Translation3::new(0.0, 0.0, 0.035),
+            nalgebra::UnitQuaternion::from_euler_angles(0.0, std::f64::consts::FRAC_PI_2, 0.0),
+        );
+        let state = RobotState::at_rest(pose, standing());
+        w = gaitlab::sim::World::new(&robot, *w.config(), &state, "FL_FOOT", "FR_FOOT").unwrap();
+        let mut links = std::collections::BTreeSet::new();
+        for _ in 0..200 {
+            w.step(&robot.model, &[0.0; 6]);
+            let c = w.contacts();
+            links.extend(
+                c.other_links
+                    .iter()
+                    .map(|&l| robot.model.links()[l].name.clone()),
+            );
+            if c.left.is_some() || c.right.is_some() {
+                links.insert("a foot".into());
+            }
+        }
+        links
+    };
+    let (a, b) = (lying(Engine::Rapier), lying(Engine::Mujoco));
+    assert!(a.contains("base_link"), "{a:?}");
+    assert_eq!(a, b);
+}
+
+#[test]
+fn a_ball_rests_on_mujocos_terrain_at_the_terrain_height() {
+    let config = gaitlab::sim::SimConfig {
+        terrain: Some(gaitlab::sim::TerrainConfig {
+            amplitude: 0.05,
+            seed: 3,
+            ..Default::default()
+        }),
+        ..on(gaitlab::sim::Engine::Mujoco)
+    };
+    let (robot, mut w) = world(config, 0.5);
+    let spots = [(1.3, 0.7), (-2.1, 1.6), (0.8, -2.4)];
+    for &(x, y) in &spots {
+        w.throw_ball(
+            nalgebra::Vector3::new(x, y, 0.2),
+            nalgebra::Vector3::zeros(),
+            0.1,
+            0.02,
+            10.0,
+        )
+        .unwrap();
+    }
+    for _ in 0..1500 {
+        w.step(&robot.model, &[0.0; 6]);
+    }
+    let balls = w.balls();
+    assert_eq!(balls.len(), 3);
+    let mut differs = false;
+    for (p, r) in balls {
+        let h = w.ground_height(p.x, p.y);
+        assert!((p.z - r - h).abs() < 0.004, "ball at {p:?}: ground {h}");
+        differs |= h.abs() > 0.005;
+    }
+    assert!(differs, "the terrain is not flat there");
+}
+
+#[test]
+fn a_ball_thrown_at_floating_bolt_on_mujoco_passes_on_its_momentum_and_expires() {
+    let config = gaitlab::sim::SimConfig {
+        gravity: 0.0,
+        ..on(gaitlab::sim::Engine::Mujoco)
+    };
+    let (robot, mut w) = world(config, 1.0);
+    let model = &robot.model;
+    let mut k = Kinematics::new(model);
+    let (m, v) = (0.1, nalgebra::Vector3::new(0.0, -3.0, 0.0));
+    let base = w.link_poses()[model.root()].translation.vector;
+    w.throw_ball(
+        base + nalgebra::Vector3::new(0.0, 0.3, 0.0),
+        v,
+        m,
+        0.03,
+        0.5,
+    )
+    .unwrap();
+    let mut hit = false;
+    let mut last = w.balls()[0].0;
+    let mut ball_v = v;
+    for _ in 0..300 {
+        w.step(model, &[0.0; 6]);
+        // From the left at the base's height, it meets the left shoulder first.
+        hit |= !w.contacts().ball_hits.is_empty();
+        let now = w.balls()[0].0;
+        ball_v = (now - last) / 0.001;
+        last = now;
+    }
+    assert!(hit, "the ball hit the robot");
+    k.update(model, &w.measure(model));
+    let robot_p = model.total_mass() * k.com_velocity(model);
+    let total = robot_p + m * ball_v;
+    assert!(
+        robot_p.y < -0.1 * m * v.norm(),
+        "the robot was pushed: {robot_p:?}"
+    );
+    // Measured: 0.17 % off, gained while the contact turns the robot. MuJoCo's Euler step in
+    // joint coordinates conserves the momentum of a rotating multibody to first order in dt.
+    assert!(
+        (total - m * v).norm() < 5e-3 * m * v.norm(),
+        "momentum {total:?} against the ball's {:?}",
+        m * v
+    );
+    for _ in 0..250 {
+        w.step(model, &[0.0; 6]);
+    }
+    assert!(
+        w.balls().is_empty(),
+        "the ball is removed after its lifetime"
+    );
+    k.update(model, &w.measure(model));
+    let after = model.total_mass() * k.com_velocity(model);
+    // The same first-order drift, 250 steps of it.
+    assert!(
+        (after - robot_p).norm() < 1e-3 * m * v.norm(),
+        "the removal left the robot as it was: {after:?} against {robot_p:?}"
+    );
+}
+
+#[test]
+fn walk_in_place_on_mujoco_meets_its_expectations_ball_included() {
+    let mut scenario = gaitlab::scenario::Scenario::load("walk-in-place").unwrap();
+    scenario.file.sim.engine = gaitlab::sim::Engine::Mujoco;
+    let summary =
+        gaitlab::headless::run_scenario(&scenario, None, &mut gaitlab::headless::NoSink, false)
+            .unwrap();
+    assert!(summary.passed(), "{}", summary.report());
+}
+
+#[test]
+fn a_ball_hit_passes_on_the_same_momentum_on_both_engines() {
+    use gaitlab::sim::Engine;
+    // rapier's ball has a restitution of 0.5 against the robot's 0 (their mean, 0.25, in soft
+    // contacts); MuJoCo's contacts are critically damped. Both nearly stop the ball.
+    let hit = |engine| {
+        let config = gaitlab::sim::SimConfig {
+            gravity: 0.0,
+            ..on(engine)
+        };
+        let (robot, mut w) = world(config, 1.0);
+        let model = &robot.model;
+        w.step(model, &[0.0; 6]);
+        let base = w.link_poses()[model.root()].translation.vector;
+        let from = base + nalgebra::Vector3::new(0.0, 0.3, 0.0);
+        w.throw_ball(from, nalgebra::Vector3::new(0.0, -3.0, 0.0), 0.1, 0.03, 1.5)
+            .unwrap();
+        for _ in 0..300 {
+            w.step(model, &[0.0; 6]);
+        }
+        let mut k = Kinematics::new(model);
+        k.update(model, &w.measure(model));
+        model.total_mass() * k.com_velocity(model)
+    };
+    let (a, b) = (hit(Engine::Rapier), hit(Engine::Mujoco));
+    // Measured: −0.323 and −0.314 N·s of the ball's 0.3.
+    assert!(a.y < -0.3 && b.y < -0.3, "{a:?} {b:?}");
+    assert!(
+        (a.y - b.y).abs() < 0.05 * a.y.abs(),
+        "rapier {a:?}, MuJoCo {b:?}"
+    );
+}
+
+/// How far below the ground each loaded foot's sphere reaches, while Bolt walks [m].
+struct Depth {
+    feet: [usize; 2],
+    radius: f64,
+    depths: Vec<f64>,
+}
+
+impl gaitlab::headless::TickSink for Depth {
+    fn tick(
+        &mut self,
+        _: &gaitlab::runner::Runner,
+        tick: &gaitlab::runner::TickRecord,
+    ) -> anyhow::Result<()> {
+        let c = &tick.contacts;
+        for (contact, link) in [(c.left, self.feet[0]), (c.right, self.feet[1])] {
+            // Loaded: more than half of Bolt's weight.
+            if tick.time > 1.0 && contact.is_some_and(|f| f.force.z > 10.0) {
+                self.depths
+                    .push(self.radius - tick.link_poses[link].translation.vector.z);
+            }
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn a_loaded_foot_sinks_about_as_far_on_mujoco_as_on_rapier() {
+    use gaitlab::sim::Engine;
+    let model = RobotDescription::bolt().model;
+    let sink = |engine| {
+        let mut scenario = gaitlab::scenario::Scenario::load("walk-forward").unwrap();
+        scenario.file.sim.engine = engine;
+        let mut depth = Depth {
+            feet: ["FL_FOOT", "FR_FOOT"].map(|f| model.link_index(f).unwrap()),
+            radius: 0.016,
+            depths: Vec::new(),
+        };
+        gaitlab::headless::run_scenario(&scenario, Some(3.0), &mut depth, false).unwrap();
+        let mut d = depth.depths;
+        assert!(d.len() > 1000, "{} loaded ticks", d.len());
+        d.sort_by(f64::total_cmp);
+        d[d.len() / 2]
+    };
+    let (rapier, mujoco) = (sink(Engine::Rapier), sink(Engine::Mujoco));
+    // Measured: 1.5 mm and 1.2 mm (MuJoCo's own solref of 0.02 s: 17.5 mm).
+    for (name, d) in [("rapier", rapier), ("MuJoCo", mujoco)] {
+        assert!((0.0005..0.003).contains(&d), "{name}'s foot sinks {d} m");
+    }
+    assert!((rapier - mujoco).abs() < 0.001, "{rapier} against {mujoco}");
 }

@@ -348,8 +348,17 @@ fn mujocos_contact_parameters_are_checked_in_every_build() {
     let bad = format!("{text}\n[sim.mujoco]\nsolref = [0.001, 1.0]\n");
     let e = gaitlab::scenario::Scenario::parse(&bad, "too stiff").unwrap_err();
     assert!(e.to_string().contains("mujoco.solref[0]"), "{e}");
-    let good = format!("{text}\n[sim.mujoco]\nsolref = [0.005, 1.0]\n");
-    let scenario = gaitlab::scenario::Scenario::parse(&good, "stiffer").unwrap();
-    assert_eq!(scenario.file.sim.mujoco.solref, [0.005, 1.0]);
+    let bad = format!("{text}\n[sim.mujoco]\niterations = 0\n");
+    let e = gaitlab::scenario::Scenario::parse(&bad, "bad").unwrap_err();
+    assert!(e.to_string().contains("mujoco.iterations"), "{e}");
+    let bad = format!("{text}\n[sim.mujoco]\ncone = \"round\"\n");
+    assert!(gaitlab::scenario::Scenario::parse(&bad, "bad").is_err());
+    let good = format!("{text}\n[sim.mujoco]\nsolref = [0.01, 0.9]\ncone = \"pyramidal\"\n");
+    let scenario = gaitlab::scenario::Scenario::parse(&good, "softer").unwrap();
+    assert_eq!(scenario.file.sim.mujoco.solref, [0.01, 0.9]);
+    assert_eq!(
+        scenario.file.sim.mujoco.cone,
+        gaitlab::sim::MujocoCone::Pyramidal
+    );
     gaitlab::runner::Runner::new(RobotDescription::bolt(), scenario.runner_config()).unwrap();
 }

@@ -226,6 +226,7 @@ fn nominal_gait_spec(omega: &str, vx: &str) -> GaitSweepSpec {
         switch_at: 1.0,
         run_for: 4.0,
         nominal_only: true,
+        engine: Default::default(),
     }
 }
 

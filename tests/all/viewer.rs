@@ -663,3 +663,62 @@ fn the_gait_panel_says_which_limit_of_the_robot_a_gait_exceeds() {
         "{text}"
     );
 }
+
+#[test]
+fn choosing_mujoco_restarts_the_scenario_on_it_and_is_kept_across_loads() {
+    use gaitlab::sim::Engine;
+    let mut s = Session::new(Scenario::load("walk-in-place").unwrap()).unwrap();
+    s.run_until(0.1).unwrap();
+    let applied = s.apply(Command::SetEngine(Engine::Mujoco));
+    if cfg!(feature = "mujoco") {
+        applied.unwrap();
+        assert_eq!(s.time(), 0.0, "restarted");
+        assert_eq!(s.runner().sim().engine(), Engine::Mujoco);
+        s.apply(Command::Load("run-in-place".into())).unwrap();
+        assert_eq!(s.runner().sim().engine(), Engine::Mujoco);
+        s.apply(Command::Reset).unwrap();
+        assert_eq!(s.runner().sim().engine(), Engine::Mujoco);
+        s.run_until(0.1).unwrap();
+        s.apply(Command::SetEngine(Engine::Rapier)).unwrap();
+        assert_eq!(s.runner().sim().engine(), Engine::Rapier);
+    } else {
+        // Refused with how to enable it; the run goes on, on rapier, and a reset stays there.
+        let e = format!("{:#}", applied.unwrap_err());
+        assert!(e.contains("--features mujoco"), "{e}");
+        assert!(s.time() > 0.09);
+        assert_eq!(s.runner().sim().engine(), Engine::Rapier);
+        s.apply(Command::Reset).unwrap();
+        assert_eq!(s.runner().sim().engine(), Engine::Rapier);
+    }
+}
+
+#[test]
+fn the_simulation_panel_offers_mujoco_where_the_build_has_it() {
+    use egui_kittest::kittest::Queryable;
+    let runner =
+        gaitlab::runner::Runner::new(gaitlab::robot::RobotDescription::bolt(), Default::default())
+            .unwrap();
+    let state = PanelState {
+        controls: Controls::new("walk-in-place", &runner),
+        sent: Vec::new(),
+    };
+    let mut h = egui_kittest::Harness::new_ui_state(
+        |ui, s: &mut PanelState| {
+            let c = panels::simulation_panel(ui, &mut s.controls);
+            s.sent.extend(c);
+        },
+        state,
+    );
+    h.run();
+    h.get_by_label("mujoco").click();
+    h.run();
+    let sent = &h.state().sent;
+    if cfg!(feature = "mujoco") {
+        assert_eq!(
+            sent.as_slice(),
+            &[Command::SetEngine(gaitlab::sim::Engine::Mujoco)]
+        );
+    } else {
+        assert!(sent.is_empty(), "a disabled choice sent {sent:?}");
+    }
+}
