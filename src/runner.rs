@@ -379,8 +379,8 @@ impl Runner {
         self.sim.push_link(link, point, impulse);
     }
 
-    /// Throws a ball of `mass` [kg] from `from` with `velocity` [m/s]; refused by an engine
-    /// without balls.
+    /// Throws a ball of `mass` [kg] from `from` with `velocity` [m/s]; non-finite or
+    /// non-positive values are refused.
     pub fn throw_ball(
         &mut self,
         from: Vector3<f64>,

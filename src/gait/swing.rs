@@ -13,10 +13,27 @@ pub fn min_jerk(s: f64) -> (f64, f64, f64) {
     )
 }
 
-/// The lift 64σ³(1−σ)³ and its first two derivatives in σ.
-pub fn lift(s: f64) -> (f64, f64, f64) {
+/// The lift σ³(1−σ)^b / max and its first two derivatives in σ: 0 at lift-off and touchdown
+/// with zero vertical speed, 1 at its apex σ* = 3/(3+b).
+pub fn lift_shape(s: f64, b: i32) -> (f64, f64, f64) {
     let s = s.clamp(0.0, 1.0);
-    let u = s * (1.0 - s);
-    let w = 1.0 - 2.0 * s;
-    (64.0 * u * u * u, 192.0 * u * u * w, 384.0 * u * (w * w - u))
+    let (a, bf) = (3.0, b as f64);
+    let apex = a / (a + bf);
+    let peak = apex.powi(3) * (1.0 - apex).powi(b);
+    let r = 1.0 - s;
+    // f = σ^a r^b, f' = σ^(a−1) r^(b−1) (a − (a+b)σ), f'' by the product rule.
+    let g = a - (a + bf) * s;
+    let f = s.powi(3) * r.powi(b);
+    let df = s.powi(2) * r.powi(b - 1) * g;
+    let ddf = (2.0 * s * r.powi(b - 1) - (bf - 1.0) * s.powi(2) * r.powi(b - 2)) * g
+        - (a + bf) * s.powi(2) * r.powi(b - 1);
+    (f / peak, df / peak, ddf / peak)
+}
+
+/// The exponent of the lift's descent.
+pub const LIFT_DESCENT: i32 = 3;
+
+/// The swing's lift, [`lift_shape`] with the descent [`LIFT_DESCENT`].
+pub fn lift(s: f64) -> (f64, f64, f64) {
+    lift_shape(s, LIFT_DESCENT)
 }

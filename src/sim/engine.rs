@@ -218,7 +218,7 @@ impl World {
         each!(self, w => w.push_link(link, point, impulse))
     }
 
-    /// Throws a ball (see [`Sim::throw_ball`]); refused by an engine without balls.
+    /// Throws a ball (see [`Sim::throw_ball`]); non-finite or non-positive values are refused.
     pub fn throw_ball(
         &mut self,
         from: Vector3<f64>,
@@ -227,6 +227,12 @@ impl World {
         radius: f64,
         lifetime: f64,
     ) -> Result<(), SimError> {
+        let check = super::world::SIM;
+        check.check("ball.from", from.norm(), "finite [m]", true)?;
+        check.check("ball.velocity", velocity.norm(), "finite [m/s]", true)?;
+        check.check("ball.mass", mass, "positive [kg]", mass > 0.0)?;
+        check.check("ball.radius", radius, "positive [m]", radius > 0.0)?;
+        check.check("ball.lifetime", lifetime, "positive [s]", lifetime > 0.0)?;
         match self {
             World::Rapier(w) => {
                 w.throw_ball(from, velocity, mass, radius, lifetime);

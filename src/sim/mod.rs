@@ -1,6 +1,6 @@
-//! The simulated world: Bolt in rapier3d. This is the only module that imports a physics engine:
-//! rapier, and MuJoCo behind the `mujoco` feature (`mujoco`, cross-checked, not yet stepped by
-//! the runner).
+//! The simulated world: Bolt in rapier3d or MuJoCo. This is the only module that imports a
+//! physics engine: rapier, and MuJoCo behind the `mujoco` feature (`mujoco`); the runner steps
+//! either through [`World`].
 //!
 //! - The robot is a reduced-coordinate multibody built by rapier3d-urdf, with a dynamic root (a
 //!   6-DoF floating base). Joints are driven by pure torques: rapier has no generalised-force

@@ -59,7 +59,7 @@ pub struct MujocoSettings {
     pub joint_damping: f64,
     /// Torque limit of each joint, by degree of freedom [N·m].
     pub torque_limits: Vec<f64>,
-    /// The contact parameters of the robot and the ground.
+    /// The contact and solver parameters of every contact (robot, ground, balls).
     pub contact: super::MujocoContact,
     /// The ground's heightfield; a plane at z = 0 without one.
     pub terrain: Option<super::Terrain>,
@@ -115,28 +115,35 @@ fn geom_shape(shape: &crate::robot::Shape) -> String {
     }
 }
 
-/// The terrain as an MJCF hfield: MuJoCo scales elevations in [0, 1] by size[2] and puts the
-/// geom's origin at the lowest point. MJCF's `elevation` is written as an image, its first row
-/// at +y (MuJoCo flips it into `hfield_data`); [`super::Terrain`]'s first row is at −y.
-fn hfield(t: &super::Terrain) -> (String, f64) {
+/// The terrain's lowest height and its span [m]: MuJoCo scales elevations in [0, 1] by the
+/// span and puts the geom's origin at the lowest point.
+fn elevation_range(t: &super::Terrain) -> (f64, f64) {
     let lo = t.heights.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = t.heights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     // A flat field still needs a positive elevation scale.
-    let span = (hi - lo).max(1e-6);
-    let mut elevation = String::with_capacity(t.heights.len() * 9);
-    for row in t.heights.chunks(t.samples).rev() {
-        for h in row {
-            let _ = write!(elevation, "{:.6} ", (h - lo) / span);
-        }
-    }
-    let half = t.size / 2.0;
-    let xml = format!(
-        "    <hfield name=\"terrain\" nrow=\"{n}\" ncol=\"{n}\" size=\"{half} {half} {span} 0.1\" \
-         elevation=\"{}\"/>",
-        elevation.trim_end(),
+    (lo, (hi - lo).max(1e-6))
+}
+
+/// The terrain's hfield asset: its grid and size only. The heights are written into the
+/// compiled model ([`fill_hfield`]), since several megabytes of MJCF text would be parsed again
+/// at every rebuild.
+fn hfield(t: &super::Terrain) -> String {
+    let (_, span) = elevation_range(t);
+    let half = (t.samples - 1) as f64 * t.cell / 2.0;
+    format!(
+        "    <hfield name=\"terrain\" nrow=\"{n}\" ncol=\"{n}\" size=\"{half} {half} {span} 0.1\"/>",
         n = t.samples
-    );
-    (xml, lo)
+    )
+}
+
+/// Writes the terrain's heights into the compiled model's hfield, normalised to [0, 1]. MuJoCo's
+/// `hfield_data` rows run along +y from −size, as [`super::Terrain`]'s (MJCF's `elevation`
+/// attribute would be an image, its first row at +y).
+fn fill_hfield(mj: &mut MjModel, t: &super::Terrain) {
+    let (lo, span) = elevation_range(t);
+    for (d, h) in mj.hfield_data_mut().iter_mut().zip(&t.heights) {
+        *d = ((h - lo) / span) as f32;
+    }
 }
 
 /// Bolt's MJCF, generated from `model` (see the module doc).
@@ -176,8 +183,8 @@ pub fn mjcf(model: &RobotModel, settings: &MujocoSettings) -> String {
              conaffinity=\"{ca}\" group=\"0\"/>"
         ),
         Some(t) => {
-            let (asset, lowest) = hfield(t);
-            let _ = writeln!(xml, "  <asset>\n{asset}\n  </asset>");
+            let (lowest, _) = elevation_range(t);
+            let _ = writeln!(xml, "  <asset>\n{}\n  </asset>", hfield(t));
             format!(
                 "    <geom name=\"ground\" type=\"hfield\" hfield=\"terrain\" pos=\"0 0 {lowest}\" \
                  contype=\"{ct}\" conaffinity=\"{ca}\" group=\"0\"/>"
@@ -311,8 +318,11 @@ impl MujocoSim {
         if found != 3017 && found != 3_017_000 {
             return Err(MujocoError::Version { found });
         }
-        let mj = MjModel::from_xml_string(&mjcf(model, settings))
+        let mut mj = MjModel::from_xml_string(&mjcf(model, settings))
             .map_err(|e| MujocoError::Model(e.to_string()))?;
+        if let Some(t) = &settings.terrain {
+            fill_hfield(&mut mj, t);
+        }
         let mut dofs = vec![(0, 0); model.dof_count()];
         let mut actuators = vec![0; model.dof_count()];
         for joint in model.joints() {
@@ -451,12 +461,16 @@ impl MujocoSim {
     /// MuJoCo's mass matrix of the last [`Self::set_state`], in the controller's ν
     /// (the module doc): T⁻ᵀ·M_mujoco·T⁻¹.
     pub fn mass_matrix(&self) -> DMatrix<f64> {
-        let nv = 6 + self.dofs.len();
-        let mut full = vec![0.0; nv * nv];
+        let all = self.data.model().ffi().nv as usize;
+        let mut full = vec![0.0; all * all];
         self.data
             .full_m(&mut full)
             .expect("a buffer of nv × nv for mj_fullM");
-        let m = DMatrix::from_row_slice(nv, nv, &full);
+        // The robot's block: its free joint and hinges come first, the balls after.
+        let nv = 6 + self.dofs.len();
+        let m = DMatrix::from_row_slice(all, all, &full)
+            .view((0, 0), (nv, nv))
+            .into_owned();
         // qvel = T⁻¹·ν: v the same, ω_body = Rᵀ·ω_world, the joints by address.
         let mut t_inv = DMatrix::zeros(nv, nv);
         let r = self.state().world_T_base.rotation.to_rotation_matrix();
@@ -556,12 +570,15 @@ impl MujocoWorld {
     }
 
     /// Rebuilds MuJoCo's model from the settings (a ball came or went) and carries over the
-    /// robot's state and that of the balls listed in `kept` (old indices) as the first balls of
-    /// the new model. The solver's warm start is lost.
+    /// robot's state, its controls and its part of the solver's warm start, and the state of
+    /// the balls listed in `kept` (old indices) as the first balls of the new model.
     fn rebuild(&mut self, kept: &[usize]) -> Result<(), super::SimError> {
         let robot = self.sim.state();
         let balls: Vec<BallState> = kept.iter().map(|&k| self.sim.ball(k)).collect();
         let mut sim = MujocoSim::new(&self.model, &self.settings).map_err(mujoco_error)?;
+        let nv = 6 + self.model.dof_count();
+        sim.data.qacc_warmstart_mut()[..nv].copy_from_slice(&self.sim.data.qacc_warmstart()[..nv]);
+        sim.data.ctrl_mut().copy_from_slice(self.sim.data.ctrl());
         sim.set_state(&robot);
         for (k, b) in balls.iter().enumerate() {
             sim.set_ball(k, b);
@@ -571,6 +588,28 @@ impl MujocoWorld {
         self.bodies = bodies;
         self.owners = owners;
         Ok(())
+    }
+
+    /// Removes the balls whose time is up, before a step (so that the last step's contacts
+    /// stay readable until the next). Should the smaller model not compile, which it did with
+    /// the balls, they stay for good.
+    fn remove_expired(&mut self) {
+        if !self.thrown.iter().any(|b| b.expires <= self.time) {
+            return;
+        }
+        let kept: Vec<usize> = (0..self.thrown.len())
+            .filter(|&k| self.thrown[k].expires > self.time)
+            .collect();
+        let balls = kept.iter().map(|&k| self.settings.balls[k]).collect();
+        let all = std::mem::replace(&mut self.settings.balls, balls);
+        if self.rebuild(&kept).is_ok() {
+            self.thrown = kept.iter().map(|&k| self.thrown[k]).collect();
+        } else {
+            self.settings.balls = all;
+            self.thrown
+                .iter_mut()
+                .for_each(|b| b.expires = f64::INFINITY);
+        }
     }
 
     /// Settings.
@@ -787,6 +826,7 @@ impl MujocoWorld {
 
     /// One step with joint torques `torques` [N·m], clamped to the limits.
     pub fn step(&mut self, _model: &RobotModel, torques: &[f64]) {
+        self.remove_expired();
         for ((a, &t), &l) in self
             .applied
             .iter_mut()
@@ -817,20 +857,6 @@ impl MujocoWorld {
         // stay those of the step just taken, as in rapier's report.
         self.sim.data.kinematics();
         self.time += self.config.dt;
-        if self.thrown.iter().any(|b| b.expires <= self.time) {
-            let kept: Vec<usize> = (0..self.thrown.len())
-                .filter(|&k| self.thrown[k].expires > self.time)
-                .collect();
-            let balls = kept.iter().map(|&k| self.settings.balls[k]).collect();
-            let thrown = kept.iter().map(|&k| self.thrown[k]).collect();
-            let all = std::mem::replace(&mut self.settings.balls, balls);
-            // The same robot with fewer balls compiled before; should it not, the balls stay.
-            if self.rebuild(&kept).is_ok() {
-                self.thrown = thrown;
-            } else {
-                self.settings.balls = all;
-            }
-        }
     }
 }
 

@@ -42,7 +42,8 @@ pub struct SimConfig {
     pub solver_iterations: usize,
     /// The physics engine (default: rapier).
     pub engine: super::Engine,
-    /// MuJoCo's contact parameters (default: MuJoCo's own).
+    /// MuJoCo's contact and solver parameters, checked only when the engine is MuJoCo
+    /// (default: [`super::MujocoContact`]'s, each with its reason).
     pub mujoco: super::MujocoContact,
 }
 
@@ -576,7 +577,9 @@ impl SimConfig {
         if let Some(t) = self.torque_limit {
             check("torque_limit", t, "positive", t > 0.0)?;
         }
-        self.mujoco.validate(self.dt)?;
+        if self.engine == super::Engine::Mujoco {
+            self.mujoco.validate(self.dt)?;
+        }
         let iterations = self.solver_iterations;
         check(
             "solver_iterations",
@@ -716,24 +719,26 @@ fn insert_ground(
     friction: f64,
 ) -> ColliderHandle {
     let ground_body = world.bodies.insert(RigidBodyBuilder::fixed());
-    let ground_collider = match terrain {
-        None => ColliderBuilder::cuboid(50.0, 50.0, 0.5).translation(Vec3::new(0.0, 0.0, -0.5)),
-        Some(t) => {
-            // parry's heightfield lies in its x–z plane, rows along z: rotated by +90° about
-            // x, local z is world −y.
-            let n = t.samples;
-            let mut data = vec![0.0f32; n * n];
-            for r in 0..n {
-                for j in 0..n {
-                    data[r + j * n] = t.heights[(n - 1 - r) * n + j] as f32;
+    let ground_collider =
+        match terrain {
+            None => ColliderBuilder::cuboid(50.0, 50.0, 0.5).translation(Vec3::new(0.0, 0.0, -0.5)),
+            Some(t) => {
+                // parry's heightfield lies in its x–z plane, rows along z: rotated by +90° about
+                // x, local z is world −y.
+                let n = t.samples;
+                let mut data = vec![0.0f32; n * n];
+                for r in 0..n {
+                    for j in 0..n {
+                        data[r + j * n] = t.heights[(n - 1 - r) * n + j] as f32;
+                    }
                 }
+                let heights = rapier3d::parry::utils::Array2::new(n, n, data);
+                let side = ((n - 1) as f64 * t.cell) as f32;
+                ColliderBuilder::heightfield(heights, Vec3::new(side, 1.0, side))
+                    .rotation(Vec3::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
             }
-            let heights = rapier3d::parry::utils::Array2::new(n, n, data);
-            ColliderBuilder::heightfield(heights, Vec3::new(t.size as f32, 1.0, t.size as f32))
-                .rotation(Vec3::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
         }
-    }
-    .friction(friction as f32);
+        .friction(friction as f32);
     world
         .colliders
         .insert_with_parent(ground_collider, ground_body, &mut world.bodies)

@@ -368,3 +368,42 @@ fn a_mode_that_does_not_fit_omega_is_refused() {
         assert!(err.to_string().contains("ω0"), "{err}");
     }
 }
+
+#[test]
+fn the_swing_lift_leaves_and_lands_still_peaks_at_one_and_its_derivatives_are_its_slopes() {
+    use gaitlab::gait::swing::lift_shape;
+    for b in [2, 3, 4] {
+        let apex = 3.0 / (3.0 + b as f64);
+        let (h, dh, _) = lift_shape(apex, b);
+        assert!(
+            (h - 1.0).abs() < 1e-12 && dh.abs() < 1e-12,
+            "b {b}: apex {h}, {dh}"
+        );
+        for s in [0.0, 1.0] {
+            let (h, dh, _) = lift_shape(s, b);
+            assert!(
+                h.abs() < 1e-12 && dh.abs() < 1e-12,
+                "b {b} at {s}: {h}, {dh}"
+            );
+        }
+        let e = 1e-6;
+        for k in 1..100 {
+            let s = k as f64 / 100.0;
+            let (h, dh, ddh) = lift_shape(s, b);
+            let (hp, dhp, _) = lift_shape(s + e, b);
+            let (hm, dhm, _) = lift_shape(s - e, b);
+            assert!(
+                ((hp - hm) / (2.0 * e) - dh).abs() < 1e-6,
+                "b {b}, σ {s}: dh"
+            );
+            assert!(
+                ((dhp - dhm) / (2.0 * e) - ddh).abs() < 1e-5,
+                "b {b}, σ {s}: ddh"
+            );
+            assert!((0.0..=1.0 + 1e-12).contains(&h));
+        }
+    }
+    // b = 3 is 64σ³(1−σ)³.
+    let s: f64 = 0.3;
+    assert!((lift_shape(s, 3).0 - 64.0 * (s * (1.0 - s)).powi(3)).abs() < 1e-12);
+}

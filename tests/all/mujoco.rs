@@ -498,3 +498,54 @@ fn a_loaded_foot_sinks_about_as_far_on_mujoco_as_on_rapier() {
     }
     assert!((rapier - mujoco).abs() < 0.001, "{rapier} against {mujoco}");
 }
+
+#[test]
+fn when_one_ball_expires_on_mujoco_the_others_fly_on_as_they_were() {
+    let config = gaitlab::sim::SimConfig {
+        gravity: 0.0,
+        ..on(gaitlab::sim::Engine::Mujoco)
+    };
+    let (robot, mut w) = world(config, 1.0);
+    let model = &robot.model;
+    let v = nalgebra::Vector3::new(0.5, 0.0, 0.0);
+    let b0 = nalgebra::Vector3::new(-3.0, 2.0, 1.0);
+    w.throw_ball(nalgebra::Vector3::new(3.0, -2.0, 1.0), -v, 0.2, 0.05, 0.1)
+        .unwrap();
+    w.throw_ball(b0, v, 0.1, 0.02, 1.0).unwrap();
+    for n in 1..=300 {
+        w.step(model, &[0.0; 6]);
+        let balls = w.balls();
+        let (p, r) = *balls.last().unwrap();
+        // Far from everything, the second ball flies straight on, before and after the first
+        // one's removal (semi-implicit Euler: exact for a constant velocity).
+        assert!(
+            (p - (b0 + v * (n as f64 * 0.001))).norm() < 1e-9,
+            "step {n}: {p:?}"
+        );
+        assert_eq!(r, 0.02);
+        assert_eq!(balls.len(), if n <= 100 { 2 } else { 1 }, "step {n}");
+    }
+}
+
+#[test]
+fn a_ball_with_non_finite_or_non_positive_values_is_refused_on_both_engines() {
+    for engine in [gaitlab::sim::Engine::Rapier, gaitlab::sim::Engine::Mujoco] {
+        let (_, mut w) = world(on(engine), 0.5);
+        let (p, v) = (
+            nalgebra::Vector3::new(0.0, 1.0, 0.5),
+            nalgebra::Vector3::y(),
+        );
+        let nan = nalgebra::Vector3::new(f64::NAN, 0.0, 0.0);
+        for (from, velocity, mass, radius) in [
+            (nan, v, 0.1, 0.03),
+            (p, nan, 0.1, 0.03),
+            (p, v, f64::INFINITY, 0.03),
+            (p, v, 0.0, 0.03),
+            (p, v, 0.1, -0.03),
+        ] {
+            let e = w.throw_ball(from, velocity, mass, radius, 1.0).unwrap_err();
+            assert!(e.to_string().contains("ball."), "{engine:?}: {e}");
+        }
+        assert!(w.balls().is_empty());
+    }
+}

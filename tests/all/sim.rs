@@ -345,6 +345,10 @@ fn mujoco_in_a_build_without_it_says_how_to_enable_it() {
 #[test]
 fn mujocos_contact_parameters_are_checked_in_every_build() {
     let text = std::fs::read_to_string("assets/scenarios/walk-forward.toml").unwrap();
+    // rapier ignores them, whatever they are.
+    let rapier = format!("{text}\n[sim.mujoco]\nsolref = [0.001, 1.0]\n");
+    gaitlab::scenario::Scenario::parse(&rapier, "on rapier").unwrap();
+    let text = text.replacen("[sim]\n", "[sim]\nengine = \"mujoco\"\n", 1);
     let bad = format!("{text}\n[sim.mujoco]\nsolref = [0.001, 1.0]\n");
     let e = gaitlab::scenario::Scenario::parse(&bad, "too stiff").unwrap_err();
     assert!(e.to_string().contains("mujoco.solref[0]"), "{e}");
@@ -360,5 +364,7 @@ fn mujocos_contact_parameters_are_checked_in_every_build() {
         scenario.file.sim.mujoco.cone,
         gaitlab::sim::MujocoCone::Pyramidal
     );
-    gaitlab::runner::Runner::new(RobotDescription::bolt(), scenario.runner_config()).unwrap();
+    if cfg!(feature = "mujoco") {
+        gaitlab::runner::Runner::new(RobotDescription::bolt(), scenario.runner_config()).unwrap();
+    }
 }
