@@ -30,10 +30,10 @@ pub fn lift_shape(s: f64, b: i32) -> (f64, f64, f64) {
     (f / peak, df / peak, ddf / peak)
 }
 
-/// The exponent of the lift's descent.
+/// The exponent of the lift's descent in walking: 64σ³(1−σ)³.
 pub const LIFT_DESCENT: i32 = 3;
 
-/// The swing's lift, [`lift_shape`] with the descent [`LIFT_DESCENT`].
+/// The swing's lift in walking, [`lift_shape`] with the descent [`LIFT_DESCENT`].
 pub fn lift(s: f64) -> (f64, f64, f64) {
     lift_shape(s, LIFT_DESCENT)
 }

@@ -33,6 +33,10 @@ pub struct WbcConfig {
     pub swing_kd: f64,
     /// Swing-foot lift at mid-swing [m] (default: 0.05).
     pub swing_height: f64,
+    /// The exponent b of the swing's lift σ³(1−σ)^b in running, in [2, 6]: a smaller b keeps
+    /// the foot up longer and lands it later (default: 3, 64σ³(1−σ)³ as in walking; 2 gives
+    /// flights within 20 % of nominal and slows run-forward: docs/measurements.md).
+    pub swing_descent_running: i32,
     /// How far below the ground the swing foot aims, so that it lands on time [m]
     /// (default: 0.0).
     pub touchdown_depth: f64,
@@ -209,6 +213,12 @@ impl WbcConfig {
             true,
         )?;
         check("touchdown_depth", c.touchdown_depth, "finite", true)?;
+        check(
+            "swing_descent_running",
+            f64::from(c.swing_descent_running),
+            "an integer in [2, 6]",
+            (2..=6).contains(&c.swing_descent_running),
+        )?;
         Ok(())
     }
 }
@@ -286,6 +296,7 @@ impl Default for WbcConfig {
             swing_kp: 800.0,
             swing_kd: 20.0,
             swing_height: 0.05,
+            swing_descent_running: 3,
             touchdown_depth: 0.0,
             flight_lift: 0.03,
             landing_rate: 20.0,

@@ -10,8 +10,9 @@
 //!
 //! The swing foot moves from where it lifted to the stepper's adapted footstep, arriving at the
 //! adapted touchdown time: horizontal motion on a minimum-jerk profile, vertical lift
-//! 64σ³(1−σ)³ that leaves and lands with zero vertical speed. In flight the other leg holds its
-//! foot under the hip, raised.
+//! σ³(1−σ)^b that leaves and lands with zero vertical speed (64σ³(1−σ)³ in walking;
+//! `swing_descent_running` sets b in running). In flight the other leg holds its foot under the
+//! hip, raised.
 //!
 //! Two methods turn these references into torques ([`WbcMethod`]):
 //! - `inverse-dynamics` (the default): one QP over the generalized accelerations and the

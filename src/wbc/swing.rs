@@ -1,9 +1,10 @@
 //! The swing foot's path: from where it lifted to the adapted footstep, arriving at the adapted
-//! touchdown time. Horizontal motion on a minimum-jerk profile, vertical lift 64σ³(1−σ)³ that
-//! leaves and lands with zero vertical speed.
+//! touchdown time. Horizontal motion on a minimum-jerk profile, vertical lift σ³(1−σ)^b that
+//! leaves and lands with zero vertical speed (b = 3 in walking, `swing_descent_running` in
+//! running).
 
 use super::targets::FootTarget;
-use crate::gait::swing::{lift, min_jerk};
+use crate::gait::swing::{lift_shape, min_jerk};
 use nalgebra::Vector3;
 
 /// Where a swing began.
@@ -17,8 +18,8 @@ pub(super) struct Swing {
 
 impl Swing {
     /// The foot's reference at `step_time` on the way to `goal` (foot frame), landing at
-    /// `touchdown_time` after lifting by `height` at mid-swing. `supported`: whether the leg
-    /// carries its own weight (the robot stands on the other foot).
+    /// `touchdown_time` after lifting by `height` at the apex. `supported`: whether the leg
+    /// carries its own weight (the robot stands on the other foot). `descent`: the lift's b.
     pub fn target(
         &self,
         goal: Vector3<f64>,
@@ -26,11 +27,12 @@ impl Swing {
         touchdown_time: f64,
         height: f64,
         supported: bool,
+        descent: i32,
     ) -> FootTarget {
         let duration = (touchdown_time - self.start_time).max(1e-3);
         let sigma = (step_time - self.start_time) / duration;
         let (s, ds, dds) = min_jerk(sigma);
-        let (h, dh, ddh) = lift(sigma);
+        let (h, dh, ddh) = lift_shape(sigma, descent);
         let up = Vector3::new(0.0, 0.0, height);
         FootTarget {
             position: self.start + (goal - self.start) * s + up * h,

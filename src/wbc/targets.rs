@@ -128,6 +128,11 @@ impl References {
             step.plan.step_time,
             c.swing_height,
             step.phase == Phase::Stance,
+            if n.mode.has_flight() {
+                c.swing_descent_running
+            } else {
+                crate::gait::swing::LIFT_DESCENT
+            },
         );
         Targets {
             angular_momentum: i.measured.angular_momentum,

@@ -439,3 +439,40 @@ fn bad_controller_settings_and_limits_are_refused() {
     let out = controller.step(&state, 0.0);
     assert!(out.wbc.torques.iter().all(|t| t.abs() <= 1.0 + 1e-9));
 }
+
+/// run-in-place's mean flight per step over its last 2 s, from the simulator's contacts [s],
+/// with the running swing's lift descent `b`.
+fn run_in_place_flight(b: i32) -> f64 {
+    let text = std::fs::read_to_string("assets/scenarios/run-in-place.toml").unwrap();
+    let text = format!("{text}\n[wbc]\nswing_descent_running = {b}\n");
+    let scenario = Scenario::parse(&text, "run-in-place").unwrap();
+    let summary = gaitlab::headless::run_scenario(
+        &scenario,
+        Some(6.0),
+        &mut gaitlab::headless::NoSink,
+        false,
+    )
+    .unwrap();
+    assert!(!summary.fell, "b = {b}: {}", summary.report());
+    summary.flight_time[0] / summary.flight_time[1]
+}
+
+#[test]
+fn a_swing_foot_kept_up_longer_lands_on_time_and_the_flight_lasts_as_planned() {
+    // With 64σ³(1−σ)³ the landing foot is under 5 mm up for the swing's last 15 %, touches
+    // ~38 ms early and bounces: the flight from the contacts is 70 % of nominal. With
+    // σ³(1−σ)² it lands on time: 84 % (docs/measurements.md).
+    let (low, high) = (run_in_place_flight(3), run_in_place_flight(2));
+    assert!(low < 0.75, "b = 3: {low}");
+    assert!(high > 0.8, "b = 2: {high}");
+}
+
+#[test]
+fn a_running_lift_descent_outside_two_to_six_is_refused() {
+    let text = std::fs::read_to_string("assets/scenarios/run-in-place.toml").unwrap();
+    for b in [1, 7] {
+        let bad = format!("{text}\n[wbc]\nswing_descent_running = {b}\n");
+        let e = Scenario::parse(&bad, "bad").unwrap_err();
+        assert!(e.to_string().contains("swing_descent_running"), "{e}");
+    }
+}
