@@ -12,10 +12,10 @@
 //!
 //! Every link's URDF collision shapes touch the ground and the balls, with the scenario's
 //! friction and contact parameters, never each other (as in rapier). The ground is a plane, or
-//! the terrain as an `hfield`. A thrown ball is a free body: MuJoCo's model is fixed once
-//! compiled, so a throw (and a ball's removal) rebuilds it and carries the state over. Each
-//! joint has a `motor` whose `ctrlrange` is its torque limit, so MuJoCo clamps as rapier's joint
-//! limit does.
+//! the terrain as an `hfield` with flat ground around its patch. A thrown ball is a free body:
+//! MuJoCo's model is fixed once compiled, so a throw (and a ball's removal) rebuilds it and
+//! carries the state over. Each joint has a `motor` whose `ctrlrange` is its torque limit, so
+//! MuJoCo clamps as rapier's joint limit does.
 //!
 //! Coordinates: MuJoCo's free joint has qpos = (p, q_wxyz) and qvel = (v_world, ω_body). The
 //! controller's ν = (v_B, ω_world, q̇), so ν = T·qvel with T = diag(1₃, R, P) (R the base's
@@ -185,10 +185,20 @@ pub fn mjcf(model: &RobotModel, settings: &MujocoSettings) -> String {
         Some(t) => {
             let (lowest, _) = elevation_range(t);
             let _ = writeln!(xml, "  <asset>\n{}\n  </asset>", hfield(t));
-            format!(
+            let mut geoms = format!(
                 "    <geom name=\"ground\" type=\"hfield\" hfield=\"terrain\" pos=\"0 0 {lowest}\" \
                  contype=\"{ct}\" conaffinity=\"{ca}\" group=\"0\"/>"
-            )
+            );
+            // The flat ground around the patch.
+            for (c, h) in t.surround() {
+                let _ = write!(
+                    geoms,
+                    "\n    <geom type=\"box\" pos=\"{} {} {}\" size=\"{} {} {}\" contype=\"{ct}\" \
+                     conaffinity=\"{ca}\" group=\"0\"/>",
+                    c[0], c[1], c[2], h[0], h[1], h[2]
+                );
+            }
+            geoms
         }
     };
     let _ = writeln!(xml, "  <worldbody>\n{ground}");

@@ -84,6 +84,21 @@ impl Terrain {
         }
     }
 
+    /// The flat ground around the patch, where [`Self::height_at`] is 0: four boxes, top at
+    /// z = 0, reaching 50 m from the origin as the flat ground does. Each is (centre, half
+    /// extents) [m].
+    pub fn surround(&self) -> [([f64; 3], [f64; 3]); 4] {
+        const REACH: f64 = 50.0;
+        let half = (self.samples - 1) as f64 * self.cell / 2.0;
+        let l = (REACH - half) / 2.0;
+        [
+            ([half + l, 0.0, -0.5], [l, REACH, 0.5]),
+            ([-half - l, 0.0, -0.5], [l, REACH, 0.5]),
+            ([0.0, half + l, -0.5], [half, l, 0.5]),
+            ([0.0, -half - l, -0.5], [half, l, 0.5]),
+        ]
+    }
+
     /// Height at (x, y), bilinear between samples; 0 outside the patch [m].
     pub fn height_at(&self, x: f64, y: f64) -> f64 {
         let half = self.size / 2.0;

@@ -149,7 +149,8 @@ pub struct Sim {
     link_offsets: Vec<Isometry3<f64>>,
     link_of_collider: HashMap<ColliderHandle, usize>,
     feet: [usize; 2],
-    ground: ColliderHandle,
+    /// The ground's colliders: a box, or the terrain and the flat ground around it.
+    ground: Vec<ColliderHandle>,
     terrain: Option<Terrain>,
     torque_limits: Vec<f64>,
     applied: Vec<f64>,
@@ -418,9 +419,9 @@ impl Sim {
         let mut report = ContactReport::default();
         let dt = self.config.dt;
         for pair in self.world.contact_pairs() {
-            let other = if pair.collider1 == self.ground {
+            let other = if self.ground.contains(&pair.collider1) {
                 pair.collider2
-            } else if pair.collider2 == self.ground {
+            } else if self.ground.contains(&pair.collider2) {
                 pair.collider1
             } else {
                 if let Some(link) = self.ball_hit(pair.collider1, pair.collider2)
@@ -437,7 +438,7 @@ impl Sim {
                 continue;
             };
             // The pair's impulse is the push on collider2 (the contact test checks the sign).
-            let sign = if pair.collider1 == self.ground {
+            let sign = if self.ground.contains(&pair.collider1) {
                 1.0
             } else {
                 -1.0
@@ -712,34 +713,51 @@ fn set_joints(
     }
 }
 
-/// Inserts the ground: a large box top at z = 0, or the terrain's heightfield.
+/// Inserts the ground: a large box top at z = 0, or the terrain's heightfield and the flat
+/// ground around it.
 fn insert_ground(
     world: &mut PhysicsWorld,
     terrain: Option<&Terrain>,
     friction: f64,
-) -> ColliderHandle {
+) -> Vec<ColliderHandle> {
     let ground_body = world.bodies.insert(RigidBodyBuilder::fixed());
-    let ground_collider =
-        match terrain {
-            None => ColliderBuilder::cuboid(50.0, 50.0, 0.5).translation(Vec3::new(0.0, 0.0, -0.5)),
-            Some(t) => {
-                // parry's heightfield lies in its x–z plane, rows along z: rotated by +90° about
-                // x, local z is world −y.
-                let n = t.samples;
-                let mut data = vec![0.0f32; n * n];
-                for r in 0..n {
-                    for j in 0..n {
-                        data[r + j * n] = t.heights[(n - 1 - r) * n + j] as f32;
-                    }
-                }
-                let heights = rapier3d::parry::utils::Array2::new(n, n, data);
-                let side = ((n - 1) as f64 * t.cell) as f32;
-                ColliderBuilder::heightfield(heights, Vec3::new(side, 1.0, side))
-                    .rotation(Vec3::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
-            }
+    let colliders = match terrain {
+        None => {
+            vec![ColliderBuilder::cuboid(50.0, 50.0, 0.5).translation(Vec3::new(0.0, 0.0, -0.5))]
         }
-        .friction(friction as f32);
-    world
-        .colliders
-        .insert_with_parent(ground_collider, ground_body, &mut world.bodies)
+        Some(t) => {
+            // parry's heightfield lies in its x–z plane, rows along z: rotated by +90° about
+            // x, local z is world −y.
+            let n = t.samples;
+            let mut data = vec![0.0f32; n * n];
+            for r in 0..n {
+                for j in 0..n {
+                    data[r + j * n] = t.heights[(n - 1 - r) * n + j] as f32;
+                }
+            }
+            let heights = rapier3d::parry::utils::Array2::new(n, n, data);
+            let side = ((n - 1) as f64 * t.cell) as f32;
+            let mut all = vec![
+                ColliderBuilder::heightfield(heights, Vec3::new(side, 1.0, side))
+                    .rotation(Vec3::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0)),
+            ];
+            for (c, h) in t.surround() {
+                all.push(
+                    ColliderBuilder::cuboid(h[0] as f32, h[1] as f32, h[2] as f32)
+                        .translation(Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)),
+                );
+            }
+            all
+        }
+    };
+    colliders
+        .into_iter()
+        .map(|c| {
+            world.colliders.insert_with_parent(
+                c.friction(friction as f32),
+                ground_body,
+                &mut world.bodies,
+            )
+        })
+        .collect()
 }

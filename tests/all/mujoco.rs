@@ -549,3 +549,47 @@ fn a_ball_with_non_finite_or_non_positive_values_is_refused_on_both_engines() {
         assert!(w.balls().is_empty());
     }
 }
+
+#[test]
+fn beyond_the_terrains_patch_the_ground_is_flat_on_both_engines() {
+    use gaitlab::sim::Engine;
+    for engine in [Engine::Rapier, Engine::Mujoco] {
+        let config = gaitlab::sim::SimConfig {
+            terrain: Some(gaitlab::sim::TerrainConfig {
+                amplitude: 0.03,
+                size: 4.0,
+                ..Default::default()
+            }),
+            ..on(engine)
+        };
+        let (robot, mut w) = world(config, 0.5);
+        // Outside the 4 m patch on every side, and one inside.
+        let spots = [
+            (3.0, 0.5),
+            (-2.5, -1.0),
+            (0.5, 2.6),
+            (-1.0, -3.5),
+            (1.3, 0.9),
+        ];
+        for &(x, y) in &spots {
+            let from = nalgebra::Vector3::new(x, y, 0.2);
+            w.throw_ball(from, nalgebra::Vector3::zeros(), 0.1, 0.02, 10.0)
+                .unwrap();
+        }
+        for _ in 0..1000 {
+            w.step(&robot.model, &[0.0; 6]);
+        }
+        let balls = w.balls();
+        assert_eq!(balls.len(), spots.len(), "{engine:?}: a ball fell through");
+        for (k, (p, r)) in balls.into_iter().enumerate() {
+            let h = w.ground_height(p.x, p.y);
+            assert!(
+                (p.z - r - h).abs() < 0.004,
+                "{engine:?}, ball {k} at {p:?}: ground {h}"
+            );
+            if k < 4 {
+                assert_eq!(h, 0.0, "outside the patch");
+            }
+        }
+    }
+}
