@@ -338,14 +338,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
 
 /// `gaitlab view`: the viewer on a scenario.
 fn view(args: ViewArgs) -> anyhow::Result<()> {
-    let mut scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
+    let scenario = gaitlab::scenario::Scenario::load(&args.scenario)?;
     if let Some(s) = args.quit_after
         && !(s.is_finite() && s >= 0.0)
     {
         anyhow::bail!("--quit-after {s} must be a non-negative number of seconds");
-    }
-    if let Some(engine) = args.engine {
-        scenario.file.sim.engine = engine;
     }
     gaitlab::viewer::app::run(scenario, args.engine, args.quit_after)?;
     Ok(())

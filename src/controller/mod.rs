@@ -180,6 +180,7 @@ impl Controller {
             actuation.armature,
             Motion {
                 swing_height: config.wbc.swing_height,
+                swing_descent_running: config.wbc.swing_descent_running,
                 landing_rate: config.wbc.landing_rate,
                 height_gains: crate::centroidal::HeightGains {
                     kp: config.wbc.height_kp,

@@ -1,7 +1,7 @@
 //! The swing foot's path in time, shared by the controller that tracks it and the capability
 //! model that judges whether the leg can: horizontal motion on a minimum-jerk profile, vertical
-//! lift 64σ³(1−σ)³ that leaves and lands with zero vertical speed, both of σ ∈ [0, 1], the
-//! fraction of the swing done.
+//! lift σ³(1−σ)^b that leaves and lands with zero vertical speed (b = 3, 64σ³(1−σ)³, in the
+//! walking modes), both of σ ∈ [0, 1], the fraction of the swing done.
 
 /// The minimum-jerk profile 10σ³ − 15σ⁴ + 6σ⁵ and its first two derivatives in σ.
 pub fn min_jerk(s: f64) -> (f64, f64, f64) {
@@ -30,10 +30,11 @@ pub fn lift_shape(s: f64, b: i32) -> (f64, f64, f64) {
     (f / peak, df / peak, ddf / peak)
 }
 
-/// The exponent of the lift's descent in walking: 64σ³(1−σ)³.
+/// The exponent of the lift's descent in the walking modes: 64σ³(1−σ)³.
 pub const LIFT_DESCENT: i32 = 3;
 
-/// The swing's lift in walking, [`lift_shape`] with the descent [`LIFT_DESCENT`].
-pub fn lift(s: f64) -> (f64, f64, f64) {
-    lift_shape(s, LIFT_DESCENT)
+/// The lift's exponent b for a step: [`LIFT_DESCENT`] in the walking modes, `running` (the
+/// controller's `swing_descent_running`) in a mode with flight.
+pub fn descent(has_flight: bool, running: i32) -> i32 {
+    if has_flight { running } else { LIFT_DESCENT }
 }

@@ -29,7 +29,7 @@ pub use online::{OnlineBounds, StepLimits};
 
 use super::{BASE_DOFS, BipedLayout, Dynamics, JointKind, Kinematics, RobotModel, RobotState};
 use crate::centroidal::{flight_state, gravity_vector};
-use crate::gait::swing::{lift, min_jerk};
+use crate::gait::swing::{descent, lift_shape, min_jerk};
 use crate::gait::{Foot, Gait, NominalStep};
 use nalgebra::{Isometry3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -83,8 +83,10 @@ impl Default for CapabilityConfig {
 /// How the controller moves the robot, as far as the capability model needs it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Motion {
-    /// The swing foot's lift at mid-swing [m].
+    /// The swing foot's lift at its apex [m].
     pub swing_height: f64,
+    /// The lift's exponent b in running (`[wbc] swing_descent_running`).
+    pub swing_descent_running: i32,
     /// Rate λ at which the CoM height reference joins the nominal after a touchdown that lands
     /// at another vertical speed than the step starts with, (δż·t)·e^{−λt} [1/s].
     pub landing_rate: f64,
@@ -676,6 +678,7 @@ impl Capability {
         kin.update(model, &self.standing);
         let mut offset = kin.com(model) - self.standing.world_T_base.translation.vector;
         let landing = self.landing(n, prev, samples, h);
+        let b = descent(n.mode.has_flight(), self.motion.swing_descent_running);
         let mut placed = Vec::with_capacity(samples + 1);
         for i in 0..=samples {
             let t = i as f64 * h;
@@ -684,7 +687,7 @@ impl Capability {
             let sigma = t / n.step_time;
             let swing_at = start
                 + (end - start) * min_jerk(sigma).0
-                + Vector3::new(0.0, 0.0, self.motion.swing_height * lift(sigma).0);
+                + Vector3::new(0.0, 0.0, self.motion.swing_height * lift_shape(sigma, b).0);
             let mut targets = vec![(swing, swing_at + Vector3::new(0.0, 0.0, r))];
             // The stance foot stays on its CoP through the stance, and through sneaking's
             // ballistic phase; a running stance leg follows the body in flight.

@@ -70,7 +70,8 @@ pub struct MujocoSettings {
 /// A thrown ball: a free body with a sphere.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BallBody {
-    /// Its centre when the model is built, world frame [m].
+    /// Where it was thrown from, its pose in the MJCF; the world sets each ball's state after
+    /// every build [m].
     pub position: Vector3<f64>,
     /// Mass [kg].
     pub mass: f64,
@@ -129,7 +130,7 @@ fn elevation_range(t: &super::Terrain) -> (f64, f64) {
 /// at every rebuild.
 fn hfield(t: &super::Terrain) -> String {
     let (_, span) = elevation_range(t);
-    let half = (t.samples - 1) as f64 * t.cell / 2.0;
+    let half = t.half_side();
     format!(
         "    <hfield name=\"terrain\" nrow=\"{n}\" ncol=\"{n}\" size=\"{half} {half} {span} 0.1\"/>",
         n = t.samples
@@ -437,28 +438,43 @@ impl MujocoSim {
         state
     }
 
-    /// The ground's height under (x, y), as MuJoCo's ray from 10 m above finds it [m]; `None`
-    /// off the ground.
-    pub fn ground_height(&self, x: f64, y: f64) -> Option<f64> {
-        let top = 10.0;
-        // Only group 0, the ground; static geoms included.
-        let groups: [u8; 6] = [1, 0, 0, 0, 0, 0];
+    /// The first geom of the `group` (0 the ground, 1 the robot, 2 the balls) that a ray from
+    /// `origin` along the unit `direction` meets, and how far away [m] (MuJoCo's `mj_ray`;
+    /// `statics`: whether geoms of the world body count).
+    fn ray(
+        &self,
+        origin: &Vector3<f64>,
+        direction: &Vector3<f64>,
+        group: usize,
+        statics: bool,
+    ) -> Option<(usize, f64)> {
+        let mut groups = [0u8; 6];
+        groups[group] = 1;
         let mut geom = -1;
-        // SAFETY: as in `MujocoWorld::ray_cast`.
+        // SAFETY: the model and data are MuJoCo's own, alive for the call; mj_ray only reads
+        // them and writes `geom`; the normal is not asked for.
         let distance = unsafe {
             mujoco_rs::mujoco_c::mj_ray(
                 self.data.model().ffi(),
                 self.data.ffi(),
-                &[x, y, top],
-                &[0.0, 0.0, -1.0],
+                &[origin.x, origin.y, origin.z],
+                &[direction.x, direction.y, direction.z],
                 groups.as_ptr(),
-                true,
+                statics,
                 -1,
                 &mut geom,
                 std::ptr::null_mut(),
             )
         };
-        (geom >= 0 && distance >= 0.0).then_some(top - distance)
+        (geom >= 0 && distance >= 0.0).then_some((geom as usize, distance))
+    }
+
+    /// The ground's height under (x, y), as MuJoCo's ray from 10 m above finds it [m]; `None`
+    /// off the ground.
+    pub fn ground_height(&self, x: f64, y: f64) -> Option<f64> {
+        let top = 10.0;
+        self.ray(&Vector3::new(x, y, top), &-Vector3::z(), 0, true)
+            .map(|(_, d)| top - d)
     }
 
     /// The summed normal force of every contact of the last step [N].
@@ -757,29 +773,12 @@ impl MujocoWorld {
             return None;
         }
         let dir = direction / norm;
-        // Only group 1, the robot's geoms; no static geom (the ground).
-        let groups: [u8; 6] = [0, 1, 0, 0, 0, 0];
-        let mut geom = -1;
-        let data = &self.sim.data;
-        // SAFETY: the model and data are MuJoCo's own, alive for the call; mj_ray only reads
-        // them and writes `geom`; the normal is not asked for.
-        let distance = unsafe {
-            mujoco_rs::mujoco_c::mj_ray(
-                data.model().ffi(),
-                data.ffi(),
-                &[origin.x, origin.y, origin.z],
-                &[dir.x, dir.y, dir.z],
-                groups.as_ptr(),
-                false,
-                -1,
-                &mut geom,
-                std::ptr::null_mut(),
-            )
-        };
-        if geom < 0 || !(0.0..=max).contains(&distance) {
+        // The robot's geoms; no geom of the world body (the ground).
+        let (geom, distance) = self.sim.ray(origin, &dir, 1, false)?;
+        if distance > max {
             return None;
         }
-        match self.owners.get(geom as usize) {
+        match self.owners.get(geom) {
             Some(&Owner::Link(link)) => Some((link, origin + dir * distance)),
             _ => None,
         }

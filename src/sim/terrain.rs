@@ -84,12 +84,18 @@ impl Terrain {
         }
     }
 
+    /// Half the side of the sampled patch, (samples − 1)·cell/2 [m]: where every engine's
+    /// field ends.
+    pub fn half_side(&self) -> f64 {
+        (self.samples - 1) as f64 * self.cell / 2.0
+    }
+
     /// The flat ground around the patch, where [`Self::height_at`] is 0: four boxes, top at
     /// z = 0, reaching 50 m from the origin as the flat ground does. Each is (centre, half
     /// extents) [m].
     pub fn surround(&self) -> [([f64; 3], [f64; 3]); 4] {
         const REACH: f64 = 50.0;
-        let half = (self.samples - 1) as f64 * self.cell / 2.0;
+        let half = self.half_side();
         let l = (REACH - half) / 2.0;
         [
             ([half + l, 0.0, -0.5], [l, REACH, 0.5]),
@@ -101,7 +107,7 @@ impl Terrain {
 
     /// Height at (x, y), bilinear between samples; 0 outside the patch [m].
     pub fn height_at(&self, x: f64, y: f64) -> f64 {
-        let half = self.size / 2.0;
+        let half = self.half_side();
         let (u, v) = ((x + half) / self.cell, (y + half) / self.cell);
         if u < 0.0 || v < 0.0 || u >= (self.samples - 1) as f64 || v >= (self.samples - 1) as f64 {
             return 0.0;

@@ -736,7 +736,7 @@ fn insert_ground(
                 }
             }
             let heights = rapier3d::parry::utils::Array2::new(n, n, data);
-            let side = ((n - 1) as f64 * t.cell) as f32;
+            let side = (2.0 * t.half_side()) as f32;
             let mut all = vec![
                 ColliderBuilder::heightfield(heights, Vec3::new(side, 1.0, side))
                     .rotation(Vec3::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0)),

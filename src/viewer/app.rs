@@ -124,10 +124,10 @@ struct App {
 impl App {
     fn new(scenario: Scenario, engine: Option<crate::sim::Engine>) -> anyhow::Result<Self> {
         let name = scenario.name.clone();
-        let mut session = Session::new(scenario)?;
-        if let Some(engine) = engine {
-            session.keep_engine(engine);
-        }
+        let session = match engine {
+            Some(engine) => Session::on_engine(scenario, engine)?,
+            None => Session::new(scenario)?,
+        };
         let controls = Controls::new(&name, session.runner());
         let kin = Kinematics::new(&session.runner().robot().model);
         Ok(Self {

@@ -483,10 +483,13 @@ impl Session {
         Ok(self.last_tick.insert(frame))
     }
 
-    /// Keeps `engine` for every reset and scenario loaded from now on (the run in progress is
-    /// left as it is).
-    pub fn keep_engine(&mut self, engine: crate::sim::Engine) {
-        self.engine = Some(engine);
+    /// A session on `engine` instead of the scenario's, kept for every reset and scenario
+    /// loaded.
+    pub fn on_engine(mut scenario: Scenario, engine: crate::sim::Engine) -> anyhow::Result<Self> {
+        scenario.file.sim.engine = engine;
+        let mut session = Self::new(scenario)?;
+        session.engine = Some(engine);
+        Ok(session)
     }
 
     /// Runs until `time` [s] (or a fall).

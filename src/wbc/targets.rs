@@ -128,11 +128,7 @@ impl References {
             step.plan.step_time,
             c.swing_height,
             step.phase == Phase::Stance,
-            if n.mode.has_flight() {
-                c.swing_descent_running
-            } else {
-                crate::gait::swing::LIFT_DESCENT
-            },
+            crate::gait::swing::descent(n.mode.has_flight(), c.swing_descent_running),
         );
         Targets {
             angular_momentum: i.measured.angular_momentum,

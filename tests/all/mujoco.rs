@@ -229,12 +229,31 @@ fn mujocos_heightfield_is_the_terrains_heights() {
     );
 }
 
-/// Bolt in `config` (the engine it names), standing, its base at `height`.
-fn world(config: gaitlab::sim::SimConfig, height: f64) -> (RobotDescription, gaitlab::sim::World) {
+/// Bolt in `config` (the engine it names), at rest in `state`.
+fn world_at(
+    config: gaitlab::sim::SimConfig,
+    state: &RobotState,
+) -> (RobotDescription, gaitlab::sim::World) {
     let robot = RobotDescription::bolt();
-    let state = RobotState::at_rest(Isometry3::translation(0.0, 0.0, height), standing());
-    let world = gaitlab::sim::World::new(&robot, config, &state, "FL_FOOT", "FR_FOOT").unwrap();
+    let world = gaitlab::sim::World::new(&robot, config, state, "FL_FOOT", "FR_FOOT").unwrap();
     (robot, world)
+}
+
+/// Bolt in `config`, standing, its base at `height`.
+fn world(config: gaitlab::sim::SimConfig, height: f64) -> (RobotDescription, gaitlab::sim::World) {
+    world_at(
+        config,
+        &RobotState::at_rest(Isometry3::translation(0.0, 0.0, height), standing()),
+    )
+}
+
+/// Bolt on `engine` without gravity, its base 1 m up.
+fn floating(engine: gaitlab::sim::Engine) -> (RobotDescription, gaitlab::sim::World) {
+    let config = gaitlab::sim::SimConfig {
+        gravity: 0.0,
+        ..on(engine)
+    };
+    world(config, 1.0)
 }
 
 fn on(engine: gaitlab::sim::Engine) -> gaitlab::sim::SimConfig {
@@ -281,13 +300,11 @@ fn a_robot_lying_on_the_ground_touches_it_with_the_same_links_on_both_engines() 
     use gaitlab::sim::Engine;
     let lying = |engine| {
         // On its back, the legs folded up: the base and the shoulders touch the ground.
-        let (robot, mut w) = world(on(engine), 0.5);
         let pose = Isometry3::from_parts(
             nalgebra::Translation3::new(0.0, 0.0, 0.035),
             nalgebra::UnitQuaternion::from_euler_angles(0.0, std::f64::consts::FRAC_PI_2, 0.0),
         );
-        let state = RobotState::at_rest(pose, standing());
-        w = gaitlab::sim::World::new(&robot, *w.config(), &state, "FL_FOOT", "FR_FOOT").unwrap();
+        let (robot, mut w) = world_at(on(engine), &RobotState::at_rest(pose, standing()));
         let mut links = std::collections::BTreeSet::new();
         for _ in 0..200 {
             w.step(&robot.model, &[0.0; 6]);
@@ -346,11 +363,7 @@ fn a_ball_rests_on_mujocos_terrain_at_the_terrain_height() {
 
 #[test]
 fn a_ball_thrown_at_floating_bolt_on_mujoco_passes_on_its_momentum_and_expires() {
-    let config = gaitlab::sim::SimConfig {
-        gravity: 0.0,
-        ..on(gaitlab::sim::Engine::Mujoco)
-    };
-    let (robot, mut w) = world(config, 1.0);
+    let (robot, mut w) = floating(gaitlab::sim::Engine::Mujoco);
     let model = &robot.model;
     let mut k = Kinematics::new(model);
     let (m, v) = (0.1, nalgebra::Vector3::new(0.0, -3.0, 0.0));
@@ -421,11 +434,7 @@ fn a_ball_hit_passes_on_the_same_momentum_on_both_engines() {
     // rapier's ball has a restitution of 0.5 against the robot's 0 (their mean, 0.25, in soft
     // contacts); MuJoCo's contacts are critically damped. Both nearly stop the ball.
     let hit = |engine| {
-        let config = gaitlab::sim::SimConfig {
-            gravity: 0.0,
-            ..on(engine)
-        };
-        let (robot, mut w) = world(config, 1.0);
+        let (robot, mut w) = floating(engine);
         let model = &robot.model;
         w.step(model, &[0.0; 6]);
         let base = w.link_poses()[model.root()].translation.vector;
@@ -501,11 +510,7 @@ fn a_loaded_foot_sinks_about_as_far_on_mujoco_as_on_rapier() {
 
 #[test]
 fn when_one_ball_expires_on_mujoco_the_others_fly_on_as_they_were() {
-    let config = gaitlab::sim::SimConfig {
-        gravity: 0.0,
-        ..on(gaitlab::sim::Engine::Mujoco)
-    };
-    let (robot, mut w) = world(config, 1.0);
+    let (robot, mut w) = floating(gaitlab::sim::Engine::Mujoco);
     let model = &robot.model;
     let v = nalgebra::Vector3::new(0.5, 0.0, 0.0);
     let b0 = nalgebra::Vector3::new(-3.0, 2.0, 1.0);

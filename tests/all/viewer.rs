@@ -681,7 +681,15 @@ fn choosing_mujoco_restarts_the_scenario_on_it_and_is_kept_across_loads() {
         s.run_until(0.1).unwrap();
         s.apply(Command::SetEngine(Engine::Rapier)).unwrap();
         assert_eq!(s.runner().sim().engine(), Engine::Rapier);
+        // `gaitlab view --engine mujoco`: the first scenario and every one loaded after it.
+        let mut s =
+            Session::on_engine(Scenario::load("walk-in-place").unwrap(), Engine::Mujoco).unwrap();
+        assert_eq!(s.runner().sim().engine(), Engine::Mujoco);
+        s.apply(Command::Load("walking".into())).unwrap();
+        assert_eq!(s.runner().sim().engine(), Engine::Mujoco);
     } else {
+        let e = Session::on_engine(Scenario::load("walk-in-place").unwrap(), Engine::Mujoco);
+        assert!(format!("{:#}", e.err().unwrap()).contains("--features mujoco"));
         // Refused with how to enable it; the run goes on, on rapier, and a reset stays there.
         let e = format!("{:#}", applied.unwrap_err());
         assert!(e.contains("--features mujoco"), "{e}");
