@@ -63,7 +63,7 @@ fn main() {
         .final_summary();
     for engine in engines() {
         for name in [
-            "paper-fig2",
+            "paper-fig2-8nm",
             "paper-fig2-hardware",
             "walk-forward",
             "run-forward",

@@ -232,7 +232,7 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
 #[derive(clap::Args)]
 struct RunArgs {
     /// A built-in scenario (walk-in-place, walk-forward, walk-sideways, speed-changes,
-    /// rough-terrain, walking, sneaking, run-in-place, run-forward, paper-fig2) or a TOML file.
+    /// rough-terrain, walking, sneaking, run-in-place, run-forward, paper-fig2-8nm, …) or a TOML file.
     #[arg(long, default_value = "walk-in-place")]
     scenario: String,
     /// Simulated duration [s]; defaults to the scenario's.

@@ -67,8 +67,8 @@ pub const BUILT_IN: [(&str, &str); 12] = [
         include_str!("../../assets/scenarios/run-forward.toml"),
     ),
     (
-        "paper-fig2",
-        include_str!("../../assets/scenarios/paper-fig2.toml"),
+        "paper-fig2-8nm",
+        include_str!("../../assets/scenarios/paper-fig2-8nm.toml"),
     ),
     (
         "paper-fig2-hardware",

@@ -53,7 +53,7 @@ fn a_recording_opens_in_rerun_s_web_viewer_and_every_view_draws() {
         .args([
             "run",
             "--scenario",
-            "paper-fig2",
+            "paper-fig2-8nm",
             "--duration",
             "4",
             "--rrd",
@@ -61,7 +61,7 @@ fn a_recording_opens_in_rerun_s_web_viewer_and_every_view_draws() {
         .arg(&rrd)
         .output()
         .unwrap();
-    // Four seconds of paper-fig2 miss its 8 s expectations; the run itself must not fail.
+    // Four seconds of paper-fig2-8nm miss its 8 s expectations; the run itself must not fail.
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         rrd.exists() && stdout.contains("fell                no"),

@@ -252,8 +252,8 @@ fn run_forward() {
 
 #[test]
 fn paper_fig2_runs_switches_to_walking_and_recovers_from_both_balls() {
-    passes("paper-fig2");
-    let scenario = Scenario::load("paper-fig2").unwrap();
+    passes("paper-fig2-8nm");
+    let scenario = Scenario::load("paper-fig2-8nm").unwrap();
     let s = run_scenario(&scenario, None, &mut NoSink, false).unwrap();
     // The last 2 s are walking in place: no flight.
     assert_eq!(s.flight_fraction, 0.0, "{}", s.report());
@@ -340,7 +340,7 @@ fn paper_fig2_runs_with_a_flight_in_every_step() {
     // the simulator's contacts show it (no foot on the ground). Measured: 0.152-0.154 s
     // against the stepper's nominal 0.2 s: the foot lands about 45 ms before the planned
     // touchdown and bounces once, 5 ms later, for 12-20 ms.
-    flies_in_every_running_step("paper-fig2", 3);
+    flies_in_every_running_step("paper-fig2-8nm", 3);
 }
 
 #[test]
@@ -451,7 +451,7 @@ fn figure3(name: &str) {
 
 #[test]
 fn paper_fig2_balls_hit_change_the_step_time_and_the_dcm_offset_recovers() {
-    figure3("paper-fig2");
+    figure3("paper-fig2-8nm");
 }
 
 #[test]
