@@ -100,7 +100,8 @@ pub fn run_scenario(
     let joints = (0..model.dof_count())
         .map(|d| model.dof_joint(d).name.clone())
         .collect();
-    let mut summary = SummaryBuilder::new(joints, runner.torque_limits().to_vec());
+    let mut summary = SummaryBuilder::new(joints, runner.torque_limits().to_vec())
+        .with_footholds(runner.sim().terrain().and_then(|t| t.footholds()));
     let mut schedule = EventSchedule::new(scenario);
     let dt = runner.config().sim.dt;
     let ticks = (duration / dt).round() as usize;

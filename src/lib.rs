@@ -25,6 +25,7 @@
 pub mod centroidal;
 pub mod config;
 pub mod controller;
+pub mod footholds;
 pub mod gait;
 pub mod headless;
 pub mod qp;

@@ -388,7 +388,7 @@ fn sweep_push(args: PushSweepArgs) -> anyhow::Result<()> {
 
 /// `gaitlab sweep gait`: a gait map.
 fn sweep_gait(args: GaitSweepArgs) -> anyhow::Result<()> {
-    let spec = gaitlab::sweep::SweepSpec::Gait(gaitlab::sweep::gait::GaitSweepSpec {
+    let spec = gaitlab::sweep::SweepSpec::Gait(Box::new(gaitlab::sweep::gait::GaitSweepSpec {
         omega: args.omega,
         stance_time: args.stance_time,
         vx: args.vx,
@@ -409,7 +409,7 @@ fn sweep_gait(args: GaitSweepArgs) -> anyhow::Result<()> {
         run_for: gaitlab::sweep::gait::RUN_FOR,
         nominal_only: args.nominal_only,
         engine: args.engine,
-    });
+    }));
     args.run.run(&spec)?;
     Ok(())
 }

@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 pub use crate::controller::TrimConfig;
 
 /// Everything a run is configured with.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RunnerConfig {
     /// The simulated world.
@@ -69,6 +69,21 @@ pub enum RunnerError {
         control: f64,
         /// Simulation dt [s].
         sim: f64,
+    },
+    /// The robot would not start on a foothold of the terrain's map.
+    #[error(
+        "the robot's {foot} foot starts at ({x:.3}, {y:.3}) m, on no foothold of the terrain \
+         (each foot needs a foothold under it, {margin:.3} m inside its edges)"
+    )]
+    StartOffFoothold {
+        /// Which foot.
+        foot: Foot,
+        /// Where, world frame [m].
+        x: f64,
+        /// Where, world frame [m].
+        y: f64,
+        /// How far inside a foothold's edges the foot must be: its radius [m].
+        margin: f64,
     },
     /// The simulation and the controller assume different gravity.
     #[error(
@@ -252,13 +267,22 @@ impl Runner {
             q[leg.dofs[1]] = 0.6;
             q[leg.dofs[2]] = -1.2;
         }
-        let mut base = Isometry3::translation(0.0, 0.0, 0.35);
+        let terrain = crate::sim::Terrain::build_for(&config.sim)?;
+        let footholds = terrain.as_ref().and_then(|t| t.footholds());
+        let start = [Foot::Left, Foot::Right].map(|foot| (foot, foot.lateral_sign() * half_width));
+        // The feet start on the ground under them: a foothold's height, with a map.
+        let ground = |x: f64, y: f64| terrain.as_ref().map_or(0.0, |t| t.height_at(x, y));
+        let floor = start
+            .iter()
+            .map(|&(_, y)| ground(0.0, y))
+            .fold(f64::NEG_INFINITY, f64::max);
+        let mut base = Isometry3::translation(0.0, 0.0, floor + 0.35);
         let mut kin = Kinematics::new(model);
         let mut foot_x = 0.0;
         for _ in 0..5 {
             let r = layout.foot_radius;
-            let left = Vector3::new(foot_x, half_width, r);
-            let right = Vector3::new(foot_x, -half_width, r);
+            let left = Vector3::new(foot_x, half_width, floor + r);
+            let right = Vector3::new(foot_x, -half_width, floor + r);
             let mut state = RobotState::at_rest(base, q);
             layout.place_feet(
                 model,
@@ -269,13 +293,29 @@ impl Runner {
             );
             q = state.q.to_vec();
             let com = kin.com(model);
-            base.translation.vector.z += config.controller.gait.com_height - com.z;
+            base.translation.vector.z += floor + config.controller.gait.com_height - com.z;
             foot_x = com.x;
         }
+        if let Some(map) = &footholds {
+            for (foot, y) in start {
+                let p = nalgebra::Vector2::new(foot_x, y);
+                let margin = layout.foot_radius;
+                let on = map.containing(&p, margin, 1e-9);
+                if on.is_none_or(|i| (map.regions()[i].height - floor).abs() > 1e-9) {
+                    return Err(RunnerError::StartOffFoothold {
+                        foot,
+                        x: p.x,
+                        y: p.y,
+                        margin,
+                    });
+                }
+            }
+        }
         let initial = RobotState::at_rest(base, q);
-        let sim = World::new(
+        let sim = World::with_terrain(
             &robot,
-            config.sim,
+            config.sim.clone(),
+            terrain,
             &initial,
             &model.links()[layout.left.foot_link].name,
             &model.links()[layout.right.foot_link].name,
@@ -285,7 +325,9 @@ impl Runner {
             armature: config.sim.armature,
             period: config.sim.dt,
         };
-        let controller = Controller::new(model, layout, config.controller, &actuation, &initial)?;
+        let mut controller =
+            Controller::new(model, layout, config.controller, &actuation, &initial)?;
+        controller.set_footholds(footholds);
         let start_height = base.translation.vector.z
             - sim.ground_height(base.translation.vector.x, base.translation.vector.y);
         Ok(Self {

@@ -18,6 +18,7 @@ mod all {
     pub mod stepper;
     pub mod sweep;
     pub mod template;
+    pub mod terrain;
     pub mod viewer;
     pub mod wbc;
 }

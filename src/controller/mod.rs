@@ -252,6 +252,12 @@ impl Controller {
         Ok(())
     }
 
+    /// Gives the stepper the terrain's foothold map, as perception would; `None`: a foot may
+    /// land anywhere.
+    pub fn set_footholds(&mut self, map: Option<crate::footholds::Footholds>) {
+        self.stepper.set_footholds(map);
+    }
+
     /// Sets the gait for the next touchdown.
     pub fn set_gait(&mut self, gait: GaitParams) -> Result<(), StepperError> {
         self.stepper.set_gait(self.trimmed(gait))?;

@@ -174,4 +174,34 @@ impl NominalStep {
     pub fn stance_state_at(&self, t: f64) -> CentroidalState {
         crate::centroidal::stance_state(&self.touchdown_state(), &self.vrp(), self.omega, t)
     }
+
+    /// This step onto a next foot `rise` Δz above this stance's foot [m], in the walking modes:
+    /// the stance's vertical motion starts z0 above this foot and ends z0 above the next, so that
+    /// the next step starts as on flat ground. Under (10), z − g/ω² = h·cosh ωt + B·sinh ωt:
+    ///
+    /// ```text
+    /// B      = (h + Δz − h·cosh ωTs)/sinh ωTs
+    /// ż_0    = ωB,   ż_Ts = ω(h·sinh ωTs + B·cosh ωTs)
+    /// b_z    = h + ż_Ts/ω      (relative to the next VRP, Δz higher), b_z,0 = h + B
+    /// ```
+    ///
+    /// Δz = 0 gives back ż_Ts of (20) and b_z of (19c). The horizontal motion does not depend
+    /// on z (10), so the step, Γ and the horizontal offsets are unchanged. In the ballistic
+    /// modes the flight absorbs Δz instead (the stepper lands it Δz higher, (29)): the step is
+    /// returned as it is.
+    pub fn rising(&self, rise: f64) -> Self {
+        if self.mode.is_ballistic() || rise == 0.0 {
+            return *self;
+        }
+        let (w, ts) = (self.omega, self.stance_time);
+        let h = self.com_height - self.vrp_height;
+        let b = (h + rise - h * (w * ts).cosh()) / (w * ts).sinh();
+        let zdot_end = w * (h * (w * ts).sinh() + b * (w * ts).cosh());
+        let mut out = *self;
+        out.touchdown_velocity.z = w * b;
+        out.initial_dcm_offset.z = h + b;
+        out.takeoff_velocity.z = zdot_end;
+        out.dcm_offset.z = h + zdot_end / w;
+        out
+    }
 }

@@ -45,7 +45,7 @@ use crate::wbc::WbcConfig;
 use serde::{Deserialize, Serialize};
 
 /// The scenarios shipped in `assets/scenarios/`, built into the binary.
-pub const BUILT_IN: [(&str, &str); 12] = [
+pub const BUILT_IN: [(&str, &str); 13] = [
     (
         "walk-in-place",
         include_str!("../../assets/scenarios/walk-in-place.toml"),
@@ -85,6 +85,10 @@ pub const BUILT_IN: [(&str, &str); 12] = [
     (
         "run-rough",
         include_str!("../../assets/scenarios/run-rough.toml"),
+    ),
+    (
+        "stairs-up",
+        include_str!("../../assets/scenarios/stairs-up.toml"),
     ),
     (
         "walking",
@@ -349,6 +353,9 @@ pub struct Expectations {
     /// Mean step time and step length in the window within this fraction of the nominal gait,
     /// when set (default: none).
     pub nominal_tolerance: Option<f64>,
+    /// On a terrain with a foothold map, every touchdown must land on a foothold, from the
+    /// simulator's contact points (default: true).
+    pub on_footholds: bool,
 }
 
 impl Default for Expectations {
@@ -362,6 +369,7 @@ impl Default for Expectations {
             flight_tolerance: 0.3,
             flight_min: None,
             nominal_tolerance: None,
+            on_footholds: true,
         }
     }
 }
@@ -551,9 +559,8 @@ impl Scenario {
     /// `[sim]` is the one source of the control period and gravity: the stepper, the
     /// whole-body controller and the gait take them from it.
     fn runner_config_of(file: &ScenarioFile) -> RunnerConfig {
-        let sim = file.sim;
+        let sim = file.sim.clone();
         RunnerConfig {
-            sim,
             controller: ControllerConfig {
                 stepper: stepper_in(&file.stepper, &sim),
                 wbc: WbcConfig {
@@ -564,6 +571,7 @@ impl Scenario {
                 trim: file.trim,
                 capability: file.capability,
             },
+            sim,
         }
     }
 

@@ -162,6 +162,11 @@ pub struct Summary {
     pub engine: crate::sim::Engine,
     /// Simulated seconds per wall-clock second.
     pub real_time_factor: f64,
+    /// With a terrain map: how many touchdowns landed on a foothold, of how many, from the
+    /// simulator's contact points (the first contact of a foot after it was off the ground).
+    pub foothold_landings: Option<[usize; 2]>,
+    /// The first touchdown that missed every foothold, in words.
+    pub first_off_foothold: Option<String>,
     /// Unmet expectations, in words; empty when the run passed.
     pub failures: Vec<String>,
 }
@@ -240,6 +245,16 @@ impl Summary {
             .map(|((j, t), l)| format!("{j} {t:.2}/{l:.1}"))
             .collect();
         let _ = writeln!(s, "peak torque [N·m]   {}", torques.join(", "));
+        if let Some([on, all]) = self.foothold_landings {
+            let _ = writeln!(
+                s,
+                "footholds           {on} of {all} touchdowns on a foothold (simulator contacts){}",
+                self.first_off_foothold
+                    .as_ref()
+                    .map(|f| format!("; first miss: {f}"))
+                    .unwrap_or_default()
+            );
+        }
     }
 
     /// The controller's and the simulator's time per tick.
@@ -413,6 +428,13 @@ pub(crate) struct SummaryBuilder {
     /// When the current run of ticks with no foot on the ground began, and in which step.
     airborne_since: Option<(f64, usize)>,
     constraint: Vec<(crate::gait::Mode, ConstraintSamples)>,
+    /// The terrain's footholds, the touchdowns checked against them.
+    footholds: Option<crate::footholds::Footholds>,
+    /// Whether each foot (left, right) touched the ground at the last tick.
+    down: [bool; 2],
+    /// Touchdowns on a foothold, and all touchdowns.
+    landings: [usize; 2],
+    first_off: Option<String>,
     fall: Option<String>,
     start: Option<Vector3<f64>>,
     last: Vector3<f64>,
@@ -439,10 +461,51 @@ impl SummaryBuilder {
             clamped_ticks: 0,
             airborne_since: None,
             constraint: Vec::new(),
+            footholds: None,
+            down: [true; 2],
+            landings: [0; 2],
+            first_off: None,
             fall: None,
             start: None,
             last: Vector3::zeros(),
             time: 0.0,
+        }
+    }
+
+    /// Checks every touchdown against the terrain's `footholds`.
+    pub fn with_footholds(mut self, footholds: Option<crate::footholds::Footholds>) -> Self {
+        self.footholds = footholds;
+        self
+    }
+
+    /// A foot's first contact after it was off the ground: on a foothold when its contact
+    /// point lies over one (to 1 mm) and on its surface (within 5 mm: not on a riser or a rim).
+    fn add_landings(&mut self, f: &TickRecord) {
+        let Some(map) = &self.footholds else {
+            return;
+        };
+        let feet = [("left", &f.contacts.left), ("right", &f.contacts.right)];
+        for (k, (name, contact)) in feet.into_iter().enumerate() {
+            let down = contact.is_some();
+            if let (Some(c), false) = (contact, self.down[k]) {
+                let p = c.point;
+                let on = map
+                    .regions()
+                    .iter()
+                    .any(|r| r.contains(&p.xy(), 0.0, 1e-3) && (p.z - r.height).abs() <= 5e-3);
+                self.landings[1] += 1;
+                if on {
+                    self.landings[0] += 1;
+                } else {
+                    self.first_off.get_or_insert_with(|| {
+                        format!(
+                            "{name} foot at ({:.3}, {:.3}, {:.3}) m, {:.3} s",
+                            p.x, p.y, p.z, f.time
+                        )
+                    });
+                }
+            }
+            self.down[k] = down;
         }
     }
 
@@ -505,6 +568,7 @@ impl SummaryBuilder {
             self.clamped_ticks += 1;
         }
         self.add_constraint(f);
+        self.add_landings(f);
         if self.fall.is_none() {
             self.fall = f.fall.as_ref().map(|fall| format!("{fall:?}"));
         }
@@ -609,6 +673,8 @@ impl SummaryBuilder {
             } else {
                 f64::INFINITY
             },
+            foothold_landings: self.footholds.as_ref().map(|_| self.landings),
+            first_off_foothold: self.first_off.clone(),
             failures,
         }
     }
@@ -680,6 +746,15 @@ impl SummaryBuilder {
                     ));
                 }
             }
+        }
+        if let (true, Some(_), [on, all]) = (expect.on_footholds, &self.footholds, self.landings)
+            && on < all
+        {
+            failures.push(format!(
+                "{} of {all} touchdowns missed every foothold (first: {})",
+                all - on,
+                self.first_off.as_deref().unwrap_or("?")
+            ));
         }
         if let (Some(_), None) = (expect.nominal_tolerance, steps.nominal) {
             failures.push("no complete step in the window to compare with the nominal gait".into());

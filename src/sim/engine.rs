@@ -150,16 +150,34 @@ impl World {
         left_foot: &str,
         right_foot: &str,
     ) -> Result<Self, SimError> {
+        let terrain = super::world::build_terrain(&config)?;
+        Self::with_terrain(robot, config, terrain, initial, left_foot, right_foot)
+    }
+
+    /// [`Self::new`] on `terrain`, which [`Terrain::build`] made from `config.terrain`.
+    pub fn with_terrain(
+        robot: &RobotDescription,
+        config: SimConfig,
+        terrain: Option<Terrain>,
+        initial: &RobotState,
+        left_foot: &str,
+        right_foot: &str,
+    ) -> Result<Self, SimError> {
         match config.engine {
-            Engine::Rapier => Ok(Self::Rapier(Sim::new(
-                robot, config, initial, left_foot, right_foot,
+            Engine::Rapier => Ok(Self::Rapier(Sim::with_terrain(
+                robot, config, terrain, initial, left_foot, right_foot,
             )?)),
             #[cfg(feature = "mujoco")]
-            Engine::Mujoco => Ok(Self::Mujoco(Box::new(super::mujoco::MujocoWorld::new(
-                robot, config, initial, left_foot, right_foot,
-            )?))),
+            Engine::Mujoco => Ok(Self::Mujoco(Box::new(
+                super::mujoco::MujocoWorld::with_terrain(
+                    robot, config, terrain, initial, left_foot, right_foot,
+                )?,
+            ))),
             #[cfg(not(feature = "mujoco"))]
-            Engine::Mujoco => Err(SimError::EngineUnavailable),
+            Engine::Mujoco => {
+                let _ = terrain;
+                Err(SimError::EngineUnavailable)
+            }
         }
     }
 

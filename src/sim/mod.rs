@@ -9,7 +9,9 @@
 //!   reflected rotor inertia as armature. Massless leaf links on fixed joints (Bolt's feet) are
 //!   folded into their parents for rapier (module `fold`): 7 bodies instead of 9, and rapier's step
 //!   12 % shorter; their poses, contacts and pushes still answer by their own link.
-//! - The ground is a flat box, or a heightfield of random terrain, with configurable friction.
+//! - The ground is a flat box, a heightfield of random terrain, stairs or stepping stones
+//!   ([`Terrain`], one description for every engine and the controller's map), with
+//!   configurable friction.
 //! - Pushes: an impulse at a point on a link (applied as a force over one step), or a thrown ball.
 //! - [`Sim::measure`] returns what the robot's sensors would: base pose and twist, joint angles
 //!   and speeds. Contacts are read for logging and fall detection only.
@@ -22,5 +24,8 @@ mod terrain;
 mod world;
 
 pub use engine::{Engine, MujocoCone, MujocoContact, MujocoSolver, World};
-pub use terrain::{Terrain, TerrainConfig};
+pub use terrain::{
+    Block, HeightField, HeightfieldConfig, StairDirection, StairsConfig, Stone, StonesConfig,
+    Terrain, TerrainConfig, TerrainError,
+};
 pub use world::{Ball, ContactReport, FootContact, Sim, SimConfig, SimError};

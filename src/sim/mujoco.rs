@@ -118,7 +118,7 @@ fn geom_shape(shape: &crate::robot::Shape) -> String {
 
 /// The terrain's lowest height and its span [m]: MuJoCo scales elevations in [0, 1] by the
 /// span and puts the geom's origin at the lowest point.
-fn elevation_range(t: &super::Terrain) -> (f64, f64) {
+fn elevation_range(t: &super::HeightField) -> (f64, f64) {
     let lo = t.heights.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = t.heights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     // A flat field still needs a positive elevation scale.
@@ -128,7 +128,7 @@ fn elevation_range(t: &super::Terrain) -> (f64, f64) {
 /// The terrain's hfield asset: its grid and size only. The heights are written into the
 /// compiled model ([`fill_hfield`]), since several megabytes of MJCF text would be parsed again
 /// at every rebuild.
-fn hfield(t: &super::Terrain) -> String {
+fn hfield(t: &super::HeightField) -> String {
     let (_, span) = elevation_range(t);
     let half = t.half_side();
     format!(
@@ -138,9 +138,9 @@ fn hfield(t: &super::Terrain) -> String {
 }
 
 /// Writes the terrain's heights into the compiled model's hfield, normalised to [0, 1]. MuJoCo's
-/// `hfield_data` rows run along +y from −size, as [`super::Terrain`]'s (MJCF's `elevation`
+/// `hfield_data` rows run along +y from −size, as [`super::HeightField`]'s (MJCF's `elevation`
 /// attribute would be an image, its first row at +y).
-fn fill_hfield(mj: &mut MjModel, t: &super::Terrain) {
+fn fill_hfield(mj: &mut MjModel, t: &super::HeightField) {
     let (lo, span) = elevation_range(t);
     for (d, h) in mj.hfield_data_mut().iter_mut().zip(&t.heights) {
         *d = ((h - lo) / span) as f32;
@@ -184,14 +184,19 @@ pub fn mjcf(model: &RobotModel, settings: &MujocoSettings) -> String {
              conaffinity=\"{ca}\" group=\"0\"/>"
         ),
         Some(t) => {
-            let (lowest, _) = elevation_range(t);
-            let _ = writeln!(xml, "  <asset>\n{}\n  </asset>", hfield(t));
-            let mut geoms = format!(
-                "    <geom name=\"ground\" type=\"hfield\" hfield=\"terrain\" pos=\"0 0 {lowest}\" \
-                 contype=\"{ct}\" conaffinity=\"{ca}\" group=\"0\"/>"
-            );
-            // The flat ground around the patch.
-            for (c, h) in t.surround() {
+            let mut geoms = String::new();
+            if let Some(f) = &t.field {
+                let (lowest, _) = elevation_range(f);
+                let _ = writeln!(xml, "  <asset>\n{}\n  </asset>", hfield(f));
+                let _ = write!(
+                    geoms,
+                    "    <geom name=\"ground\" type=\"hfield\" hfield=\"terrain\" \
+                     pos=\"0 0 {lowest}\" contype=\"{ct}\" conaffinity=\"{ca}\" group=\"0\"/>"
+                );
+            }
+            // The boxes: the flat ground around a patch, stair steps, stones, a pit's floor.
+            for b in &t.blocks {
+                let (c, h) = (b.centre, b.half);
                 let _ = write!(
                     geoms,
                     "\n    <geom type=\"box\" pos=\"{} {} {}\" size=\"{} {} {}\" contype=\"{ct}\" \
@@ -331,8 +336,8 @@ impl MujocoSim {
         }
         let mut mj = MjModel::from_xml_string(&mjcf(model, settings))
             .map_err(|e| MujocoError::Model(e.to_string()))?;
-        if let Some(t) = &settings.terrain {
-            fill_hfield(&mut mj, t);
+        if let Some(f) = settings.terrain.as_ref().and_then(|t| t.field.as_ref()) {
+            fill_hfield(&mut mj, f);
         }
         let mut dofs = vec![(0, 0); model.dof_count()];
         let mut actuators = vec![0; model.dof_count()];
@@ -558,6 +563,19 @@ impl MujocoWorld {
         left_foot: &str,
         right_foot: &str,
     ) -> Result<Self, super::SimError> {
+        let terrain = super::world::build_terrain(&config)?;
+        Self::with_terrain(robot, config, terrain, initial, left_foot, right_foot)
+    }
+
+    /// [`Self::new`] on `terrain`, built from `config.terrain` already.
+    pub(super) fn with_terrain(
+        robot: &crate::robot::RobotDescription,
+        config: super::SimConfig,
+        terrain: Option<super::Terrain>,
+        initial: &RobotState,
+        left_foot: &str,
+        right_foot: &str,
+    ) -> Result<Self, super::SimError> {
         config.validate()?;
         let model = &robot.model;
         let feet = super::world::foot_links(robot, left_foot, right_foot)?;
@@ -571,9 +589,7 @@ impl MujocoWorld {
             torque_limits: torque_limits.clone(),
             contact: config.mujoco,
             // rapier's terrain, sampled as rapier samples it.
-            terrain: config
-                .terrain
-                .map(|t| super::Terrain::generate(&t, super::world::TERRAIN_CELL)),
+            terrain,
             balls: Vec::new(),
         };
         let mut sim = MujocoSim::new(model, &settings).map_err(mujoco_error)?;

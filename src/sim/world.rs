@@ -1,5 +1,6 @@
 //! The rapier world that holds Bolt, the ground and the balls.
 
+use super::terrain::TerrainError;
 use super::terrain::{Terrain, TerrainConfig};
 use crate::config::{Checker, RangeError};
 use crate::robot::{JointKind, JointVector, RobotDescription, RobotModel, RobotState};
@@ -18,7 +19,7 @@ pub(super) const SIM: Checker = Checker::new("simulation");
 pub(super) const TERRAIN_CELL: f64 = 0.02;
 
 /// Simulation settings.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SimConfig {
     /// Simulation step [s] (default: 0.001).
@@ -35,7 +36,9 @@ pub struct SimConfig {
     pub armature: f64,
     /// Viscous damping of every joint [N·m·s/rad] (default: 0.0).
     pub joint_damping: f64,
-    /// Uneven ground; `None` is flat (default: none).
+    /// The ground's shape by `kind` (heightfield, stairs, stones); `None` is flat (default:
+    /// none). A table without `kind` is a heightfield.
+    #[serde(deserialize_with = "super::terrain::deserialize_terrain")]
     pub terrain: Option<TerrainConfig>,
     /// rapier's `num_solver_iterations`, which in rapier 0.36 are substeps of dt, in [1, 64]
     /// (default: 1; rapier's 4 cost 4× the time for the same outcomes: docs/measurements.md).
@@ -100,6 +103,9 @@ pub enum SimError {
         /// What it cannot do.
         what: &'static str,
     },
+    /// The terrain cannot be built.
+    #[error(transparent)]
+    Terrain(#[from] TerrainError),
     /// MuJoCo refused to build the world.
     #[error("MuJoCo: {0}")]
     Mujoco(String),
@@ -203,12 +209,42 @@ pub(super) fn foot_links(
     Ok([find(left)?, find(right)?])
 }
 
+/// The terrain of `config`, built as every engine samples it.
+pub(super) fn build_terrain(config: &SimConfig) -> Result<Option<Terrain>, SimError> {
+    Terrain::build_for(config)
+}
+
+impl Terrain {
+    /// The terrain of `config.terrain`, sampled as every engine samples it; `None` for flat
+    /// ground.
+    pub fn build_for(config: &SimConfig) -> Result<Option<Self>, SimError> {
+        Ok(config
+            .terrain
+            .as_ref()
+            .map(|t| Self::build(t, TERRAIN_CELL))
+            .transpose()?)
+    }
+}
+
 impl Sim {
     /// Builds the world with the robot in `initial` (at rest). The foot links are named
     /// `left_foot` and `right_foot`.
     pub fn new(
         robot: &RobotDescription,
         config: SimConfig,
+        initial: &RobotState,
+        left_foot: &str,
+        right_foot: &str,
+    ) -> Result<Self, SimError> {
+        let terrain = build_terrain(&config)?;
+        Self::with_terrain(robot, config, terrain, initial, left_foot, right_foot)
+    }
+
+    /// [`Self::new`] on `terrain`, built from `config.terrain` already.
+    pub(super) fn with_terrain(
+        robot: &RobotDescription,
+        config: SimConfig,
+        terrain: Option<Terrain>,
         initial: &RobotState,
         left_foot: &str,
         right_foot: &str,
@@ -225,7 +261,6 @@ impl Sim {
         let (bodies, link_offsets, link_of_collider) =
             insert_robot(&mut world, robot, &config, initial)?;
         set_joints(&mut world, model, &bodies, &config, initial);
-        let terrain = config.terrain.map(|t| Terrain::generate(&t, TERRAIN_CELL));
         let ground = insert_ground(&mut world, terrain.as_ref(), config.friction);
         let torque_limits = config.torque_limits(model);
         Ok(Self {
@@ -386,6 +421,21 @@ impl Sim {
         let (handle, toi) = self.world.cast_ray(&ray, max as f32, true, filter)?;
         let link = *self.link_of_collider.get(&handle)?;
         Some((link, origin + dir * f64::from(toi)))
+    }
+
+    /// The ground's height under (x, y) as rapier's colliders have it, by a ray from 10 m above
+    /// [m]: a check of the colliders against [`Terrain::height_at`]. `None` off the ground, or
+    /// before the first step (rapier builds its query structures in the step).
+    pub fn ground_height_by_ray(&self, x: f64, y: f64) -> Option<f64> {
+        let top = 10.0f32;
+        let ray = Ray::new(
+            Vec3::new(x as f32, y as f32, top),
+            Vec3::new(0.0, 0.0, -1.0),
+        );
+        let ground = |handle: ColliderHandle, _: &Collider| self.ground.contains(&handle);
+        let filter = QueryFilter::default().predicate(&ground);
+        let (_, toi) = self.world.cast_ray(&ray, 20.0, true, filter)?;
+        Some(f64::from(top - toi))
     }
 
     /// Position of a ball still in the world.
@@ -581,6 +631,9 @@ impl SimConfig {
         if self.engine == super::Engine::Mujoco {
             self.mujoco.validate(self.dt)?;
         }
+        if let Some(t) = &self.terrain {
+            t.validate()?;
+        }
         let iterations = self.solver_iterations;
         check(
             "solver_iterations",
@@ -588,26 +641,6 @@ impl SimConfig {
             "in [1, 64]",
             (1..=64).contains(&iterations),
         )?;
-        if let Some(t) = &self.terrain {
-            check(
-                "terrain.amplitude",
-                t.amplitude,
-                "in [0, 0.2] m",
-                (0.0..=0.2).contains(&t.amplitude),
-            )?;
-            check(
-                "terrain.feature",
-                t.feature,
-                "in [0.05, 5] m",
-                (0.05..=5.0).contains(&t.feature),
-            )?;
-            check(
-                "terrain.size",
-                t.size,
-                "in [1, 50] m",
-                (1.0..=50.0).contains(&t.size),
-            )?;
-        }
         Ok(())
     }
 }
@@ -726,22 +759,26 @@ fn insert_ground(
             vec![ColliderBuilder::cuboid(50.0, 50.0, 0.5).translation(Vec3::new(0.0, 0.0, -0.5))]
         }
         Some(t) => {
-            // parry's heightfield lies in its x–z plane, rows along z: rotated by +90° about
-            // x, local z is world −y.
-            let n = t.samples;
-            let mut data = vec![0.0f32; n * n];
-            for r in 0..n {
-                for j in 0..n {
-                    data[r + j * n] = t.heights[(n - 1 - r) * n + j] as f32;
+            let mut all = Vec::with_capacity(t.blocks.len() + 1);
+            if let Some(f) = &t.field {
+                // parry's heightfield lies in its x–z plane, rows along z: rotated by +90°
+                // about x, local z is world −y.
+                let n = f.samples;
+                let mut data = vec![0.0f32; n * n];
+                for r in 0..n {
+                    for j in 0..n {
+                        data[r + j * n] = f.heights[(n - 1 - r) * n + j] as f32;
+                    }
                 }
+                let heights = rapier3d::parry::utils::Array2::new(n, n, data);
+                let side = (2.0 * f.half_side()) as f32;
+                all.push(
+                    ColliderBuilder::heightfield(heights, Vec3::new(side, 1.0, side))
+                        .rotation(Vec3::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0)),
+                );
             }
-            let heights = rapier3d::parry::utils::Array2::new(n, n, data);
-            let side = (2.0 * t.half_side()) as f32;
-            let mut all = vec![
-                ColliderBuilder::heightfield(heights, Vec3::new(side, 1.0, side))
-                    .rotation(Vec3::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0)),
-            ];
-            for (c, h) in t.surround() {
+            for b in &t.blocks {
+                let (c, h) = (b.centre, b.half);
                 all.push(
                     ColliderBuilder::cuboid(h[0] as f32, h[1] as f32, h[2] as f32)
                         .translation(Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)),

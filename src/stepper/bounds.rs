@@ -163,6 +163,29 @@ impl FootstepBox {
     }
 }
 
+/// Most edges of a foothold polygon the QP takes.
+pub const MAX_FOOTHOLD_EDGES: usize = 6;
+
+/// A foothold polygon, shrunk by the foot's inset, as half-planes nₓ·uₓ + n_y·u_y ≤ d on the
+/// footstep, stance frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FootholdRows {
+    /// (nₓ, n_y, d [m]) per edge; the first `count` are in force.
+    pub rows: [[f64; 3]; MAX_FOOTHOLD_EDGES],
+    /// How many edges.
+    pub count: usize,
+}
+
+impl FootholdRows {
+    /// How far `u` lies outside, the largest n·u − d, ≤ 0 inside [m].
+    pub fn excess(&self, u: &Vector2<f64>) -> f64 {
+        self.rows[..self.count]
+            .iter()
+            .map(|[nx, ny, d]| nx * u.x + ny * u.y - d)
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
 /// The bounds of one QP.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct StepBounds {
@@ -181,6 +204,8 @@ pub struct StepBounds {
     /// The footstep u_T itself, where the robot's swing foot limits it; `None` when nothing
     /// but (26) does.
     pub footstep: Option<FootstepBox>,
+    /// The foothold the footstep must lie in, with a terrain map; `None` without one.
+    pub foothold: Option<FootholdRows>,
     /// Bounds that had to give way.
     pub relaxed: Relaxations,
 }
@@ -192,14 +217,28 @@ fn descent_through(z: f64, vz: f64, g: f64, level: f64) -> Option<f64> {
     (disc >= 0.0).then(|| (vz + disc.sqrt()) / g)
 }
 
-/// Prediction and bounds for one tick. `state` is the measured CoM in the stance frame.
-// Over 80 lines by design: the prediction (22)–(23) and the bounds (24)–(30f) in the paper's
-// order, each a few lines on the same prediction, read against §IV in one pass.
+/// Prediction and bounds for one tick, on flat ground. `state` is the measured CoM in the
+/// stance frame.
 pub fn predict_and_bound(
     nominal: &NominalStep,
     config: &StepperConfig,
     clock: PhaseClock,
     state: &CentroidalState,
+) -> (Prediction, StepBounds) {
+    predict_and_bound_onto(nominal, config, clock, state, 0.0)
+}
+
+/// Prediction and bounds for one tick, for a footstep `rise` Δz above the stance foot's ground
+/// [m]: a flight comes down through each height of (29) and the target z0 Δz higher, where the
+/// next foot's ground is. `state` is the measured CoM in the stance frame.
+// Over 80 lines by design: the prediction (22)–(23) and the bounds (24)–(30f) in the paper's
+// order, each a few lines on the same prediction, read against §IV in one pass.
+pub fn predict_and_bound_onto(
+    nominal: &NominalStep,
+    config: &StepperConfig,
+    clock: PhaseClock,
+    state: &CentroidalState,
+    rise: f64,
 ) -> (Prediction, StepBounds) {
     let omega = nominal.omega;
     let g = nominal.gravity;
@@ -259,11 +298,11 @@ pub fn predict_and_bound(
     let flight_time = if flight {
         let (z, vz) = (prediction.takeoff_com.z, prediction.takeoff_velocity.z);
         let apex = (vz / g).max(0.0);
-        let lo = descent_through(z, vz, g, config.max_com_height)
+        let lo = descent_through(z, vz, g, config.max_com_height + rise)
             .unwrap_or(0.0)
             .max(tau);
-        let hi = descent_through(z, vz, g, config.min_com_height).unwrap_or(apex);
-        let target = descent_through(z, vz, g, nominal.com_height).unwrap_or(apex);
+        let hi = descent_through(z, vz, g, config.min_com_height + rise).unwrap_or(apex);
+        let target = descent_through(z, vz, g, nominal.com_height + rise).unwrap_or(apex);
         if hi > lo {
             prediction.flight_time_target = target.clamp(lo, hi);
             Interval::new(lo, hi)
@@ -304,6 +343,7 @@ pub fn predict_and_bound(
         dcm_offset_x: Interval::new(l_min / (gv - 1.0), l_max / (gv - 1.0)),
         dcm_offset_y,
         footstep: None,
+        foothold: None,
         relaxed,
     };
     (prediction, bounds)

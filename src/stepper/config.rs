@@ -68,6 +68,8 @@ pub struct StepperConfig {
     pub max_com_height: f64,
     /// Cost weights (30a).
     pub weights: Weights,
+    /// How a terrain map's footholds are used.
+    pub footholds: super::footholds::FootholdConfig,
 }
 
 impl Default for StepperConfig {
@@ -81,6 +83,7 @@ impl Default for StepperConfig {
             min_com_height: 0.2,
             max_com_height: 0.4,
             weights: Weights::default(),
+            footholds: Default::default(),
         }
     }
 }
@@ -150,6 +153,6 @@ impl StepperConfig {
             "non-negative",
             w.slack_linear >= 0.0,
         )?;
-        Ok(())
+        self.footholds.validate()
     }
 }

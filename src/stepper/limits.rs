@@ -13,8 +13,9 @@
 //! ```
 //!
 //! The T_f terms of the reach cancel: the foot and the hip both move with the flight. z_td is
-//! the predicted take-off height when walking and the gait's touchdown height z0 in the
-//! ballistic modes (T_f steers the CoM there). T_sw and T_r take the last tick's plan: the
+//! the CoM's height above the landing foot: the predicted take-off height less the footstep's
+//! rise Δz when walking, and the gait's touchdown height z0 in the ballistic modes (T_f steers
+//! the CoM there, Δz higher). T_sw and T_r take the last tick's plan: the
 //! footstep and the flight time are this tick's unknowns. A bound that cannot hold together
 //! with the paper's gives way to them and says so in [`super::Relaxations`].
 
@@ -45,7 +46,10 @@ pub(crate) struct LastPlan {
     pub ballistic_time: f64,
 }
 
-/// Narrows `bounds` to what the robot can do this tick.
+/// Narrows `bounds` to what the robot can do this tick, for a footstep `rise` Δz above the
+/// stance foot's ground [m].
+// The bounds' inputs, each a distinct quantity of this tick.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn bound_robot(
     limits: &StepLimits,
     nominal: &NominalStep,
@@ -53,11 +57,12 @@ pub(crate) fn bound_robot(
     prediction: &Prediction,
     swing: Option<&SwingFoot>,
     last: &LastPlan,
+    rise: f64,
     bounds: &mut StepBounds,
 ) {
     let on = limits.bounds;
     if on.reach {
-        bound_reach(limits, nominal, prediction, last, bounds);
+        bound_reach(limits, nominal, prediction, last, rise, bounds);
     }
     let Some(swing) = swing else { return };
     let omega = nominal.omega;
@@ -133,13 +138,16 @@ fn bound_reach(
     nominal: &NominalStep,
     prediction: &Prediction,
     last: &LastPlan,
+    rise: f64,
     bounds: &mut StepBounds,
 ) {
     let hip = limits.hip(nominal.stance_foot.other());
+    // The CoM above the landing foot: z0 after a flight, the take-off height less the rise when
+    // walking.
     let z_td = if nominal.mode.is_ballistic() {
         nominal.com_height
     } else {
-        prediction.takeoff_com.z
+        prediction.takeoff_com.z - rise
     };
     let drop = z_td + hip.z - limits.foot_radius;
     let rho2 = limits.reach * limits.reach - drop * drop;

@@ -14,7 +14,10 @@
 //! step, and the output says so.
 
 use super::StepperConfig;
-use super::bounds::{PhaseClock, StepBounds, predict_and_bound};
+use super::bounds::{
+    PhaseClock, Prediction, StepBounds, predict_and_bound, predict_and_bound_onto,
+};
+use super::footholds::{self, FootholdChoice, Placement, TIE};
 use super::limits::{LastPlan, SwingFoot, bound_robot};
 use super::qp::{QpError, QpSolution, StepQp};
 use crate::centroidal::CentroidalState;
@@ -77,6 +80,12 @@ pub enum StepperError {
     /// The stepper configuration is invalid.
     #[error(transparent)]
     Config(#[from] RangeError),
+    /// No foothold near the nominal footstep admits a feasible step.
+    #[error("no foothold of the {tried} tried admits a feasible step")]
+    NoFoothold {
+        /// How many regions were tried.
+        tried: usize,
+    },
     /// The robot cannot do the gait, or cannot switch to it from the gait in force.
     #[error("beyond the robot: {0}")]
     BeyondRobot(crate::robot::Limit),
@@ -162,6 +171,8 @@ pub struct StepperOutput {
     pub event: Option<StepEvent>,
     /// Set when the QP's answer was not used.
     pub fallback: Option<Fallback>,
+    /// The foothold chosen, with a terrain map.
+    pub footholds: Option<FootholdChoice>,
 }
 
 /// The step-adaptation controller of §IV.
@@ -182,6 +193,17 @@ pub struct Stepper {
     /// What the robot can do; `None` for the point-mass template, which knows only the paper's
     /// bounds.
     capability: Option<std::sync::Arc<crate::robot::Capability>>,
+    /// The terrain's foothold regions; `None`: a foot may land anywhere.
+    map: Option<crate::footholds::Footholds>,
+    /// The map's region under the stance foot, found at touchdown.
+    stance_region: Option<usize>,
+    /// The map's choice in force for this step.
+    choice: FootholdChoice,
+    /// Scratch for the candidate regions.
+    candidates: Vec<usize>,
+    /// One QP per candidate region, keyed by the region it solved last: each warm-starts from
+    /// its own region's last answer.
+    region_qps: Vec<(Option<usize>, StepQp)>,
 }
 
 fn rotation(yaw: f64) -> Rotation3<f64> {
@@ -271,7 +293,61 @@ impl Stepper {
             plan_valid_this_step: false,
             qp,
             capability: None,
+            map: None,
+            stance_region: None,
+            choice: FootholdChoice::default(),
+            candidates: Vec::with_capacity(footholds::MAX_CANDIDATES),
+            region_qps: Vec::new(),
         })
+    }
+
+    /// Gives the stepper the terrain's foothold map (`None`: a foot may land anywhere); the
+    /// region under the stance foot is looked up at once.
+    pub fn set_footholds(&mut self, map: Option<crate::footholds::Footholds>) {
+        // Ranking the candidates sorts every region's index: no allocation per tick.
+        let regions = map.as_ref().map_or(0, |m| m.regions().len());
+        self.candidates.reserve(regions);
+        if map.is_some() && self.region_qps.is_empty() {
+            let n = &self.nominal;
+            let (prediction, bounds) = predict_and_bound(
+                n,
+                &self.config,
+                PhaseClock::Stance { t: 0.0 },
+                &n.touchdown_state(),
+            );
+            for _ in 0..footholds::MAX_CANDIDATES {
+                // The same problem built the stepper's own QP, so it cannot fail here.
+                if let Ok(qp) = StepQp::new(&self.config.weights, n, &prediction, &bounds) {
+                    self.region_qps.push((None, qp));
+                }
+            }
+        }
+        self.map = map;
+        self.stance_region = self.region_under(&self.stance_position);
+        self.choice = FootholdChoice::default();
+    }
+
+    /// Sets the cost weights of every QP for the step in force.
+    fn set_weights(&mut self) {
+        let (w, n) = (&self.config.weights, &self.nominal);
+        self.qp.set_weights(w, n);
+        for (_, qp) in &mut self.region_qps {
+            qp.set_weights(w, n);
+        }
+    }
+
+    /// The map's region under the foot at `p`, within 2 cm of its edges (a foot that landed on
+    /// the rim still stands on that region), the one nearest its height.
+    fn region_under(&self, p: &Vector3<f64>) -> Option<usize> {
+        self.map.as_ref()?.under(p, 0.02)
+    }
+
+    /// The height of the stance foot's ground: its region's, else the foot's own [m].
+    fn stance_height(&self) -> f64 {
+        match (&self.map, self.stance_region) {
+            (Some(m), Some(i)) => m.regions()[i].height,
+            _ => self.stance_position.z,
+        }
     }
 
     /// The same stepper, given what the robot can do: from now on it refuses changes to gaits
@@ -329,7 +405,7 @@ impl Stepper {
             check_nominal(p, &config)?;
         }
         self.config = config;
-        self.qp.set_weights(&config.weights, &self.nominal);
+        self.set_weights();
         Ok(())
     }
 
@@ -405,11 +481,13 @@ impl Stepper {
             self.gait = g;
         }
         self.nominal = self.gait.nominal(self.stance_foot);
-        self.qp.set_weights(&self.config.weights, &self.nominal);
+        self.set_weights();
         self.phase = Phase::Stance;
         self.phase_time = 0.0;
         self.plan = Self::nominal_plan(&self.nominal, &self.stance_position, input.yaw);
         self.plan_valid_this_step = false;
+        self.stance_region = self.region_under(&self.stance_position);
+        self.choice = FootholdChoice::default();
     }
 
     /// One control tick: contact transitions, bounds, the QP, the plan.
@@ -438,47 +516,30 @@ impl Stepper {
                 gamma: self.takeoff_gamma,
             },
         };
-        let (prediction, mut bounds) = predict_and_bound(&n, &self.config, clock, &rel);
-        if let Some(c) = self.capability.as_deref() {
-            let swing = match (input.swing_foot, input.swing_velocity) {
-                (Some(p), Some(v)) => Some(SwingFoot {
-                    position: (r.inverse() * (p - self.stance_position)).xy(),
-                    velocity: (r.inverse() * v).xy(),
-                }),
-                _ => None,
-            };
-            let last = LastPlan {
-                step: (r.inverse() * (self.plan.next_foot - self.stance_position)).xy(),
-                gamma: self.plan.gamma,
-                stance_time: self.plan.stance_time,
-                ballistic_time: self.plan.ballistic_time,
-            };
-            let limits = c.step_limits();
-            bound_robot(
-                &limits,
-                &n,
-                clock,
-                &prediction,
-                swing.as_ref(),
-                &last,
-                &mut bounds,
-            );
-        }
-        let result = if rel.is_finite() {
+        let result = if !rel.is_finite() {
+            Err(StepperError::NonFiniteState)
+        } else if self.map.is_some() {
+            self.solve_on_map(input, clock, &rel)
+        } else {
+            let (prediction, bounds) = self.bounds_for(input, clock, &rel, 0.0);
             self.qp
                 .solve(&n, &prediction, &bounds)
+                .map(|sol| (sol, bounds, 0.0))
                 .map_err(StepperError::from)
-        } else {
-            Err(StepperError::NonFiniteState)
+        };
+        let bounds = match &result {
+            Ok((_, b, _)) => *b,
+            Err(_) => self.bounds_for(input, clock, &rel, 0.0).1,
         };
         let (qp, fallback) = match result {
-            Ok(sol) => {
+            Ok((sol, _, rise)) => {
                 let stance_time = match self.phase {
                     Phase::Stance => sol.gamma.ln() / omega,
                     Phase::Ballistic => self.phase_time_at_takeoff(),
                 };
                 self.plan = StepPlan {
-                    next_foot: self.stance_position + r * Vector3::new(sol.step.x, sol.step.y, 0.0),
+                    next_foot: self.stance_position
+                        + r * Vector3::new(sol.step.x, sol.step.y, rise),
                     gamma: sol.gamma,
                     stance_time,
                     ballistic_time: sol.flight_time,
@@ -520,8 +581,172 @@ impl Stepper {
             solve_time,
             event,
             fallback,
+            footholds: self.map.is_some().then_some(self.choice),
         };
         self.phase_time += self.config.dt;
         out
+    }
+
+    /// The prediction and the bounds of (30) for this tick, the robot's included, for a
+    /// footstep `rise` above the stance foot's ground [m].
+    fn bounds_for(
+        &self,
+        input: &StepperInput,
+        clock: PhaseClock,
+        rel: &CentroidalState,
+        rise: f64,
+    ) -> (Prediction, StepBounds) {
+        let n = &self.nominal;
+        let (prediction, mut bounds) = predict_and_bound_onto(n, &self.config, clock, rel, rise);
+        if let Some(c) = self.capability.as_deref() {
+            let r = rotation(input.yaw);
+            let swing = match (input.swing_foot, input.swing_velocity) {
+                (Some(p), Some(v)) => Some(SwingFoot {
+                    position: (r.inverse() * (p - self.stance_position)).xy(),
+                    velocity: (r.inverse() * v).xy(),
+                }),
+                _ => None,
+            };
+            let last = LastPlan {
+                step: (r.inverse() * (self.plan.next_foot - self.stance_position)).xy(),
+                gamma: self.plan.gamma,
+                stance_time: self.plan.stance_time,
+                ballistic_time: self.plan.ballistic_time,
+            };
+            let limits = c.step_limits();
+            bound_robot(
+                &limits,
+                n,
+                clock,
+                &prediction,
+                swing.as_ref(),
+                &last,
+                rise,
+                &mut bounds,
+            );
+        }
+        (prediction, bounds)
+    }
+
+    /// (30) on the map: solved in each candidate region near the nominal footstep, the cheapest
+    /// feasible answer taken (module `footholds`), or, for the `snap` ablation, solved without
+    /// the map and moved onto the nearest region. Returns the answer, its bounds and its Δz.
+    fn solve_on_map(
+        &mut self,
+        input: &StepperInput,
+        clock: PhaseClock,
+        rel: &CentroidalState,
+    ) -> Result<(QpSolution, StepBounds, f64), StepperError> {
+        let Some(map) = self.map.take() else {
+            return Err(StepperError::NoFoothold { tried: 0 });
+        };
+        let result = self.solve_in_regions(&map, input, clock, rel);
+        self.map = Some(map);
+        result
+    }
+
+    fn solve_in_regions(
+        &mut self,
+        map: &crate::footholds::Footholds,
+        input: &StepperInput,
+        clock: PhaseClock,
+        rel: &CentroidalState,
+    ) -> Result<(QpSolution, StepBounds, f64), StepperError> {
+        let n = self.nominal;
+        let f = self.config.footholds;
+        let r = rotation(input.yaw);
+        let inset = f.margin
+            + self
+                .capability
+                .as_deref()
+                .map_or(0.0, |c| c.step_limits().foot_radius);
+        let base = self.stance_height();
+        let stance = self.stance_position;
+        let world = |step: Vector2<f64>| (stance + r * Vector3::new(step.x, step.y, 0.0)).xy();
+        if f.placement == Placement::Snap {
+            let (prediction, bounds) = self.bounds_for(input, clock, rel, 0.0);
+            let mut sol = self.qp.solve(&n, &prediction, &bounds)?;
+            let p = world(sol.step);
+            footholds::candidates(map, &p, 1, &mut self.candidates);
+            let i = self.candidates[0];
+            let region = &map.regions()[i];
+            let q = footholds::snap(region, inset, p);
+            sol.step = (r.inverse() * Vector3::new(q.x - stance.x, q.y - stance.y, 0.0)).xy();
+            let rise = region.height - base;
+            self.choice = FootholdChoice {
+                candidates: [(i, Some(sol.cost)); footholds::MAX_CANDIDATES],
+                count: 1,
+                chosen: Some(i),
+                rise,
+            };
+            return Ok((sol, bounds, rise));
+        }
+        let nominal = world(n.step);
+        footholds::candidates(map, &nominal, f.candidates, &mut self.candidates);
+        // The last tick's region is tried too, even once it is no longer among the nearest.
+        let last = self.choice.chosen;
+        if let Some(l) = last
+            && !self.candidates.contains(&l)
+        {
+            self.candidates.truncate(footholds::MAX_CANDIDATES - 1);
+            self.candidates.push(l);
+        }
+        let mut choice = FootholdChoice {
+            count: self.candidates.len(),
+            ..FootholdChoice::default()
+        };
+        let mut best: Option<(QpSolution, StepBounds, f64)> = None;
+        let mut kept: Option<(QpSolution, StepBounds, f64)> = None;
+        for (k, &i) in self.candidates.iter().enumerate() {
+            let region = &map.regions()[i];
+            let rise = region.height - base;
+            let (prediction, mut bounds) = self.bounds_for(input, clock, rel, rise);
+            bounds.foothold = footholds::rows_in_stance_frame(region, inset, &stance, input.yaw);
+            // This region's own QP, else one no candidate of this tick holds.
+            let candidates = &self.candidates;
+            let slot = self
+                .region_qps
+                .iter()
+                .position(|(r, _)| *r == Some(i))
+                .or_else(|| {
+                    self.region_qps
+                        .iter()
+                        .position(|(r, _)| r.is_none_or(|r| !candidates.contains(&r)))
+                });
+            let held = bounds.foothold.is_some_and(|rows| {
+                footholds::may_hold(&bounds, prediction.takeoff_velocity.xy(), &rows)
+            });
+            let solved = match (slot, held) {
+                (Some(k), true) => {
+                    let (owner, qp) = &mut self.region_qps[k];
+                    *owner = Some(i);
+                    qp.solve(&n, &prediction, &bounds).ok()
+                }
+                _ => None,
+            };
+            choice.candidates[k] = (i, solved.map(|s| s.cost));
+            let Some(sol) = solved else { continue };
+            if last == Some(i) {
+                kept = Some((sol, bounds, rise));
+            }
+            if best
+                .as_ref()
+                .is_none_or(|(b, _, _)| sol.cost < b.cost - TIE)
+            {
+                best = Some((sol, bounds, rise));
+                choice.chosen = Some(i);
+            }
+        }
+        if let (Some(k), Some(b)) = (&kept, &best)
+            && k.0.cost <= b.0.cost + f.switch_cost
+        {
+            choice.chosen = last;
+            best = kept;
+        }
+        choice.rise = best.as_ref().map_or(0.0, |b| b.2);
+        self.choice = choice;
+        best.ok_or(StepperError::NoFoothold {
+            tried: choice.count,
+        })
     }
 }

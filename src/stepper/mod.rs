@@ -4,14 +4,17 @@
 
 mod bounds;
 mod config;
+pub mod footholds;
 mod limits;
 mod machine;
 pub mod qp;
 
 pub use bounds::{
-    FootstepBox, Interval, PhaseClock, Prediction, Relaxations, StepBounds, predict_and_bound,
+    FootholdRows, FootstepBox, Interval, MAX_FOOTHOLD_EDGES, PhaseClock, Prediction, Relaxations,
+    StepBounds, predict_and_bound, predict_and_bound_onto,
 };
 pub use config::{PAPER_MIN_STANCE_TIME, StepperConfig, Weights};
+pub use footholds::{FootholdChoice, FootholdConfig, Placement};
 pub use machine::{
     Fallback, FallbackPlan, Phase, StepEvent, StepPlan, Stepper, StepperError, StepperInput,
     StepperOutput, check_nominal,

@@ -9,6 +9,7 @@
 //!            T_f,min ≤ T_f ≤ T_f,max                                                   (30e)
 //!            b_min − s_lo ≤ b ≤ b_max + s_hi,  s ≥ 0                                   (30f), soft
 //!            lo + k_lo·(Γ − Γ_0) ≤ u_T ≤ hi + k_hi·(Γ − Γ_0)   what the swing foot reaches (`limits`)
+//!            nᵢ·u_T ≤ dᵢ                                  inside a foothold, with a terrain map
 //! ```
 //!
 //! in the stance frame (u_0 = 0). A pinned variable (Γ in flight, T_f when walking, or a bound
@@ -19,7 +20,7 @@
 // Dense KKT algebra reads best with row and column indices.
 #![allow(clippy::needless_range_loop)]
 use super::Weights;
-use super::bounds::{Prediction, StepBounds};
+use super::bounds::{MAX_FOOTHOLD_EDGES, Prediction, StepBounds};
 use crate::gait::NominalStep;
 use crate::qp::dense::cholesky_solve;
 use crate::qp::{ActiveSet, Data, Options, QpFailure, WarmQp, csc_from};
@@ -95,20 +96,23 @@ pub mod row {
     pub(crate) const FOOT_Y_HI: usize = 16;
     /// The footstep box's lower y.
     pub(crate) const FOOT_Y_LO: usize = 17;
+    /// First of the foothold's edges; 0 ≤ 1 for an edge not in force.
+    pub(crate) const FOOTHOLD: usize = 18;
     /// First of the four rows s ≥ 0.
-    pub(crate) const SLACKS: usize = 18;
+    pub(crate) const SLACKS: usize = FOOTHOLD + super::super::bounds::MAX_FOOTHOLD_EDGES;
     /// Number of rows.
-    pub const M: usize = 22;
+    pub const M: usize = SLACKS + 4;
 }
 
 use row::M;
 use var::N;
 
-/// Every structurally non-zero entry of A, as (row, column).
-const PATTERN: [(usize, usize); 40] = {
+/// Every structurally non-zero entry of A, as (row, column): the rows below, then each
+/// foothold edge on u_T.
+const PATTERN: [(usize, usize); 40 + 2 * MAX_FOOTHOLD_EDGES] = {
     use row::*;
     use var::*;
-    [
+    let base = [
         (DYN_X, UX),
         (DYN_X, GAMMA),
         (DYN_X, TF),
@@ -149,7 +153,20 @@ const PATTERN: [(usize, usize); 40] = {
         (SLACKS + 1, SBX_HI),
         (SLACKS + 2, SBY_LO),
         (SLACKS + 3, SBY_HI),
-    ]
+    ];
+    let mut out = [(0, 0); 40 + 2 * MAX_FOOTHOLD_EDGES];
+    let mut i = 0;
+    while i < base.len() {
+        out[i] = base[i];
+        i += 1;
+    }
+    let mut k = 0;
+    while k < MAX_FOOTHOLD_EDGES {
+        out[base.len() + 2 * k] = (FOOTHOLD + k, UX);
+        out[base.len() + 2 * k + 1] = (FOOTHOLD + k, UY);
+        k += 1;
+    }
+    out
 };
 
 /// Half-width of the loose box that keeps a pinned variable's rows inactive.
@@ -200,6 +217,8 @@ pub struct QpSolution {
     pub full_accuracy: bool,
     /// How this answer was found.
     pub method: SolveMethod,
+    /// The cost (30a) at the answer, up to a constant the same for every problem of one tick.
+    pub cost: f64,
 }
 
 /// Residuals of the KKT conditions of the last solve, against the data this module assembled.
@@ -218,13 +237,13 @@ pub struct KktResiduals {
 
 /// A reusable step QP: one warm-active-set solver ([`crate::qp`]), built once, whose data is
 /// overwritten every tick. P is diagonal, so the active set's KKT system is solved through the
-/// active rows' Schur complement, a Cholesky of at most 22×22.
+/// active rows' Schur complement, a Cholesky of at most M×M (28×28).
 pub struct StepQp {
     qp: WarmQp,
     data: QpData,
 }
 
-/// The problem as assembled here, ½xᵀPx + qᵀx s.t. Ax + s = b, s ∈ {0}² × ℝ₊²⁰.
+/// The problem as assembled here, ½xᵀPx + qᵀx s.t. Ax + s = b, s ∈ {0}² × ℝ₊²⁶.
 struct QpData {
     /// Dense mirror of A, the source of the solver's non-zeros and of the KKT check.
     a: [[f64; N]; M],
@@ -339,6 +358,12 @@ impl StepQp {
         {
             return Err(QpError::BadSolution("the swing foot's footstep bounds"));
         }
+        if bounds.foothold.is_some_and(|f| f.excess(&step) > tol) {
+            return Err(QpError::BadSolution("the foothold"));
+        }
+        let cost = (0..N)
+            .map(|j| 0.5 * self.data.p_diag[j] * x[j] * x[j] + self.data.q[j] * x[j])
+            .sum();
         Ok(QpSolution {
             step,
             gamma,
@@ -350,6 +375,7 @@ impl StepQp {
             iterations: solved.iterations,
             full_accuracy: solved.full_accuracy,
             method: solved.method,
+            cost,
         })
     }
 
@@ -598,6 +624,17 @@ impl QpData {
                 b[lo] = 1.0;
             }
         }
+        for k in 0..MAX_FOOTHOLD_EDGES {
+            match b_.foothold.filter(|f| k < f.count) {
+                Some(f) => {
+                    let [nx, ny, d] = f.rows[k];
+                    a[FOOTHOLD + k][UX] = nx;
+                    a[FOOTHOLD + k][UY] = ny;
+                    b[FOOTHOLD + k] = d;
+                }
+                None => b[FOOTHOLD + k] = 1.0,
+            }
+        }
     }
 
     /// The cost's linear term: ½xᵀPx + qᵀx with P = diag(2α), q = −2α·target.
@@ -667,6 +704,11 @@ fn check_inputs(pr: &Prediction, bounds: &StepBounds) -> Result<(), QpError> {
         || !slopes
             .chain(b_.footstep.map(|f| f.gamma))
             .all(f64::is_finite)
+        || !b_
+            .foothold
+            .iter()
+            .flat_map(|f| f.rows[..f.count].iter().flatten())
+            .all(|v| v.is_finite())
     {
         return Err(QpError::NonFiniteInput("bound"));
     }

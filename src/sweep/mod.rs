@@ -42,7 +42,7 @@ pub enum SweepSpec {
     /// The largest recovered push per direction and phase.
     Push(push::PushSpec),
     /// The gait map: every (ω, Ts, vx, vy) cell, refused or run.
-    Gait(gait::GaitSweepSpec),
+    Gait(Box<gait::GaitSweepSpec>),
 }
 
 impl SweepSpec {

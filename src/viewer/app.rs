@@ -238,12 +238,7 @@ impl App {
                 self.controls.refused = None;
                 if reloads {
                     self.controls.gait = config.controller.gait;
-                    if let Some(t) = config.sim.terrain {
-                        self.controls.terrain = t.amplitude > 0.0;
-                        self.controls.terrain_amplitude = t.amplitude;
-                    } else {
-                        self.controls.terrain = false;
-                    }
+                    self.controls.terrain.show(config.sim.terrain.as_ref());
                     if let Some(g) = &mut self.gfx {
                         g.renderer
                             .set_terrain(&g.gpu.device, session.runner().terrain());

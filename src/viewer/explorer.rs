@@ -171,7 +171,7 @@ impl Explorer {
             return;
         }
         let nominal = self.spec(gait, stepper, torque_limit, true);
-        let cells = match SweepSpec::Gait(nominal.clone()).prepare() {
+        let cells = match SweepSpec::Gait(Box::new(nominal.clone())).prepare() {
             Ok(p) => (0..nominal.cell_count())
                 .map(|i| {
                     let cell = p.run_cell(i)?;
@@ -193,7 +193,10 @@ impl Explorer {
             .map(|(i, _)| *i)
             .collect();
         let run = self.spec(gait, stepper, torque_limit, false);
-        self.job = Some(SweepJob::spawn(SweepSpec::Gait(run.clone()), accepted));
+        self.job = Some(SweepJob::spawn(
+            SweepSpec::Gait(Box::new(run.clone())),
+            accepted,
+        ));
         self.map = Some(Map {
             spec: run,
             rows: self.rows,

@@ -28,10 +28,8 @@ pub struct Controls {
     pub speed: f64,
     /// The scenario picked.
     pub scenario: String,
-    /// Terrain on.
-    pub terrain: bool,
-    /// Terrain amplitude [m].
-    pub terrain_amplitude: f64,
+    /// The terrain being edited: its kind and each kind's parameters.
+    pub terrain: TerrainControls,
     /// Torque limit of every joint [N·m], 0.5–10.
     pub torque_limit: f64,
     /// The physics engine.
@@ -65,7 +63,6 @@ impl Controls {
     /// Controls for a session that runs `scenario` on `runner`.
     pub fn new(scenario: &str, runner: &Runner) -> Self {
         let config = runner.config();
-        let terrain = config.sim.terrain.map_or(0.0, |t| t.amplitude);
         Self {
             gait: config.controller.gait,
             stepper: config.controller.stepper,
@@ -75,8 +72,7 @@ impl Controls {
             single_step: false,
             speed: 1.0,
             scenario: scenario.to_string(),
-            terrain: terrain > 0.0,
-            terrain_amplitude: if terrain > 0.0 { terrain } else { 0.015 },
+            terrain: TerrainControls::new(config.sim.terrain.as_ref()),
             push_impulse: 0.15,
             ball_speed: 5.0,
             follow: true,
@@ -376,20 +372,139 @@ fn world_controls(ui: &mut Ui, c: &mut Controls, out: &mut Vec<Command>) {
     if limit.changed() {
         out.push(Command::SetTorqueLimit(c.torque_limit));
     }
-    let mut terrain_changed = ui.checkbox(&mut c.terrain, "terrain").changed();
-    let amplitude = ui.add_enabled(
-        c.terrain,
-        egui::Slider::new(&mut c.terrain_amplitude, 0.0..=0.04).text("amplitude [m]"),
-    );
-    // A new terrain restarts the scenario: once a drag ends, or at once for a click or a key.
-    terrain_changed |= amplitude.drag_stopped() || (amplitude.changed() && !amplitude.dragged());
-    if terrain_changed {
-        out.push(Command::SetTerrain(if c.terrain {
-            c.terrain_amplitude
-        } else {
-            0.0
-        }));
+    if terrain_controls(ui, &mut c.terrain) {
+        out.push(Command::SetTerrain(c.terrain.config()));
     }
+}
+
+/// Which ground the terrain picker shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TerrainKind {
+    /// Flat ground.
+    Flat,
+    /// Random uneven ground.
+    Heightfield,
+    /// A staircase.
+    Stairs,
+    /// Stepping stones.
+    Stones,
+}
+
+/// The terrain picker's state: the kind and every kind's parameters, so that switching kinds
+/// keeps what was set for each.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TerrainControls {
+    /// The kind picked.
+    pub kind: TerrainKind,
+    /// The heightfield's parameters.
+    pub heightfield: crate::sim::HeightfieldConfig,
+    /// The staircase's.
+    pub stairs: crate::sim::StairsConfig,
+    /// The stones' (always generated here; a list comes from a scenario file).
+    pub stones: crate::sim::StonesConfig,
+}
+
+impl TerrainControls {
+    /// The picker showing `config` (`None`: flat), every other kind at its defaults.
+    pub fn new(config: Option<&crate::sim::TerrainConfig>) -> Self {
+        let mut c = Self {
+            kind: TerrainKind::Flat,
+            heightfield: Default::default(),
+            stairs: Default::default(),
+            stones: Default::default(),
+        };
+        c.show(config);
+        c
+    }
+
+    /// Shows `config` (`None`: flat); the other kinds keep their parameters.
+    pub fn show(&mut self, config: Option<&crate::sim::TerrainConfig>) {
+        use crate::sim::TerrainConfig as T;
+        match config {
+            None => self.kind = TerrainKind::Flat,
+            Some(T::Heightfield(h)) => {
+                (self.kind, self.heightfield) = (TerrainKind::Heightfield, *h)
+            }
+            Some(T::Stairs(s)) => (self.kind, self.stairs) = (TerrainKind::Stairs, *s),
+            Some(T::Stones(s)) => (self.kind, self.stones) = (TerrainKind::Stones, s.clone()),
+        }
+    }
+
+    /// The terrain picked; `None` is flat.
+    pub fn config(&self) -> Option<crate::sim::TerrainConfig> {
+        use crate::sim::TerrainConfig as T;
+        match self.kind {
+            TerrainKind::Flat => None,
+            TerrainKind::Heightfield => Some(T::Heightfield(self.heightfield)),
+            TerrainKind::Stairs => Some(T::Stairs(self.stairs)),
+            TerrainKind::Stones => Some(T::Stones(self.stones.clone())),
+        }
+    }
+}
+
+/// The terrain picker: a kind and its parameters. True when the terrain changed: at once for a
+/// click or a key, once a drag ends (a new terrain restarts the scenario).
+fn terrain_controls(ui: &mut Ui, t: &mut TerrainControls) -> bool {
+    let mut changed = false;
+    ui.horizontal(|ui| {
+        ui.label("terrain");
+        for (kind, name) in [
+            (TerrainKind::Flat, "flat"),
+            (TerrainKind::Heightfield, "rough"),
+            (TerrainKind::Stairs, "stairs"),
+            (TerrainKind::Stones, "stones"),
+        ] {
+            if ui.radio(t.kind == kind, name).clicked() && t.kind != kind {
+                t.kind = kind;
+                changed = true;
+            }
+        }
+    });
+    let slider = |ui: &mut Ui, value: &mut f64, range: std::ops::RangeInclusive<f64>, text| {
+        let r = ui.add(egui::Slider::new(value, range).text(text));
+        r.drag_stopped() || (r.changed() && !r.dragged())
+    };
+    match t.kind {
+        TerrainKind::Flat => {}
+        TerrainKind::Heightfield => {
+            changed |= slider(
+                ui,
+                &mut t.heightfield.amplitude,
+                0.0..=0.04,
+                "amplitude [m]",
+            );
+        }
+        TerrainKind::Stairs => {
+            use crate::sim::StairDirection;
+            let s = &mut t.stairs;
+            ui.horizontal(|ui| {
+                for (d, name) in [(StairDirection::Up, "up"), (StairDirection::Down, "down")] {
+                    if ui.radio(s.direction == d, name).clicked() && s.direction != d {
+                        s.direction = d;
+                        changed = true;
+                    }
+                }
+            });
+            changed |= slider(ui, &mut s.rise, 0.005..=0.08, "rise [m]");
+            changed |= slider(ui, &mut s.tread, 0.1..=1.0, "tread [m]");
+            let mut count = s.count as f64;
+            changed |= slider(ui, &mut count, 1.0..=20.0, "steps");
+            s.count = count.round() as usize;
+        }
+        TerrainKind::Stones => {
+            let s = &mut t.stones;
+            changed |= slider(ui, &mut s.size[0], 0.05..=0.4, "stone length [m]");
+            changed |= slider(ui, &mut s.gap[0], 0.0..=0.2, "gap min [m]");
+            s.gap[1] = s.gap[1].max(s.gap[0]);
+            changed |= slider(ui, &mut s.gap[1], 0.0..=0.2, "gap max [m]");
+            s.gap[0] = s.gap[0].min(s.gap[1]);
+            changed |= slider(ui, &mut s.jitter, 0.0..=0.05, "height jitter [m]");
+            let mut seed = s.seed as f64;
+            changed |= slider(ui, &mut seed, 1.0..=99.0, "seed");
+            s.seed = seed.round() as u64;
+        }
+    }
+    changed
 }
 
 /// The push panel: click impulse and thrown balls.

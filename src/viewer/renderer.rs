@@ -2,7 +2,7 @@
 //! uniform buffer and one instance buffer rewritten each frame.
 
 use super::camera::OrbitCamera;
-use super::mesh::{Mesh, MeshKind, Vertex, height_map};
+use super::mesh::{Mesh, MeshKind, Vertex, terrain_mesh};
 use super::scene::Scene;
 use crate::sim::Terrain;
 use bytemuck::{Pod, Zeroable};
@@ -357,8 +357,8 @@ impl Renderer {
     /// Shows `terrain` (or flat ground for `None`).
     pub fn set_terrain(&mut self, device: &wgpu::Device, terrain: Option<&Terrain>) {
         self.terrain = terrain.map(|t| {
-            let mesh = height_map(&t.heights, t.samples, t.cell, t.size);
-            let lowest = t.heights.iter().copied().fold(0.0, f64::min) as f32;
+            let mesh = terrain_mesh(t, 2.0);
+            let lowest = t.lowest() as f32;
             let identity = InstanceRaw {
                 model: nalgebra::Matrix4::<f32>::identity().into(),
                 color: [0.55, 0.5, 0.45, 1.0],

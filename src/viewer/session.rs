@@ -34,8 +34,8 @@ pub enum Command {
     SetGait(GaitParams),
     /// New stepper weights and bounds; they apply from the next tick.
     SetStepper(StepperConfig),
-    /// Terrain amplitude [m]; 0 is flat. Restarts the scenario on the new ground.
-    SetTerrain(f64),
+    /// The ground (`None`: flat). Restarts the scenario on it.
+    SetTerrain(Option<crate::sim::TerrainConfig>),
     /// The torque limit of every joint [N·m], in the simulator and the controller, from the
     /// next tick; kept across resets.
     SetTorqueLimit(f64),
@@ -96,8 +96,8 @@ pub struct Session {
     pub log: Vec<(f64, String)>,
     /// Times of every push and ball, the scenario's and the viewer's [s].
     pub push_times: Vec<f64>,
-    /// Terrain amplitude override [m], kept across resets.
-    terrain: Option<f64>,
+    /// Terrain override (`Some(None)`: flat), kept across resets.
+    terrain: Option<Option<crate::sim::TerrainConfig>>,
     /// Torque-limit override [N·m], kept across resets.
     torque_limit: Option<f64>,
     /// Engine override, kept across resets and loads.
@@ -184,7 +184,7 @@ impl Session {
     pub fn new(scenario: Scenario) -> anyhow::Result<Self> {
         let runner = Runner::new(RobotDescription::bolt(), scenario.runner_config())
             .with_context(|| format!("scenario `{}` cannot start", scenario.name))?;
-        let start = *runner.config();
+        let start = runner.config().clone();
         Ok(Self {
             schedule: EventSchedule::new(&scenario),
             scenario,
@@ -232,7 +232,7 @@ impl Session {
             format!("the viewer's gait: {}", self.scenario.name),
         )
         .context("no preset has this gravity")?;
-        file.sim = self.start.sim;
+        file.sim = self.start.sim.clone();
         file.sim.torque_limit = Some(
             self.runner
                 .torque_limits()
@@ -282,7 +282,7 @@ impl Session {
         if now <= 0.0 {
             anyhow::bail!("nothing to save yet: the session has not run");
         }
-        let (sim, start) = (self.start.sim, &self.start.controller);
+        let (sim, start) = (self.start.sim.clone(), &self.start.controller);
         let gait = GaitSpec::exact(&start.gait).with_context(|| {
             format!(
                 "the starting gait (mode {:?}, g = {}) matches no preset",
@@ -524,8 +524,8 @@ impl Session {
                     .context("the viewer's stepper settings are refused")?;
                 self.note(what);
             }
-            Command::SetTerrain(amplitude) => {
-                self.terrain = Some(amplitude);
+            Command::SetTerrain(terrain) => {
+                self.terrain = Some(terrain);
                 self.restart()?;
             }
             Command::SetTorqueLimit(limit) => {
@@ -683,7 +683,7 @@ impl Session {
             Ok(()) => format!("the reset closed the recording {file}"),
             Err(e) => format!("{e:#}"),
         });
-        self.start = *runner.config();
+        self.start = runner.config().clone();
         self.history.clear();
         self.speed = SpeedWindow::new(SPEED_WINDOW);
         self.drag = None;
@@ -702,11 +702,8 @@ impl Session {
 
     fn restart(&mut self) -> anyhow::Result<()> {
         let mut config = self.scenario.runner_config();
-        if let Some(amplitude) = self.terrain {
-            config.sim.terrain = (amplitude > 0.0).then(|| crate::sim::TerrainConfig {
-                amplitude,
-                ..config.sim.terrain.unwrap_or_default()
-            });
+        if let Some(terrain) = &self.terrain {
+            config.sim.terrain = terrain.clone();
         }
         if let Some(limit) = self.torque_limit {
             config.sim.torque_limit = Some(limit);

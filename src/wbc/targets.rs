@@ -129,6 +129,7 @@ impl References {
             c.swing_height,
             step.phase == Phase::Stance,
             crate::gait::swing::descent(n.mode.has_flight(), c.swing_descent_running),
+            step.footholds.is_some(),
         );
         Targets {
             angular_momentum: i.measured.angular_momentum,
@@ -154,7 +155,8 @@ impl References {
         // How far the touchdown is from the nominal one, vertically: the height reference
         // starts there and joins (13) critically damped, so that a landing from a flight
         // into a walking step is absorbed instead of asked back at once.
-        let td = i.step.nominal.touchdown_state();
+        let rise = i.step.plan.next_foot.z - i.step.stance_position.z;
+        let td = i.step.nominal.rising(rise).touchdown_state();
         let com = &i.measured.com;
         let z = com.com.z - i.layout.foot_contact(i.kin, stance).z;
         self.landing = (z - td.com.z, com.com_vel.z - td.com_vel.z);
@@ -180,7 +182,9 @@ impl References {
         let (com, com_vel) = (i.measured.com.com, i.measured.com.com_vel);
         let cop = i.layout.foot_contact(i.kin, step.stance_foot);
         let d = com - cop;
-        let mut reference = n.stance_state_at(step.phase_time);
+        // Onto a higher or lower foothold the stance ends z0 above the next foot.
+        let rise = step.plan.next_foot.z - step.stance_position.z;
+        let mut reference = n.rising(rise).stance_state_at(step.phase_time);
         let (dz, dv) = self.landing;
         let (t, l) = (step.phase_time, c.landing_rate);
         let decay = (-l * t).exp();

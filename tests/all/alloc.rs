@@ -68,7 +68,7 @@ fn the_controller_allocates_only_when_clarabel_runs() {
     ] {
         let scenario = Scenario::load(name).unwrap();
         let config = scenario.runner_config();
-        let mut runner = Runner::new(RobotDescription::bolt(), config).unwrap();
+        let mut runner = Runner::new(RobotDescription::bolt(), config.clone()).unwrap();
         let robot = RobotDescription::bolt();
         let layout = BipedLayout::bolt(&robot.model, &robot.source).unwrap();
         let actuation = Actuation {

@@ -8,7 +8,7 @@ use gaitlab::centroidal::{
 use nalgebra::Vector3;
 
 /// Classic RK4 on ẍ = a(x, ẋ) from `s` over `t` seconds with `n` steps.
-fn rk4(
+pub(super) fn rk4(
     s: CentroidalState,
     t: f64,
     n: usize,

@@ -407,3 +407,77 @@ fn the_swing_lift_leaves_and_lands_still_peaks_at_one_and_its_derivatives_are_it
     let s: f64 = 0.3;
     assert!((lift_shape(s, 3).0 - 64.0 * (s * (1.0 - s)).powi(3)).abs() < 1e-12);
 }
+
+/// ẍ = ω²(x − r), integrated by RK4 in `steps` steps over `t`: the stance dynamics under the
+/// virtual constraint, with no closed form.
+fn integrate_stance(
+    s: &CentroidalState,
+    vrp: &Vector3<f64>,
+    omega: f64,
+    t: f64,
+    steps: usize,
+) -> CentroidalState {
+    super::centroidal::rk4(*s, t, steps, |x| omega * omega * (x - vrp))
+}
+
+/// The step onto a foothold Δz higher (or lower) under the exact stance dynamics: it starts z0
+/// above its own foot and ends z0 above the next, with the take-off velocity and the vertical
+/// DCM offset (to the next VRP, Δz higher) that `rising` gives, and the horizontal motion of the
+/// flat step: the next step starts as on flat ground.
+#[test]
+fn a_step_onto_a_higher_or_lower_foothold_ends_z0_above_it_under_the_exact_dynamics() {
+    let walking = GaitParams {
+        omega: 4.5,
+        vx: 0.2,
+        stance_time: 0.2,
+        ..GaitParams::paper_running()
+    };
+    let lipm = GaitParams::bolt_lipm_walking().with_velocity(0.3, 0.05);
+    for (params, foot) in [(lipm, Foot::Right), (walking, Foot::Left)] {
+        let n = Gait::try_from(params).unwrap().nominal(foot);
+        assert!(!n.mode.is_ballistic());
+        assert_eq!(n.rising(0.0), n);
+        for dz in [-0.05, -0.03, 0.02, 0.04] {
+            let r = n.rising(dz);
+            let start = r.touchdown_state();
+            assert!(
+                (start.com.z - n.com_height).abs() < 1e-12,
+                "starts z0 above its foot"
+            );
+            let vrp = r.vrp();
+            let takeoff = integrate_stance(&start, &vrp, r.omega, r.stance_time, 20_000);
+            let what = format!("{:?} Δz {dz}", n.mode);
+            assert!(
+                (takeoff.com.z - dz - n.com_height).abs() < 1e-9,
+                "{what}: ends {} above the next foot",
+                takeoff.com.z - dz
+            );
+            assert!(
+                (takeoff.com_vel.z - r.takeoff_velocity.z).abs() < 1e-9,
+                "{what}: take-off velocity"
+            );
+            let next_vrp = Vector3::new(n.step.x, n.step.y, dz + n.vrp_height);
+            let offset = takeoff.dcm(r.omega) - next_vrp;
+            assert!(
+                (offset.z - r.dcm_offset.z).abs() < 1e-9,
+                "{what}: vertical DCM offset {} vs {}",
+                offset.z,
+                r.dcm_offset.z
+            );
+            // The horizontal motion is the flat step's: (10) does not couple it to z.
+            let flat = integrate_stance(
+                &n.touchdown_state(),
+                &n.vrp(),
+                n.omega,
+                n.stance_time,
+                20_000,
+            );
+            assert!((flat.com.xy() - takeoff.com.xy()).norm() < 1e-9, "{what}");
+            assert!((offset.xy() - n.dcm_offset.xy()).norm() < 1e-9, "{what}");
+        }
+    }
+    // In the ballistic modes the flight absorbs Δz: the stance is the flat one.
+    let running = Gait::try_from(GaitParams::paper_running()).unwrap();
+    let n = running.nominal(Foot::Right);
+    assert_eq!(n.rising(0.03), n);
+}

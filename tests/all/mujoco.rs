@@ -200,14 +200,15 @@ fn bolt_walks_forward_on_mujoco_and_its_feet_carry_its_weight() {
 fn mujocos_heightfield_is_the_terrains_heights() {
     let robot = RobotDescription::bolt();
     let model = &robot.model;
-    let terrain = gaitlab::sim::Terrain::generate(
-        &gaitlab::sim::TerrainConfig {
+    let terrain = gaitlab::sim::Terrain::build(
+        &gaitlab::sim::TerrainConfig::Heightfield(gaitlab::sim::HeightfieldConfig {
             amplitude: 0.02,
             seed: 5,
             ..Default::default()
-        },
+        }),
         0.02,
-    );
+    )
+    .unwrap();
     let mut s = settings(model);
     s.terrain = Some(terrain.clone());
     let sim = MujocoSim::new(model, &s).unwrap();
@@ -227,6 +228,44 @@ fn mujocos_heightfield_is_the_terrains_heights() {
         worst < 3e-4,
         "the hfield differs from the terrain by {worst} m"
     );
+}
+
+#[test]
+fn mujocos_stairs_and_stones_are_the_terrains_boxes() {
+    use gaitlab::sim::{StairDirection, StairsConfig, StonesConfig, TerrainConfig};
+    let robot = RobotDescription::bolt();
+    let model = &robot.model;
+    for config in [
+        TerrainConfig::Stairs(StairsConfig::default()),
+        TerrainConfig::Stairs(StairsConfig {
+            direction: StairDirection::Down,
+            ..StairsConfig::default()
+        }),
+        TerrainConfig::Stones(StonesConfig::default()),
+    ] {
+        let terrain = gaitlab::sim::Terrain::build(&config, 0.02).unwrap();
+        let mut s = settings(model);
+        s.terrain = Some(terrain.clone());
+        let sim = MujocoSim::new(model, &s).unwrap();
+        let mut rng = super::rng::Rng::new(5);
+        let (mut worst, mut checked) = (0.0f64, 0);
+        for _ in 0..300 {
+            let (x, y) = (rng.uniform(-0.4, 3.2), rng.uniform(-0.3, 0.3));
+            // Off the boxes' edges by a millimetre, where a ray may hit either side.
+            let near_edge = terrain
+                .blocks
+                .iter()
+                .any(|b| ((x - b.centre[0]).abs() - b.half[0]).abs() < 1e-3);
+            if near_edge {
+                continue;
+            }
+            let theirs = sim.ground_height(x, y).expect("the ray meets the ground");
+            worst = worst.max((terrain.height_at(x, y) - theirs).abs());
+            checked += 1;
+        }
+        assert!(checked > 250);
+        assert!(worst < 1e-9, "{config:?}: MuJoCo's ground is {worst} m off");
+    }
 }
 
 /// Bolt in `config` (the engine it names), at rest in `state`.
@@ -328,11 +367,13 @@ fn a_robot_lying_on_the_ground_touches_it_with_the_same_links_on_both_engines() 
 #[test]
 fn a_ball_rests_on_mujocos_terrain_at_the_terrain_height() {
     let config = gaitlab::sim::SimConfig {
-        terrain: Some(gaitlab::sim::TerrainConfig {
-            amplitude: 0.05,
-            seed: 3,
-            ..Default::default()
-        }),
+        terrain: Some(gaitlab::sim::TerrainConfig::Heightfield(
+            gaitlab::sim::HeightfieldConfig {
+                amplitude: 0.05,
+                seed: 3,
+                ..Default::default()
+            },
+        )),
         ..on(gaitlab::sim::Engine::Mujoco)
     };
     let (robot, mut w) = world(config, 0.5);
@@ -560,11 +601,13 @@ fn beyond_the_terrains_patch_the_ground_is_flat_on_both_engines() {
     use gaitlab::sim::Engine;
     for engine in [Engine::Rapier, Engine::Mujoco] {
         let config = gaitlab::sim::SimConfig {
-            terrain: Some(gaitlab::sim::TerrainConfig {
-                amplitude: 0.03,
-                size: 4.0,
-                ..Default::default()
-            }),
+            terrain: Some(gaitlab::sim::TerrainConfig::Heightfield(
+                gaitlab::sim::HeightfieldConfig {
+                    amplitude: 0.03,
+                    size: 4.0,
+                    ..Default::default()
+                },
+            )),
             ..on(engine)
         };
         let (robot, mut w) = world(config, 0.5);

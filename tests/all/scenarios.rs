@@ -16,7 +16,7 @@ fn passes(name: &str) {
 
 /// Runs a built-in scenario and checks its expectations, the torque limit and, with an
 /// `angle` bound [°], how well the virtual constraint was realised.
-fn meets_expectations(name: &str, angle: Option<f64>) {
+fn meets_expectations(name: &str, angle: Option<f64>) -> gaitlab::scenario::Summary {
     let scenario = Scenario::load(name).unwrap();
     let summary = run_scenario(&scenario, None, &mut NoSink, false).unwrap();
     let report = summary.report();
@@ -40,6 +40,7 @@ fn meets_expectations(name: &str, angle: Option<f64>) {
             );
         }
     }
+    summary
 }
 
 #[test]
@@ -70,6 +71,16 @@ fn rough_terrain() {
 #[test]
 fn run_rough() {
     passes("run-rough");
+}
+
+#[test]
+fn stairs_up() {
+    // Each step's height change tilts the stance force at its touchdown.
+    let summary = meets_expectations("stairs-up", Some(8.0));
+    // Every touchdown on a step, from the simulator's contacts, and the top reached.
+    let [on, all] = summary.foothold_landings.expect("stairs have footholds");
+    assert_eq!(on, all);
+    assert!(summary.distance > 0.4 + 6.0 * 0.25, "{}", summary.distance);
 }
 
 #[test]

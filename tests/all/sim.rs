@@ -1,7 +1,7 @@
 //! The rapier world: state read-back, pure joint torques, terrain, pushes, contacts.
 
 use gaitlab::robot::{Kinematics, RobotDescription, RobotState};
-use gaitlab::sim::{Sim, SimConfig, SimError, TerrainConfig};
+use gaitlab::sim::{HeightfieldConfig, Sim, SimConfig, SimError, TerrainConfig};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 fn standing() -> Vec<f64> {
@@ -143,11 +143,11 @@ fn a_dropped_robot_lands_on_its_feet_and_the_feet_report_contact() {
 
 #[test]
 fn a_ball_rests_on_the_terrain_at_the_terrain_height() {
-    let terrain = TerrainConfig {
+    let terrain = TerrainConfig::Heightfield(HeightfieldConfig {
         amplitude: 0.05,
         seed: 3,
-        ..TerrainConfig::default()
-    };
+        ..HeightfieldConfig::default()
+    });
     let config = SimConfig {
         terrain: Some(terrain),
         ..SimConfig::default()
@@ -258,12 +258,12 @@ fn contact_forces_balance_the_momentum_on_a_heightfield_too() {
     // Small features put the feet near the heightfield's triangle edges, where rapier merges a
     // pair's manifolds into clusters for its solver.
     momentum_balance(SimConfig {
-        terrain: Some(TerrainConfig {
+        terrain: Some(TerrainConfig::Heightfield(HeightfieldConfig {
             amplitude: 0.01,
             feature: 0.05,
             flat_radius: 0.0,
-            ..TerrainConfig::default()
-        }),
+            ..HeightfieldConfig::default()
+        })),
         ..SimConfig::default()
     });
 }

@@ -237,7 +237,7 @@ fn the_gait_map_names_the_refusing_bound_and_runs_the_accepted_gaits() {
     let spec = nominal_gait_spec("4:10:4", "0:1.5:4");
     let dir = temp_dir("gait-nominal");
     run(
-        &SweepSpec::Gait(spec.clone()),
+        &SweepSpec::Gait(Box::new(spec.clone())),
         &dir,
         &options(2, Shard::default(), false),
     )
@@ -274,7 +274,7 @@ fn the_gait_map_names_the_refusing_bound_and_runs_the_accepted_gaits() {
     };
     let dir = temp_dir("gait-run");
     run(
-        &SweepSpec::Gait(run_spec),
+        &SweepSpec::Gait(Box::new(run_spec)),
         &dir,
         &options(2, Shard::default(), false),
     )
@@ -543,7 +543,7 @@ fn a_gait_map_refuses_cells_beyond_the_robot_only_when_the_capability_enforces()
             "gait-robot-off"
         });
         run(
-            &SweepSpec::Gait(spec(enforce)),
+            &SweepSpec::Gait(Box::new(spec(enforce))),
             &dir,
             &options(1, Shard::default(), false),
         )

@@ -342,11 +342,19 @@ fn session_commands_reset_load_and_change_the_terrain() {
     s.apply(Command::Reset).unwrap();
     assert_eq!(s.time(), 0.0);
     assert!(s.footsteps.positions().is_empty());
-    s.apply(Command::SetTerrain(0.02)).unwrap();
+    let rough = gaitlab::sim::HeightfieldConfig {
+        amplitude: 0.02,
+        ..Default::default()
+    };
+    s.apply(Command::SetTerrain(Some(
+        gaitlab::sim::TerrainConfig::Heightfield(rough),
+    )))
+    .unwrap();
     let t = s.runner().sim().terrain().expect("terrain on");
-    let peak = t.heights.iter().fold(0.0f64, |a, h| a.max(h.abs()));
+    let field = t.field.as_ref().expect("a heightfield");
+    let peak = field.heights.iter().fold(0.0f64, |a, h| a.max(h.abs()));
     assert!(peak > 0.005 && peak <= 0.02 + 1e-9);
-    s.apply(Command::SetTerrain(0.0)).unwrap();
+    s.apply(Command::SetTerrain(None)).unwrap();
     assert!(s.runner().sim().terrain().is_none());
     s.apply(Command::Load("run-in-place".into())).unwrap();
     assert_eq!(s.scenario.name, "run-in-place");

@@ -1,12 +1,12 @@
-//! Random uneven terrain: value noise on a coarse lattice, bilinearly interpolated onto the
+//! Random uneven ground: value noise on a coarse lattice, bilinearly interpolated onto the
 //! heightfield grid, flat under the start.
 
 use serde::{Deserialize, Serialize};
 
-/// How uneven the ground is.
+/// How uneven the ground is (`kind = "heightfield"`, the kind a `[sim.terrain]` without one has).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct TerrainConfig {
+pub struct HeightfieldConfig {
     /// Heights lie in [−amplitude, amplitude] [m] (default: 0.015).
     pub amplitude: f64,
     /// Seed of the random heights (default: 1).
@@ -19,7 +19,32 @@ pub struct TerrainConfig {
     pub flat_radius: f64,
 }
 
-impl Default for TerrainConfig {
+impl HeightfieldConfig {
+    /// Checks the amplitude, the feature size and the patch's size.
+    pub fn validate(&self) -> Result<(), crate::config::RangeError> {
+        let check = crate::config::Checker::new("simulation");
+        check.check(
+            "terrain.amplitude",
+            self.amplitude,
+            "in [0, 0.2] m",
+            (0.0..=0.2).contains(&self.amplitude),
+        )?;
+        check.check(
+            "terrain.feature",
+            self.feature,
+            "in [0.05, 5] m",
+            (0.05..=5.0).contains(&self.feature),
+        )?;
+        check.check(
+            "terrain.size",
+            self.size,
+            "in [1, 50] m",
+            (1.0..=50.0).contains(&self.size),
+        )
+    }
+}
+
+impl Default for HeightfieldConfig {
     fn default() -> Self {
         Self {
             amplitude: 0.015,
@@ -33,7 +58,7 @@ impl Default for TerrainConfig {
 
 /// A height map z = h(x, y) on a regular grid.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Terrain {
+pub struct HeightField {
     /// Grid spacing [m].
     pub cell: f64,
     /// Number of samples per side.
@@ -44,7 +69,8 @@ pub struct Terrain {
     pub heights: Vec<f64>,
 }
 
-fn hash(seed: u64, i: i64, j: i64) -> f64 {
+/// A uniform draw in [−1, 1) from `seed` and a lattice point.
+pub(super) fn hash(seed: u64, i: i64, j: i64) -> f64 {
     let mut z = seed
         ^ (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
         ^ (j as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
@@ -54,9 +80,9 @@ fn hash(seed: u64, i: i64, j: i64) -> f64 {
     (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
 }
 
-impl Terrain {
+impl HeightField {
     /// Generates the terrain of `config`, sampled every `cell` metres.
-    pub fn generate(config: &TerrainConfig, cell: f64) -> Self {
+    pub fn generate(config: &HeightfieldConfig, cell: f64) -> Self {
         let samples = (config.size / cell).round() as usize + 1;
         let half = config.size / 2.0;
         let mut heights = Vec::with_capacity(samples * samples);
@@ -90,34 +116,21 @@ impl Terrain {
         (self.samples - 1) as f64 * self.cell / 2.0
     }
 
-    /// The flat ground around the patch, where [`Self::height_at`] is 0: four boxes, top at
-    /// z = 0, reaching 50 m from the origin as the flat ground does. Each is (centre, half
-    /// extents) [m].
-    pub fn surround(&self) -> [([f64; 3], [f64; 3]); 4] {
-        const REACH: f64 = 50.0;
-        let half = self.half_side();
-        let l = (REACH - half) / 2.0;
-        [
-            ([half + l, 0.0, -0.5], [l, REACH, 0.5]),
-            ([-half - l, 0.0, -0.5], [l, REACH, 0.5]),
-            ([0.0, half + l, -0.5], [half, l, 0.5]),
-            ([0.0, -half - l, -0.5], [half, l, 0.5]),
-        ]
-    }
-
-    /// Height at (x, y), bilinear between samples; 0 outside the patch [m].
-    pub fn height_at(&self, x: f64, y: f64) -> f64 {
+    /// Height at (x, y), bilinear between samples; `None` outside the patch [m].
+    pub fn height_at(&self, x: f64, y: f64) -> Option<f64> {
         let half = self.half_side();
         let (u, v) = ((x + half) / self.cell, (y + half) / self.cell);
         if u < 0.0 || v < 0.0 || u >= (self.samples - 1) as f64 || v >= (self.samples - 1) as f64 {
-            return 0.0;
+            return None;
         }
         let (i, j) = (v.floor() as usize, u.floor() as usize);
         let (fv, fu) = (v - i as f64, u - j as f64);
         let at = |i: usize, j: usize| self.heights[i * self.samples + j];
-        at(i, j) * (1.0 - fu) * (1.0 - fv)
-            + at(i, j + 1) * fu * (1.0 - fv)
-            + at(i + 1, j) * (1.0 - fu) * fv
-            + at(i + 1, j + 1) * fu * fv
+        Some(
+            at(i, j) * (1.0 - fu) * (1.0 - fv)
+                + at(i, j + 1) * fu * (1.0 - fv)
+                + at(i + 1, j) * (1.0 - fu) * fv
+                + at(i + 1, j + 1) * fu * fv,
+        )
     }
 }
