@@ -99,7 +99,18 @@ impl Foothold {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Footholds {
     regions: Vec<Foothold>,
+    /// Per region and edge: the ground beyond the edge, as (distance from the edge, how much
+    /// higher than the region) at every [`PROFILE_STEP`] out to [`PROFILE_REACH`], where it is
+    /// higher [m].
+    beyond: Vec<Vec<Vec<(f64, f64)>>>,
 }
+
+/// How far beyond an edge the ground is looked at: farther than a leg's shank reaches back
+/// from its foot [m].
+pub const PROFILE_REACH: f64 = 0.2;
+
+/// The spacing of the looks [m].
+pub const PROFILE_STEP: f64 = 0.005;
 
 impl Footholds {
     /// A map of `regions`; refused when empty or when a region is not convex.
@@ -110,7 +121,38 @@ impl Footholds {
         if let Some(index) = regions.iter().position(|r| !r.is_convex()) {
             return Err(FootholdError::NotConvex { index });
         }
-        Ok(Self { regions })
+        // The ground along each edge's outward normal from its midpoint: the highest region.
+        let looks = (PROFILE_REACH / PROFILE_STEP).round() as usize;
+        let beyond = regions
+            .iter()
+            .map(|r| {
+                r.half_planes()
+                    .enumerate()
+                    .map(|(k, (n, _))| {
+                        let (a, b) = (r.corners[k], r.corners[(k + 1) % r.corners.len()]);
+                        (0..=looks)
+                            .filter_map(|i| {
+                                let t = 1e-3 + i as f64 * PROFILE_STEP;
+                                let p = 0.5 * (a + b) + n * t;
+                                let rise = regions
+                                    .iter()
+                                    .filter(|o| o.contains(&p, 0.0, 0.0))
+                                    .map(|o| o.height - r.height)
+                                    .fold(0.0, f64::max);
+                                (rise > 0.0).then_some((t, rise))
+                            })
+                            .collect()
+                    })
+                    .collect()
+            })
+            .collect();
+        Ok(Self { regions, beyond })
+    }
+
+    /// The ground beyond edge `edge` of region `region` where it is higher than the region:
+    /// (distance from the edge, rise), every [`PROFILE_STEP`] out to [`PROFILE_REACH`] [m].
+    pub fn higher_beyond(&self, region: usize, edge: usize) -> &[(f64, f64)] {
+        &self.beyond[region][edge]
     }
 
     /// The regions.

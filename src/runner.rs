@@ -235,6 +235,8 @@ pub struct Runner {
     controller: Controller,
     start_height: f64,
     fall: Option<Fall>,
+    /// The terrain's foothold map, as the controller was given it.
+    footholds: Option<crate::footholds::Footholds>,
 }
 
 /// Bolt's capability at `torque_limit` [N·m] (default: its URDF's), judging as `judged` says,
@@ -327,7 +329,7 @@ impl Runner {
         };
         let mut controller =
             Controller::new(model, layout, config.controller, &actuation, &initial)?;
-        controller.set_footholds(footholds);
+        controller.set_footholds(footholds.clone());
         let start_height = base.translation.vector.z
             - sim.ground_height(base.translation.vector.x, base.translation.vector.y);
         Ok(Self {
@@ -337,7 +339,14 @@ impl Runner {
             controller,
             start_height,
             fall: None,
+            footholds,
         })
+    }
+
+    /// The terrain's foothold map that the controller reads; `None` on flat ground and the
+    /// heightfield.
+    pub fn footholds(&self) -> Option<&crate::footholds::Footholds> {
+        self.footholds.as_ref()
     }
 
     /// What the robot can do at the torque limits in force.

@@ -14,6 +14,10 @@ pub mod colors {
     pub(crate) const PAST_STEP: [f32; 4] = [0.35, 0.35, 0.38, 1.0];
     /// The adapted next footstep: green.
     pub(crate) const PLANNED_STEP: [f32; 4] = [0.1, 0.85, 0.25, 1.0];
+    /// A foothold the stepper tried and found feasible: pale yellow.
+    pub(crate) const FOOTHOLD_TRIED: [f32; 4] = [0.95, 0.85, 0.35, 1.0];
+    /// A foothold the stepper tried where (30) was infeasible: grey.
+    pub(crate) const FOOTHOLD_INFEASIBLE: [f32; 4] = [0.45, 0.45, 0.45, 1.0];
     /// Ground and stance forces: orange.
     pub(crate) const FORCE: [f32; 4] = [1.0, 0.45, 0.05, 1.0];
     /// Pushes: magenta.

@@ -14,6 +14,10 @@
 //!   stance ticks 20 ms after touchdown), `plots/momentum/angular` (‖L‖),
 //!   `plots/torque/<joint>/commanded|applied|limit`;
 //! - `events`: TextLog of pushes, balls and gait changes;
+//! - on stairs and stones: `world/terrain` (static Boxes3D of the steps and stones near the
+//!   course), `world/footholds/all` (static LineStrips3D, every foothold region's outline at its
+//!   height), `world/footholds/tried` (the regions the stepper tried this tick: yellow where
+//!   (30) was feasible, grey where not) and `world/footholds/chosen` (the one it chose, green);
 //! - a blueprint ([`blueprint`]): a 3D view that follows the base beside the events, and a grid
 //!   of time series, one unit each: the paper's Figs. 2–3, the stepper, the constraint as
 //!   realised, a view per joint's torque with its limit.
@@ -60,6 +64,14 @@ pub mod paths {
     pub(crate) const TORQUE: &str = "plots/torque";
     /// The ground plane (static).
     pub(crate) const GROUND: &str = "world/ground";
+    /// Stairs' steps and stones, as boxes (static).
+    pub(crate) const TERRAIN: &str = "world/terrain";
+    /// Every foothold region's outline (static).
+    pub(crate) const FOOTHOLDS_ALL: &str = "world/footholds/all";
+    /// The regions the stepper tried this tick.
+    pub(crate) const FOOTHOLDS_TRIED: &str = "world/footholds/tried";
+    /// The region it chose.
+    pub(crate) const FOOTHOLD_CHOSEN: &str = "world/footholds/chosen";
     /// Per axis `x|y|z`: the CoM's coordinates [m].
     pub(crate) const COM_PLOT: &str = "plots/com";
     /// Per axis: the DCM's.
@@ -123,6 +135,13 @@ pub mod paths {
             }
         }
         out
+    }
+
+    /// The entities a recording on a terrain with footholds holds besides [`all`]'s.
+    pub fn terrain() -> Vec<String> {
+        [TERRAIN, FOOTHOLDS_ALL, FOOTHOLDS_TRIED, FOOTHOLD_CHOSEN]
+            .map(String::from)
+            .into()
     }
 }
 
@@ -341,12 +360,16 @@ impl TickSink for Recorder {
     fn tick(&mut self, runner: &Runner, f: &TickRecord) -> anyhow::Result<()> {
         self.footsteps.add(f);
         self.count += 1;
+        if self.count == 1 {
+            self.log_terrain(runner)?;
+        }
         if !(self.count - 1).is_multiple_of(self.every) {
             return Ok(());
         }
         self.rec.set_duration_secs("sim_time", f.time);
         let model = &runner.robot().model;
         self.log_world(model, f)?;
+        self.log_footholds(runner, f)?;
         self.log_plots(model, f)
     }
 
@@ -360,7 +383,103 @@ impl TickSink for Recorder {
     }
 }
 
+/// A foothold region's outline, closed, at its height.
+fn outline(region: &crate::footholds::Foothold) -> Vec<[f32; 3]> {
+    let z = region.height as f32 + 0.002;
+    let mut points: Vec<[f32; 3]> = region
+        .corners
+        .iter()
+        .map(|c| [c.x as f32, c.y as f32, z])
+        .collect();
+    points.push(points[0]);
+    points
+}
+
 impl Recorder {
+    /// The terrain's boxes near the course and every foothold's outline, once (static); nothing
+    /// on flat ground or a heightfield.
+    fn log_terrain(&mut self, runner: &Runner) -> anyhow::Result<()> {
+        let (Some(t), Some(map)) = (runner.sim().terrain(), runner.footholds()) else {
+            return Ok(());
+        };
+        let [sx, sy] = t.shown;
+        let (mut centres, mut halves) = (Vec::new(), Vec::new());
+        for b in t.blocks.iter().filter(|b| b.foothold) {
+            let lo = [
+                (b.centre[0] - b.half[0]).max(sx[0]),
+                (b.centre[1] - b.half[1]).max(sy[0]),
+            ];
+            let hi = [
+                (b.centre[0] + b.half[0]).min(sx[1]),
+                (b.centre[1] + b.half[1]).min(sy[1]),
+            ];
+            if lo[0] >= hi[0] || lo[1] >= hi[1] {
+                continue;
+            }
+            // Each box shown 5 cm deep below its top.
+            let top = b.top_height();
+            centres.push([
+                (0.5 * (lo[0] + hi[0])) as f32,
+                (0.5 * (lo[1] + hi[1])) as f32,
+                (top - 0.025) as f32,
+            ]);
+            halves.push([
+                (0.5 * (hi[0] - lo[0])) as f32,
+                (0.5 * (hi[1] - lo[1])) as f32,
+                0.025,
+            ]);
+        }
+        self.rec.log_static(
+            paths::TERRAIN,
+            &rerun::Boxes3D::from_centers_and_half_sizes(centres, halves)
+                .with_colors([rerun::Color::from_rgb(160, 145, 125)])
+                .with_fill_mode(rerun::FillMode::Solid),
+        )?;
+        self.rec.log_static(
+            paths::FOOTHOLDS_ALL,
+            &rerun::LineStrips3D::new(map.regions().iter().map(outline))
+                .with_colors([rerun::Color::from_rgb(90, 80, 70)]),
+        )?;
+        Ok(())
+    }
+
+    /// The footholds the stepper tried this tick and the one it chose.
+    fn log_footholds(&mut self, runner: &Runner, f: &TickRecord) -> anyhow::Result<()> {
+        let (Some(map), Some(choice)) = (runner.footholds(), f.stepper.footholds) else {
+            return Ok(());
+        };
+        let tried = choice
+            .tried()
+            .iter()
+            .filter(|(i, _)| choice.chosen != Some(*i));
+        let (strips, tints): (Vec<_>, Vec<_>) = tried
+            .map(|&(i, cost)| {
+                let c = if cost.is_some() {
+                    colors::FOOTHOLD_TRIED
+                } else {
+                    colors::FOOTHOLD_INFEASIBLE
+                };
+                (outline(&map.regions()[i]), color(c))
+            })
+            .unzip();
+        self.rec.log(
+            paths::FOOTHOLDS_TRIED,
+            &rerun::LineStrips3D::new(strips).with_colors(tints),
+        )?;
+        match choice.chosen {
+            Some(i) => self.rec.log(
+                paths::FOOTHOLD_CHOSEN,
+                &rerun::LineStrips3D::new([outline(&map.regions()[i])])
+                    .with_colors([color(colors::PLANNED_STEP)])
+                    .with_radii([0.004]),
+            )?,
+            None => self
+                .rec
+                .log(paths::FOOTHOLD_CHOSEN, &rerun::Clear::flat())?,
+        }
+        Ok(())
+    }
+
     /// The 3D entities of one kept tick: the links, CoM, DCM, VRP, footsteps, contact forces.
     fn log_world(&mut self, model: &RobotModel, f: &TickRecord) -> anyhow::Result<()> {
         let (rec, s) = (&self.rec, &f.stepper);

@@ -25,7 +25,7 @@
 
 mod online;
 
-pub use online::{OnlineBounds, StepLimits};
+pub use online::{OnlineBounds, Shin, StepLimits};
 
 use super::{BASE_DOFS, BipedLayout, Dynamics, JointKind, Kinematics, RobotModel, RobotState};
 use crate::centroidal::{flight_state, gravity_vector};
@@ -417,7 +417,9 @@ impl Capability {
                 hip: [Vector3::zeros(); 2],
                 foot_radius: layout.foot_radius,
                 swing_acceleration: [0.0; 2],
+                lift_time: 0.0,
                 bounds: config.bounds,
+                shin: [None; 3],
             },
         };
         capability.step_limits = capability.compute_step_limits();

@@ -45,7 +45,7 @@ use crate::wbc::WbcConfig;
 use serde::{Deserialize, Serialize};
 
 /// The scenarios shipped in `assets/scenarios/`, built into the binary.
-pub const BUILT_IN: [(&str, &str); 13] = [
+pub const BUILT_IN: [(&str, &str); 16] = [
     (
         "walk-in-place",
         include_str!("../../assets/scenarios/walk-in-place.toml"),
@@ -89,6 +89,18 @@ pub const BUILT_IN: [(&str, &str); 13] = [
     (
         "stairs-up",
         include_str!("../../assets/scenarios/stairs-up.toml"),
+    ),
+    (
+        "stairs-down",
+        include_str!("../../assets/scenarios/stairs-down.toml"),
+    ),
+    (
+        "stepping-stones",
+        include_str!("../../assets/scenarios/stepping-stones.toml"),
+    ),
+    (
+        "stones-push",
+        include_str!("../../assets/scenarios/stones-push.toml"),
     ),
     (
         "walking",

@@ -3,11 +3,10 @@
 //! With a map, (30) is solved once for each of the few regions nearest the nominal footstep,
 //! with that region's edges as rows of the QP, and the cheapest feasible answer is taken: a
 //! small mixed-integer problem (one binary per region) solved by enumerating its integer part.
-//! A tie (costs within [`TIE`]) goes to the region nearer the nominal footstep, then to the one
-//! listed first in the map. The region chosen at the last tick of a step is kept while it stays
-//! feasible and within `switch_cost` of the cheapest: near an edge two regions cost nearly the
-//! same, and a choice that flips between them moves the swing foot's goal by the height between
-//! them at every flip (docs/measurements.md, the ablation). The region is shrunk by the foot's radius and a margin, so that the
+//! A tie (costs within [`TIE`]) goes to the region chosen at the last tick, then to the region
+//! nearer the nominal footstep, then to the one listed first in the map. With `switch_cost` > 0, the region chosen at the last tick of a step
+//! is kept while it stays feasible and within `switch_cost` of the cheapest (off by default:
+//! it changes none of the terrain scenarios, docs/measurements.md). The region is shrunk by the foot's radius and a margin, so that the
 //! whole foot sphere lands on it.
 //!
 //! The ablation `placement = "snap"` solves (30) without the map and moves its footstep to the
@@ -17,6 +16,7 @@
 use super::bounds::{FootholdRows, MAX_FOOTHOLD_EDGES};
 use crate::config::{Checker, RangeError};
 use crate::footholds::{Foothold, Footholds};
+use crate::robot::StepLimits;
 use nalgebra::{Rotation3, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -48,7 +48,7 @@ pub struct FootholdConfig {
     /// How the footstep is kept on the map (default: qp).
     pub placement: Placement,
     /// How much cheaper (30a) another region must be for the step to switch to it from the
-    /// region chosen at the last tick, in [0, 10] (default: 0.05).
+    /// region chosen at the last tick, in [0, 10] (default: 0, off).
     pub switch_cost: f64,
 }
 
@@ -58,7 +58,7 @@ impl Default for FootholdConfig {
             candidates: 4,
             margin: 0.005,
             placement: Placement::Qp,
-            switch_cost: 0.05,
+            switch_cost: 0.0,
         }
     }
 }
@@ -109,14 +109,19 @@ impl FootholdChoice {
     }
 }
 
-/// The rows of `region` shrunk by `inset`, in the stance frame at `stance` (world) turned by
-/// `yaw`: n_s = Rᵀn, d_s = d − inset − n·stance.
+/// The rows of region `index` of `map` shrunk by `inset`, in the stance frame at `stance`
+/// (world) turned by `yaw`: n_s = Rᵀn, d_s = d − inset_i − n·stance. An edge on the side the
+/// shank leans to (within 45° of it), with higher ground a distance t beyond it, is kept at the
+/// shank's clearance of that rise less t, plus `margin`, where that is more than `inset`.
 pub(super) fn rows_in_stance_frame(
-    region: &Foothold,
+    map: &Footholds,
+    index: usize,
     inset: f64,
+    shin: Option<(&StepLimits, f64)>,
     stance: &Vector3<f64>,
     yaw: f64,
 ) -> Option<FootholdRows> {
+    let region = &map.regions()[index];
     if region.corners.len() > MAX_FOOTHOLD_EDGES {
         return None;
     }
@@ -125,9 +130,20 @@ pub(super) fn rows_in_stance_frame(
         rows: [[0.0; 3]; MAX_FOOTHOLD_EDGES],
         count: 0,
     };
-    for (n, d) in region.half_planes() {
+    let lean = shin
+        .and_then(|(s, _)| s.shin_lean())
+        .map(|l| (Rotation3::from_axis_angle(&Vector3::z_axis(), yaw) * Vector3::x() * l).xy());
+    for (k, (n, d)) in region.half_planes().enumerate() {
         let ns = (r * Vector3::new(n.x, n.y, 0.0)).xy();
-        rows.rows[rows.count] = [ns.x, ns.y, d - inset - n.dot(&stance.xy())];
+        let edge_inset = match (shin, lean) {
+            (Some((s, margin)), Some(l)) if n.dot(&l) >= std::f64::consts::FRAC_1_SQRT_2 => map
+                .higher_beyond(index, k)
+                .iter()
+                .map(|&(t, rise)| s.shin_clearance(rise) - t + margin)
+                .fold(inset, f64::max),
+            _ => inset,
+        };
+        rows.rows[rows.count] = [ns.x, ns.y, d - edge_inset - n.dot(&stance.xy())];
         rows.count += 1;
     }
     Some(rows)

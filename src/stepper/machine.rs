@@ -661,6 +661,7 @@ impl Stepper {
                 .as_deref()
                 .map_or(0.0, |c| c.step_limits().foot_radius);
         let base = self.stance_height();
+        let limits = self.capability.as_deref().map(|c| c.step_limits());
         let stance = self.stance_position;
         let world = |step: Vector2<f64>| (stance + r * Vector3::new(step.x, step.y, 0.0)).xy();
         if f.placement == Placement::Snap {
@@ -701,7 +702,14 @@ impl Stepper {
             let region = &map.regions()[i];
             let rise = region.height - base;
             let (prediction, mut bounds) = self.bounds_for(input, clock, rel, rise);
-            bounds.foothold = footholds::rows_in_stance_frame(region, inset, &stance, input.yaw);
+            bounds.foothold = footholds::rows_in_stance_frame(
+                map,
+                i,
+                inset,
+                limits.as_ref().map(|s| (s, f.margin)),
+                &stance,
+                input.yaw,
+            );
             // This region's own QP, else one no candidate of this tick holds.
             let candidates = &self.candidates;
             let slot = self
@@ -738,7 +746,7 @@ impl Stepper {
             }
         }
         if let (Some(k), Some(b)) = (&kept, &best)
-            && k.0.cost <= b.0.cost + f.switch_cost
+            && k.0.cost <= b.0.cost + f.switch_cost + TIE
         {
             choice.chosen = last;
             best = kept;

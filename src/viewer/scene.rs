@@ -69,6 +69,23 @@ impl Scene {
         });
     }
 
+    /// The outline of a foothold region, a thin bar along each edge just above its surface.
+    pub(crate) fn outline(&mut self, region: &crate::footholds::Foothold, color: [f32; 4]) {
+        let n = region.corners.len();
+        let z = region.height + 0.002;
+        for k in 0..n {
+            let (a, b) = (region.corners[k], region.corners[(k + 1) % n]);
+            let d = b - a;
+            let mid = 0.5 * (a + b);
+            let pose = Isometry3::from_parts(
+                Translation3::new(mid.x, mid.y, z),
+                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), d.y.atan2(d.x)),
+            );
+            let m = scaled(&pose, Vector3::new(0.5 * d.norm(), 0.003, 0.002));
+            self.add(MeshKind::Box, m, color, false);
+        }
+    }
+
     /// A sphere marker of radius `r` at `p`, drawn over the robot.
     pub fn marker(&mut self, p: &Vector3<f64>, r: f64, color: [f32; 4]) {
         let pose = Isometry3::translation(p.x, p.y, p.z);
@@ -197,6 +214,16 @@ impl Scene {
             s.disc(p, 0.02, colors::PAST_STEP);
         }
         s.disc(&st.plan.next_foot, 0.025, colors::PLANNED_STEP);
+        if let (Some(map), Some(choice)) = (runner.footholds(), st.footholds) {
+            for &(i, cost) in choice.tried() {
+                let color = match (choice.chosen == Some(i), cost) {
+                    (true, _) => colors::PLANNED_STEP,
+                    (false, Some(_)) => colors::FOOTHOLD_TRIED,
+                    (false, None) => colors::FOOTHOLD_INFEASIBLE,
+                };
+                s.outline(&map.regions()[i], color);
+            }
+        }
         if let Some(f) = frame.wbc.stance_force {
             s.arrow(
                 &st.stance_position,

@@ -84,6 +84,78 @@ fn stairs_up() {
 }
 
 #[test]
+fn stairs_down() {
+    let summary = meets_expectations("stairs-down", Some(8.0));
+    let [on, all] = summary.foothold_landings.expect("stairs have footholds");
+    assert_eq!(on, all);
+    assert!(summary.distance > 0.4 + 6.0 * 0.25, "{}", summary.distance);
+}
+
+#[test]
+fn stepping_stones() {
+    let summary = meets_expectations("stepping-stones", Some(8.0));
+    let [on, all] = summary.foothold_landings.expect("stones are footholds");
+    assert_eq!(on, all);
+}
+
+/// The push mid-crossing makes the stepper switch, within the step it lands in, from the stone
+/// it was heading for to another, and change the step's time; every touchdown still lands on a
+/// stone (the scenario's expectation).
+#[test]
+fn a_push_on_the_stones_switches_the_stone_and_the_step_time() {
+    #[derive(Default)]
+    struct Switch {
+        /// (time, chosen stone, planned stance time) of every tick of the step the push lands in.
+        step: Vec<(f64, Option<usize>, f64)>,
+        pushed: bool,
+        done: bool,
+    }
+    impl TickSink for Switch {
+        fn tick(&mut self, _: &Runner, f: &TickRecord) -> anyhow::Result<()> {
+            if self.done {
+                return Ok(());
+            }
+            let touchdown = f.stepper.event == Some(StepEvent::Touchdown);
+            if touchdown && self.pushed {
+                self.done = true;
+                return Ok(());
+            }
+            if touchdown {
+                self.step.clear();
+            }
+            let chosen = f.stepper.footholds.and_then(|c| c.chosen);
+            self.step.push((f.time, chosen, f.stepper.plan.stance_time));
+            Ok(())
+        }
+        fn event(&mut self, _: f64, what: &str) -> anyhow::Result<()> {
+            self.pushed |= what.contains("push");
+            Ok(())
+        }
+    }
+    let scenario = Scenario::load("stones-push").unwrap();
+    let mut sink = Switch::default();
+    let summary = run_scenario(&scenario, None, &mut sink, false).unwrap();
+    assert!(summary.passed(), "{}", summary.report());
+    let push = 3.0;
+    let before = sink
+        .step
+        .iter()
+        .rev()
+        .find(|s| s.0 < push)
+        .expect("ticks before the push");
+    let after = sink.step.last().expect("ticks after the push");
+    assert_ne!(before.1, after.1, "the stone: {before:?} → {after:?}");
+    assert!(
+        (before.2 - after.2).abs() > 0.01,
+        "the step time: {before:?} → {after:?}"
+    );
+    println!(
+        "stone {:?} → {:?}, stance {:.3} → {:.3} s",
+        before.1, after.1, before.2, after.2
+    );
+}
+
+#[test]
 fn every_built_in_scenario_parses_and_validates() {
     for (name, _) in BUILT_IN {
         let s = Scenario::load(name).unwrap_or_else(|e| panic!("{name}: {e}"));

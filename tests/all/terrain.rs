@@ -248,3 +248,40 @@ fn a_map_refuses_no_regions_and_non_convex_ones() {
     assert!(map.regions()[0].contains(&Vector2::new(0.4, 0.4), 0.1, 0.0));
     assert!(!map.regions()[0].contains(&Vector2::new(0.45, 0.0), 0.1, 0.0));
 }
+
+#[test]
+fn a_recording_on_stairs_holds_the_steps_and_the_footholds_tried_and_chosen() {
+    use gaitlab::headless::run_scenario;
+    use gaitlab::record::{Recorder, paths};
+    let dir = std::env::temp_dir().join(format!("gaitlab-stairs-rrd-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rrd = dir.join("stairs.rrd");
+    let scenario = Scenario::load("stairs-up").unwrap();
+    let model = RobotDescription::bolt().model;
+    let mut recorder = Recorder::create(&rrd, &model, 10).unwrap();
+    run_scenario(&scenario, Some(1.0), &mut recorder, false).unwrap();
+    recorder.finish().unwrap();
+    let entities = gaitlab::record::recorded_entities(&rrd).unwrap();
+    // Everything of a plain recording but the events (this run has none), and the terrain.
+    let plain = paths::all(&model).into_iter().filter(|e| e != "events");
+    for e in paths::terrain().into_iter().chain(plain) {
+        assert!(entities.contains_key(&format!("/{e}")), "{e} missing");
+    }
+    // Flat ground records none of them.
+    let flat = dir.join("flat.rrd");
+    let mut recorder = Recorder::create(&flat, &model, 10).unwrap();
+    run_scenario(
+        &Scenario::load("walk-in-place").unwrap(),
+        Some(0.3),
+        &mut recorder,
+        false,
+    )
+    .unwrap();
+    recorder.finish().unwrap();
+    let entities = gaitlab::record::recorded_entities(&flat).unwrap();
+    assert!(
+        paths::terrain()
+            .iter()
+            .all(|e| !entities.contains_key(&format!("/{e}")))
+    );
+}

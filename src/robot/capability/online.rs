@@ -58,11 +58,73 @@ pub struct StepLimits {
     /// A_x, A_y: the swing foot's acceleration at the torque limit along each horizontal
     /// axis [m/s²].
     pub swing_acceleration: [f64; 2],
+    /// The shortest walking swing that lifts the foot by the swing height and sets it down
+    /// again in place, at the vertical acceleration A_z the leg has at the torque limit:
+    /// T_lift = √(max|h″|·H/A_z), h the lift σ³(1−σ)³ normalised to 1 [s].
+    pub lift_time: f64,
     /// Which bounds are on.
     pub bounds: OnlineBounds,
+    /// The shank above the foot with the foot 8 cm behind, under and 8 cm ahead of where it
+    /// stands (the base as standing): what an edge behind the foot must clear, from touchdown
+    /// to take-off.
+    pub shin: [Option<Shin>; 3],
+}
+
+/// The shank's collision cylinder in the leg's sagittal plane, standing: relative to the foot's
+/// contact point, heading axes (x forward, z up) [m].
+///
+/// An edge `rise` Δ above the contact point, at a horizontal distance d on the side the shank
+/// leans to, clears the cylinder (radius r, lower end B, unit axis u) when it lies at least r
+/// below its axis; the axis is z(x) = B_z + (x − B_x)·u_z/u_x there, and a vertical gap δ is a
+/// distance δ·|u_x| from it:
+///
+/// ```text
+/// d ≥ (Δ + r/|u_x| − B_z + B_x·u_z/u_x)·|u_x|/u_z
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shin {
+    /// The axis's lower end B, (x, z) [m].
+    pub bottom: [f64; 2],
+    /// The unit axis u from the lower end up, (x, z).
+    pub axis: [f64; 2],
+    /// The cylinder's radius r [m].
+    pub radius: f64,
+}
+
+impl Shin {
+    /// Which way the shank leans from the foot along the heading: −1 back, +1 forward.
+    pub fn lean(&self) -> f64 {
+        self.axis[0].signum()
+    }
+
+    /// How far from the contact point an edge `rise` above it must be, on the side the shank
+    /// leans to, for the shank to clear it [m]; 0 for an edge no higher than the foot.
+    pub fn clearance(&self, rise: f64) -> f64 {
+        let ([bx, bz], [ux, uz], r) = (self.bottom, self.axis, self.radius);
+        if rise <= 0.0 || uz <= 1e-6 || ux.abs() <= 1e-6 {
+            return 0.0;
+        }
+        ((rise + r / ux.abs() - bz + bx * uz / ux) * ux.abs() / uz).max(0.0)
+    }
 }
 
 impl StepLimits {
+    /// How far from the contact point an edge `rise` above it must be, on the side the shank
+    /// leans to, for the shank to clear it in every posture of [`Self::shin`] [m].
+    pub fn shin_clearance(&self, rise: f64) -> f64 {
+        self.shin
+            .iter()
+            .flatten()
+            .map(|s| s.clearance(rise))
+            .fold(0.0, f64::max)
+    }
+
+    /// Which way the shank leans from the foot along the heading, −1 back or +1 forward;
+    /// `None` without a shank.
+    pub fn shin_lean(&self) -> Option<f64> {
+        self.shin.iter().flatten().next().map(Shin::lean)
+    }
+
     /// The hip of `foot` relative to the CoM [m].
     pub fn hip(&self, foot: Foot) -> Vector3<f64> {
         self.hip[side(foot)]
@@ -102,14 +164,78 @@ impl Capability {
             reach,
             hip,
             foot_radius: self.layout.foot_radius,
-            swing_acceleration: self.swing_acceleration(Foot::Left),
+            swing_acceleration: {
+                let [ax, ay, _] = self.swing_acceleration(Foot::Left);
+                [ax, ay]
+            },
+            lift_time: self.lift_time(Foot::Left),
             bounds: self.config.bounds,
+            shin: [-0.08, 0.0, 0.08].map(|dx| self.shin(Foot::Left, dx)),
         }
     }
 
-    /// A_x, A_y of [`StepLimits`] for the leg of `foot` at mid-swing; 0 along an axis the leg
-    /// cannot move its foot in (a singular leg).
-    fn swing_acceleration(&self, foot: Foot) -> [f64; 2] {
+    /// The [`Shin`] of `foot`'s leg with its foot `dx` ahead of where it stands, the base as
+    /// standing: the cylinder of the link that carries the foot; `None` when that link has none.
+    fn shin(&self, foot: Foot, dx: f64) -> Option<Shin> {
+        let model = &self.model;
+        let foot_link = self.layout.leg(foot).foot_link;
+        let mut kin = Kinematics::new(model);
+        let mut state = self.standing.clone();
+        kin.update(model, &state);
+        let heading = self.standing.world_T_base.rotation;
+        let moved = kin.pose(foot_link).translation.vector + heading * Vector3::new(dx, 0.0, 0.0);
+        self.layout
+            .place_feet(model, &mut kin, &mut state, &[(foot, moved)], 30);
+        kin.update(model, &state);
+        let ankle = model.links()[foot_link].parent_joint?;
+        let shank = model.joints()[ankle].parent;
+        let rotation = self.standing.world_T_base.rotation.inverse();
+        let contact = kin.pose(foot_link).translation.vector
+            - Vector3::new(0.0, 0.0, self.layout.foot_radius);
+        model.links()[shank].collisions.iter().find_map(|c| {
+            let (radius, half) = match c.shape {
+                super::super::Shape::Cylinder { radius, length } => (radius, length / 2.0),
+                super::super::Shape::Capsule { radius, length } => (radius, length / 2.0),
+                _ => return None,
+            };
+            let pose = kin.pose(shank) * c.origin;
+            let ends = [half, -half].map(|z| {
+                let p = pose * nalgebra::Point3::new(0.0, 0.0, z);
+                rotation * (p.coords - contact)
+            });
+            let (lo, hi) = if ends[0].z < ends[1].z {
+                (ends[0], ends[1])
+            } else {
+                (ends[1], ends[0])
+            };
+            let d = nalgebra::Vector2::new(hi.x - lo.x, hi.z - lo.z);
+            let u = d.try_normalize(1e-9)?;
+            Some(Shin {
+                bottom: [lo.x, lo.z],
+                axis: [u.x, u.y],
+                radius,
+            })
+        })
+    }
+
+    /// [`StepLimits::lift_time`] for the leg of `foot`; infinite when the leg cannot lift.
+    fn lift_time(&self, foot: Foot) -> f64 {
+        let a = self.swing_acceleration(foot)[2];
+        // max |h″| of the walking lift, sampled finely.
+        let b = crate::gait::swing::LIFT_DESCENT;
+        let peak = (0..=1000)
+            .map(|i| crate::gait::swing::lift_shape(i as f64 / 1000.0, b).2.abs())
+            .fold(0.0, f64::max);
+        if a > 0.0 {
+            (peak * self.motion.swing_height / a).sqrt()
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// A_x, A_y, A_z for the leg of `foot` at mid-swing; 0 along an axis the leg cannot move
+    /// its foot in (a singular leg).
+    fn swing_acceleration(&self, foot: Foot) -> [f64; 3] {
         let model = &self.model;
         let leg = self.layout.leg(foot);
         let mut kin = Kinematics::new(model);
@@ -136,9 +262,9 @@ impl Capability {
         let m = dynamics.mass_matrix();
         let m_leg = Matrix3::from_fn(|r, c| m[(BASE_DOFS + d[r], BASE_DOFS + d[c])]);
         let Some(j_inv) = j.try_inverse() else {
-            return [0.0; 2];
+            return [0.0; 3];
         };
-        [Vector3::x(), Vector3::y()].map(|axis| {
+        [Vector3::x(), Vector3::y(), Vector3::z()].map(|axis| {
             let per_unit = m_leg * j_inv * axis;
             (0..3)
                 .filter(|&k| per_unit[k].abs() > 1e-12)
