@@ -155,7 +155,7 @@ pub struct TickRecord {
 /// How far the ground force the simulator applied is from the one the virtual constraint
 /// asked for, on one stance tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct ConstraintError {
+pub struct ConstraintError {
     /// Angle between the realised and the commanded force [°].
     pub angle_deg: f64,
     /// |‖f‖ − ‖f_cmd‖| / ‖f_cmd‖.
@@ -203,7 +203,7 @@ impl TickRecord {
     /// The realised ground force (both feet, from the simulator's contacts) against the
     /// commanded m·λ·(x − r_cop), on stance ticks more than 20 ms after the touchdown (the
     /// landing impact is not the constraint's) and before a fall; `None` on other ticks.
-    pub(crate) fn constraint_error(&self) -> Option<ConstraintError> {
+    pub fn constraint_error(&self) -> Option<ConstraintError> {
         let commanded = self.wbc.constraint_force?;
         let settled = self.settled_stance();
         let norm = commanded.norm();

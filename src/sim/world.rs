@@ -526,10 +526,23 @@ impl Sim {
                 // Friction is the impulse on collider1: the opposite sign of the normal's.
                 force: sign * (from_v3(pair.total_impulse()) - friction) / dt,
             };
+            // A foot on two of the ground's colliders (a step's edge, two boxes) is pushed by
+            // both: the forces add, the points average by force.
+            let merge = |old: Option<FootContact>| match old {
+                None => contact,
+                Some(o) => {
+                    let (a, b) = (o.force.norm(), contact.force.norm());
+                    let w = if a + b > 0.0 { b / (a + b) } else { 0.5 };
+                    FootContact {
+                        point: o.point + (contact.point - o.point) * w,
+                        force: o.force + contact.force,
+                    }
+                }
+            };
             if link == self.feet[0] {
-                report.left = Some(contact);
+                report.left = Some(merge(report.left));
             } else if link == self.feet[1] {
-                report.right = Some(contact);
+                report.right = Some(merge(report.right));
             } else {
                 report.other_links.push(link);
             }

@@ -127,13 +127,18 @@ pub fn compare(first: &Merged, second: &Merged) -> anyhow::Result<String> {
             b.phases
         );
     }
+    // The second is named by its scenario too when that differs (stones against flat ground).
+    let second_name = if a.scenario == b.scenario {
+        pushed(b)
+    } else {
+        format!("{} ({})", b.scenario, pushed(b))
+    };
     let title = format!(
-        "Push recovery: {} ({}) against {}, largest Δv [m/s]",
+        "Push recovery: {} ({}) against {second_name}, largest Δv [m/s]",
         a.scenario,
         pushed(a),
-        pushed(b)
     );
-    let label = format!("{}: minimum over the phases", pushed(b));
+    let label = format!("{second_name}: minimum over the phases");
     push_envelope(
         &first.push_cells()?,
         a.phases,

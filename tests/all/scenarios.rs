@@ -73,29 +73,32 @@ fn run_rough() {
     passes("run-rough");
 }
 
+/// A terrain scenario: its expectations (every touchdown on a foothold among them), and at
+/// least `distance` travelled [m]. Each step's height change tilts the stance force at its
+/// touchdown, so the angle is held to 8°.
+fn on_footholds(name: &str, distance: f64) {
+    let summary = meets_expectations(name, Some(8.0));
+    let [on, all] = summary
+        .foothold_landings
+        .expect("the terrain has footholds");
+    assert_eq!(on, all);
+    assert!(summary.distance > distance, "{}", summary.distance);
+}
+
 #[test]
 fn stairs_up() {
-    // Each step's height change tilts the stance force at its touchdown.
-    let summary = meets_expectations("stairs-up", Some(8.0));
-    // Every touchdown on a step, from the simulator's contacts, and the top reached.
-    let [on, all] = summary.foothold_landings.expect("stairs have footholds");
-    assert_eq!(on, all);
-    assert!(summary.distance > 0.4 + 6.0 * 0.25, "{}", summary.distance);
+    // Past the last of the 6 steps of 25 cm from 0.4 m.
+    on_footholds("stairs-up", 0.4 + 6.0 * 0.25);
 }
 
 #[test]
 fn stairs_down() {
-    let summary = meets_expectations("stairs-down", Some(8.0));
-    let [on, all] = summary.foothold_landings.expect("stairs have footholds");
-    assert_eq!(on, all);
-    assert!(summary.distance > 0.4 + 6.0 * 0.25, "{}", summary.distance);
+    on_footholds("stairs-down", 0.4 + 6.0 * 0.25);
 }
 
 #[test]
 fn stepping_stones() {
-    let summary = meets_expectations("stepping-stones", Some(8.0));
-    let [on, all] = summary.foothold_landings.expect("stones are footholds");
-    assert_eq!(on, all);
+    on_footholds("stepping-stones", 2.0);
 }
 
 /// The push mid-crossing makes the stepper switch, within the step it lands in, from the stone
