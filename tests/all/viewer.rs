@@ -738,3 +738,47 @@ fn the_simulation_panel_offers_mujoco_where_the_build_has_it() {
         assert!(sent.is_empty(), "a disabled choice sent {sent:?}");
     }
 }
+
+/// The terrain picker restarts on the kind clicked, with that kind's parameters, and a session
+/// on it builds the terrain, footholds included.
+#[test]
+fn the_terrain_picker_sends_stairs_and_stones_and_the_session_builds_them() {
+    use egui_kittest::kittest::Queryable;
+    use gaitlab::sim::TerrainConfig;
+    let runner =
+        gaitlab::runner::Runner::new(gaitlab::robot::RobotDescription::bolt(), Default::default())
+            .unwrap();
+    let state = PanelState {
+        controls: Controls::new("walk-in-place", &runner),
+        sent: Vec::new(),
+    };
+    let mut h = egui_kittest::Harness::new_ui_state(
+        |ui, s: &mut PanelState| {
+            let c = panels::simulation_panel(ui, &mut s.controls);
+            s.sent.extend(c);
+        },
+        state,
+    );
+    h.run();
+    h.get_by_label("stairs").click();
+    h.run();
+    h.get_by_label("stones").click();
+    h.run();
+    let sent = h.state().sent.clone();
+    assert!(
+        matches!(
+            sent.as_slice(),
+            [
+                Command::SetTerrain(Some(TerrainConfig::Stairs(_))),
+                Command::SetTerrain(Some(TerrainConfig::Stones(_)))
+            ]
+        ),
+        "{sent:?}"
+    );
+    let mut s = Session::new(Scenario::load("walk-in-place").unwrap()).unwrap();
+    for command in sent {
+        s.apply(command).unwrap();
+        assert!(s.runner().footholds().is_some());
+        s.run_until(0.3).unwrap();
+    }
+}
