@@ -14,8 +14,8 @@
 //!   stance ticks 20 ms after touchdown), `plots/momentum/angular` (‖L‖),
 //!   `plots/torque/<joint>/commanded|applied|limit`;
 //! - `events`: TextLog of pushes, balls and gait changes;
-//! - on stairs and stones: `world/terrain` (static Boxes3D of the steps and stones near the
-//!   course), `world/footholds/all` (static LineStrips3D, every foothold region's outline at its
+//! - `world/terrain`: the terrain as a static Mesh3D (a heightfield every 8 cm, steps and stones
+//!   near the course; absent on flat ground); on stairs and stones `world/footholds/all` (static LineStrips3D, every foothold region's outline at its
 //!   height), `world/footholds/tried` (the regions the stepper tried this tick: yellow where
 //!   (30) was feasible, grey where not) and `world/footholds/chosen` (the one it chose, green);
 //! - a blueprint ([`blueprint`]): a 3D view that follows the base beside the events, and a grid
@@ -64,7 +64,7 @@ pub mod paths {
     pub(crate) const TORQUE: &str = "plots/torque";
     /// The ground plane (static).
     pub(crate) const GROUND: &str = "world/ground";
-    /// Stairs' steps and stones, as boxes (static).
+    /// The terrain as a mesh (static).
     pub(crate) const TERRAIN: &str = "world/terrain";
     /// Every foothold region's outline (static).
     pub(crate) const FOOTHOLDS_ALL: &str = "world/footholds/all";
@@ -396,50 +396,27 @@ fn outline(region: &crate::footholds::Foothold) -> Vec<[f32; 3]> {
 }
 
 impl Recorder {
-    /// The terrain's boxes near the course and every foothold's outline, once (static); nothing
-    /// on flat ground or a heightfield.
+    /// The terrain as a mesh (its heightfield at every 4th sample, 8 cm; its steps and stones
+    /// near the course) and every foothold's outline, once (static); nothing on flat ground.
     fn log_terrain(&mut self, runner: &Runner) -> anyhow::Result<()> {
-        let (Some(t), Some(map)) = (runner.sim().terrain(), runner.footholds()) else {
+        let Some(t) = runner.sim().terrain() else {
             return Ok(());
         };
-        let [sx, sy] = t.shown;
-        let (mut centres, mut halves) = (Vec::new(), Vec::new());
-        for b in t.blocks.iter().filter(|b| b.foothold) {
-            let lo = [
-                (b.centre[0] - b.half[0]).max(sx[0]),
-                (b.centre[1] - b.half[1]).max(sy[0]),
-            ];
-            let hi = [
-                (b.centre[0] + b.half[0]).min(sx[1]),
-                (b.centre[1] + b.half[1]).min(sy[1]),
-            ];
-            if lo[0] >= hi[0] || lo[1] >= hi[1] {
-                continue;
-            }
-            // Each box shown 5 cm deep below its top.
-            let top = b.top_height();
-            centres.push([
-                (0.5 * (lo[0] + hi[0])) as f32,
-                (0.5 * (lo[1] + hi[1])) as f32,
-                (top - 0.025) as f32,
-            ]);
-            halves.push([
-                (0.5 * (hi[0] - lo[0])) as f32,
-                (0.5 * (hi[1] - lo[1])) as f32,
-                0.025,
-            ]);
-        }
+        let m = t.mesh(2.0, 4);
         self.rec.log_static(
             paths::TERRAIN,
-            &rerun::Boxes3D::from_centers_and_half_sizes(centres, halves)
-                .with_colors([rerun::Color::from_rgb(160, 145, 125)])
-                .with_fill_mode(rerun::FillMode::Solid),
+            &rerun::Mesh3D::new(m.positions)
+                .with_vertex_normals(m.normals)
+                .with_triangle_indices(m.triangles)
+                .with_albedo_factor(rerun::Rgba32::from_rgb(160, 145, 125)),
         )?;
-        self.rec.log_static(
-            paths::FOOTHOLDS_ALL,
-            &rerun::LineStrips3D::new(map.regions().iter().map(outline))
-                .with_colors([rerun::Color::from_rgb(90, 80, 70)]),
-        )?;
+        if let Some(map) = runner.footholds() {
+            self.rec.log_static(
+                paths::FOOTHOLDS_ALL,
+                &rerun::LineStrips3D::new(map.regions().iter().map(outline))
+                    .with_colors([rerun::Color::from_rgb(90, 80, 70)]),
+            )?;
+        }
         Ok(())
     }
 

@@ -26,6 +26,6 @@ mod world;
 pub use engine::{Engine, MujocoCone, MujocoContact, MujocoSolver, World};
 pub use terrain::{
     Block, HeightField, HeightfieldConfig, StairDirection, StairsConfig, Stone, StonesConfig,
-    Terrain, TerrainConfig, TerrainError,
+    Terrain, TerrainConfig, TerrainError, TerrainMesh,
 };
 pub use world::{Ball, ContactReport, FootContact, Sim, SimConfig, SimError};

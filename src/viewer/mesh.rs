@@ -169,75 +169,17 @@ fn cone(n: usize) -> Mesh {
     m
 }
 
-/// The terrain as one lit mesh, world frame: its heightfield, and the tops and sides of its
-/// foothold boxes (stair steps, stones) within `margin` of the region it shows. Boxes that are
-/// not footholds (the flat ground around a patch, a pit's floor) are left to the ground grid.
+/// The terrain as one lit mesh ([`crate::sim::Terrain::mesh`]), every sample of its
+/// heightfield, its boxes within `margin` of the region it shows.
 pub(crate) fn terrain_mesh(t: &crate::sim::Terrain, margin: f64) -> Mesh {
-    let mut m = t
-        .field
-        .as_ref()
-        .map(|f| height_map(&f.heights, f.samples, f.cell, f.size))
-        .unwrap_or_default();
-    let [sx, sy] = t.shown;
-    for b in t.blocks.iter().filter(|b| b.foothold) {
-        let (c, h) = (b.centre, b.half);
-        let lo = [
-            (c[0] - h[0]).max(sx[0] - margin),
-            (c[1] - h[1]).max(sy[0] - margin),
-            c[2] - h[2],
-        ];
-        let hi = [
-            (c[0] + h[0]).min(sx[1] + margin),
-            (c[1] + h[1]).min(sy[1] + margin),
-            c[2] + h[2],
-        ];
-        if lo[0] >= hi[0] || lo[1] >= hi[1] {
-            continue;
-        }
-        let centre = (0..3).map(|k| 0.5 * (lo[k] + hi[k]) as f32);
-        let half = (0..3).map(|k| 0.5 * (hi[k] - lo[k]) as f32);
-        let (centre, half): (Vec<f32>, Vec<f32>) = (centre.collect(), half.collect());
-        let base = m.vertices.len() as u32;
-        let cube = unit_box();
-        m.vertices.extend(cube.vertices.iter().map(|v| Vertex {
-            position: [0, 1, 2].map(|k| centre[k] + half[k] * v.position[k]),
-            normal: v.normal,
-        }));
-        m.indices.extend(cube.indices.iter().map(|i| base + i));
+    let g = t.mesh(margin, 1);
+    Mesh {
+        vertices: g
+            .positions
+            .iter()
+            .zip(&g.normals)
+            .map(|(&position, &normal)| Vertex { position, normal })
+            .collect(),
+        indices: g.triangles.iter().flatten().copied().collect(),
     }
-    m
-}
-
-/// A height map as a lit triangle mesh, world frame: `heights[i * samples + j]` at
-/// x = −size/2 + j·cell, y = −size/2 + i·cell.
-pub(crate) fn height_map(heights: &[f64], samples: usize, cell: f64, size: f64) -> Mesh {
-    let mut m = Mesh::default();
-    let half = size / 2.0;
-    let last = samples - 1;
-    let h = |i: usize, j: usize| heights[i.min(last) * samples + j.min(last)];
-    // Central differences inside, one-sided at the border.
-    let span = |k: usize| ((k + 1).min(last) - k.saturating_sub(1)).max(1) as f64 * cell;
-    for i in 0..samples {
-        for j in 0..samples {
-            let dx = (h(i, j + 1) - h(i, j.saturating_sub(1))) / span(j);
-            let dy = (h(i + 1, j) - h(i.saturating_sub(1), j)) / span(i);
-            let n = nalgebra::Vector3::new(-dx, -dy, 1.0).normalize();
-            m.push(
-                [
-                    (-half + j as f64 * cell) as f32,
-                    (-half + i as f64 * cell) as f32,
-                    h(i, j) as f32,
-                ],
-                [n.x as f32, n.y as f32, n.z as f32],
-            );
-        }
-    }
-    let s = samples as u32;
-    for i in 0..s - 1 {
-        for j in 0..s - 1 {
-            let a = i * s + j;
-            m.quad(a, a + 1, a + s + 1, a + s);
-        }
-    }
-    m
 }

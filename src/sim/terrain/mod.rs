@@ -10,10 +10,12 @@
 //! heightfield has none (a foot may land anywhere on it).
 
 mod field;
+mod mesh;
 mod stairs;
 mod stones;
 
 pub use field::{HeightField, HeightfieldConfig};
+pub use mesh::TerrainMesh;
 pub use stairs::{StairDirection, StairsConfig};
 pub use stones::{Stone, StonesConfig};
 
