@@ -425,3 +425,52 @@ fn the_swing_reach_is_the_bang_bang_double_integrator() {
     // Too fast to stop in time.
     assert!(limits.swing_reach(0, 0.0, 20.0, 0.05).is_none());
 }
+
+/// The shank's clearance of an edge, against the distance from the edge to the shank's
+/// cylinder computed point by point: at the clearance the edge is clear of the cylinder, and
+/// where it meets the cylinder's side (not below its lower end) it touches it exactly: its
+/// distance to the axis segment is the radius, and 1 mm nearer it is inside.
+#[test]
+fn the_shank_clears_an_edge_exactly_at_its_clearance() {
+    use nalgebra::Vector2;
+    let limits = bolt().step_limits();
+    let lean = limits.shin_lean().expect("Bolt's shank is a cylinder");
+    assert_eq!(lean, -1.0, "Bolt's knee is behind its foot");
+    // The distance from a point to the axis segment, 16 cm long, from its lower end up.
+    let distance = |s: &gaitlab::robot::Shin, p: Vector2<f64>| {
+        let b = Vector2::from(s.bottom);
+        let u = Vector2::from(s.axis);
+        let t = (p - b).dot(&u).clamp(0.0, 0.16);
+        (p - (b + u * t)).norm()
+    };
+    for shin in limits.shin.iter().flatten() {
+        let mut exact = 0;
+        for rise in [0.01, 0.03, 0.05, 0.08] {
+            let d = shin.clearance(rise);
+            assert!(d > 0.0, "{rise}");
+            let edge = |d: f64| Vector2::new(lean * d, rise);
+            let at = distance(shin, edge(d));
+            assert!(at > shin.radius - 1e-9, "rise {rise}: {at} at {d}");
+            assert!(distance(shin, edge(d + 1e-3)) > shin.radius);
+            let along = (edge(d) - Vector2::from(shin.bottom)).dot(&Vector2::from(shin.axis));
+            if along > 0.0 {
+                assert!((at - shin.radius).abs() < 1e-9, "rise {rise}: {at} at {d}");
+                assert!(distance(shin, edge(d - 1e-3)) < shin.radius);
+                exact += 1;
+            }
+        }
+        assert!(exact >= 2, "the 3 cm rise and above meet the shank's side");
+        assert_eq!(shin.clearance(-0.02), 0.0, "a lower edge needs nothing");
+    }
+    // The envelope over the postures is the largest.
+    let each: Vec<f64> = limits
+        .shin
+        .iter()
+        .flatten()
+        .map(|s| s.clearance(0.03))
+        .collect();
+    assert_eq!(
+        limits.shin_clearance(0.03),
+        each.iter().copied().fold(0.0, f64::max)
+    );
+}

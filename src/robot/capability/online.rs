@@ -81,6 +81,9 @@ pub struct StepLimits {
 /// ```text
 /// d ≥ (Δ + r/|u_x| − B_z + B_x·u_z/u_x)·|u_x|/u_z
 /// ```
+///
+/// That is exact where the edge meets the cylinder's side, and enough where it lies below the
+/// cylinder's lower end (there the foot sphere's own inset governs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Shin {
     /// The axis's lower end B, (x, z) [m].
