@@ -100,6 +100,8 @@ pub struct FootholdChoice {
     pub chosen: Option<usize>,
     /// The chosen region's height above the stance foot's region Δz [m].
     pub rise: f64,
+    /// Whether any region's QP left its warm active set for clarabel's interior point this tick.
+    pub interior_point: bool,
 }
 
 impl FootholdChoice {

@@ -637,6 +637,7 @@ impl Stepper {
         clock: PhaseClock,
         rel: &CentroidalState,
     ) -> Result<(QpSolution, StepBounds, f64), StepperError> {
+        // The map is lent out of `self` while the regions' QPs, also in `self`, solve.
         let Some(map) = self.map.take() else {
             return Err(StepperError::NoFoothold { tried: 0 });
         };
@@ -645,6 +646,7 @@ impl Stepper {
         result
     }
 
+    /// [`Self::solve_on_map`] on `map`.
     fn solve_in_regions(
         &mut self,
         map: &crate::footholds::Footholds,
@@ -679,6 +681,7 @@ impl Stepper {
                 count: 1,
                 chosen: Some(i),
                 rise,
+                interior_point: sol.method == super::qp::SolveMethod::InteriorPoint,
             };
             return Ok((sol, bounds, rise));
         }
@@ -733,6 +736,8 @@ impl Stepper {
                 _ => None,
             };
             choice.candidates[k] = (i, solved.map(|s| s.cost));
+            choice.interior_point |=
+                solved.is_some_and(|s| s.method == super::qp::SolveMethod::InteriorPoint);
             let Some(sol) = solved else { continue };
             if last == Some(i) {
                 kept = Some((sol, bounds, rise));

@@ -51,7 +51,7 @@ fn allocations() -> usize {
     ALLOCATIONS.with(|c| c.get())
 }
 
-/// Walking, running and sneaking, a twin controller steps on the runner's measured states, with
+/// Walking, running, sneaking and walking on stones, a twin controller steps on the runner's measured states, with
 /// the scenario's events applied to both (gait changes to the twin too); every tick on which it
 /// allocates must be one where a QP left its warm active set for clarabel (which allocates per
 /// interior-point solve).
@@ -65,6 +65,7 @@ fn the_controller_allocates_only_when_clarabel_runs() {
         ("walk-forward", Mode::LipmWalking),
         ("run-forward", Mode::Running),
         ("sneaking", Mode::Sneaking),
+        ("stepping-stones", Mode::LipmWalking),
     ] {
         let scenario = Scenario::load(name).unwrap();
         let config = scenario.runner_config();
@@ -85,6 +86,7 @@ fn the_controller_allocates_only_when_clarabel_runs() {
             &first.state,
         )
         .unwrap();
+        twin.set_footholds(runner.footholds().cloned());
         let mut schedule = EventSchedule::new(&scenario);
         let (mut ticks, mut warm, mut allocating) = (0, 0, Vec::new());
         let (mut interior_allocations, mut in_mode) = (0, 0);
@@ -104,6 +106,7 @@ fn the_controller_allocates_only_when_clarabel_runs() {
                 .stepper
                 .qp
                 .is_none_or(|q| q.method == SolveMethod::InteriorPoint)
+                || out.stepper.footholds.is_some_and(|f| f.interior_point)
                 || out
                     .wbc
                     .inverse_dynamics
