@@ -781,4 +781,16 @@ fn the_terrain_picker_sends_stairs_and_stones_and_the_session_builds_them() {
         assert!(s.runner().footholds().is_some());
         s.run_until(0.3).unwrap();
     }
+    // Saved, the terrain reads back as it was.
+    let file = std::env::temp_dir().join(format!("gaitlab-stones-{}.toml", std::process::id()));
+    s.apply(Command::SaveScenario(file.clone())).unwrap();
+    let saved = Scenario::load(file.to_str().unwrap()).unwrap();
+    assert_eq!(
+        saved.runner_config().sim.terrain,
+        s.runner().config().sim.terrain
+    );
+    assert!(matches!(
+        saved.runner_config().sim.terrain,
+        Some(TerrainConfig::Stones(_))
+    ));
 }
