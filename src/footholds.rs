@@ -170,18 +170,6 @@ impl Footholds {
             .map(|(i, _)| i)
     }
 
-    /// The region under the point `p` (its xy within `tol` of the region, shrunk by nothing)
-    /// whose height is nearest p's z: a foot on a lower step near a higher one's edge stands on
-    /// the lower.
-    pub fn under(&self, p: &nalgebra::Vector3<f64>, tol: f64) -> Option<usize> {
-        self.regions
-            .iter()
-            .enumerate()
-            .filter(|(_, r)| r.contains(&p.xy(), 0.0, tol))
-            .min_by(|(_, a), (_, b)| (a.height - p.z).abs().total_cmp(&(b.height - p.z).abs()))
-            .map(|(i, _)| i)
-    }
-
     /// Fills `out` with the indices of the `count` regions nearest `p` by [`Foothold::excess`]
     /// (those containing it first), nearest first; ties keep the map's order.
     pub fn nearest(&self, p: &Vector2<f64>, count: usize, out: &mut Vec<usize>) {

@@ -195,8 +195,6 @@ pub struct Stepper {
     capability: Option<std::sync::Arc<crate::robot::Capability>>,
     /// The terrain's foothold regions; `None`: a foot may land anywhere.
     map: Option<crate::footholds::Footholds>,
-    /// The map's region under the stance foot, found at touchdown.
-    stance_region: Option<usize>,
     /// The map's choice in force for this step.
     choice: FootholdChoice,
     /// Scratch for the candidate regions.
@@ -294,15 +292,13 @@ impl Stepper {
             qp,
             capability: None,
             map: None,
-            stance_region: None,
             choice: FootholdChoice::default(),
             candidates: Vec::with_capacity(footholds::MAX_CANDIDATES),
             region_qps: Vec::new(),
         })
     }
 
-    /// Gives the stepper the terrain's foothold map (`None`: a foot may land anywhere); the
-    /// region under the stance foot is looked up at once.
+    /// Gives the stepper the terrain's foothold map (`None`: a foot may land anywhere).
     pub fn set_footholds(&mut self, map: Option<crate::footholds::Footholds>) {
         // Ranking the candidates sorts every region's index: no allocation per tick.
         let regions = map.as_ref().map_or(0, |m| m.regions().len());
@@ -323,7 +319,6 @@ impl Stepper {
             }
         }
         self.map = map;
-        self.stance_region = self.region_under(&self.stance_position);
         self.choice = FootholdChoice::default();
     }
 
@@ -333,20 +328,6 @@ impl Stepper {
         self.qp.set_weights(w, n);
         for (_, qp) in &mut self.region_qps {
             qp.set_weights(w, n);
-        }
-    }
-
-    /// The map's region under the foot at `p`, within 2 cm of its edges (a foot that landed on
-    /// the rim still stands on that region), the one nearest its height.
-    fn region_under(&self, p: &Vector3<f64>) -> Option<usize> {
-        self.map.as_ref()?.under(p, 0.02)
-    }
-
-    /// The height of the stance foot's ground: its region's, else the foot's own [m].
-    fn stance_height(&self) -> f64 {
-        match (&self.map, self.stance_region) {
-            (Some(m), Some(i)) => m.regions()[i].height,
-            _ => self.stance_position.z,
         }
     }
 
@@ -486,7 +467,6 @@ impl Stepper {
         self.phase_time = 0.0;
         self.plan = Self::nominal_plan(&self.nominal, &self.stance_position, input.yaw);
         self.plan_valid_this_step = false;
-        self.stance_region = self.region_under(&self.stance_position);
         self.choice = FootholdChoice::default();
     }
 
@@ -662,7 +642,11 @@ impl Stepper {
                 .capability
                 .as_deref()
                 .map_or(0.0, |c| c.step_limits().foot_radius);
-        let base = self.stance_height();
+        // The footstep lands on its region's surface, the map's height: Δz is measured from
+        // where the stance foot is, its sink into the ground included. (From the stance
+        // region's height instead, the step aims the sink below the surface, as on open
+        // ground: stairs-down and stones-push then fall on rapier, docs/measurements.md.)
+        let base = self.stance_position.z;
         let limits = self.capability.as_deref().map(|c| c.step_limits());
         let stance = self.stance_position;
         let world = |step: Vector2<f64>| (stance + r * Vector3::new(step.x, step.y, 0.0)).xy();
