@@ -228,7 +228,7 @@ pub fn predict_and_bound(
     predict_and_bound_onto(nominal, config, clock, state, 0.0)
 }
 
-/// Prediction and bounds for one tick, for a footstep `rise` Δz above the stance foot's ground
+/// Prediction and bounds for one tick, for a footstep `rise` Δz above the stance foot's contact point
 /// [m]: a flight comes down through each height of (29) and the target z0 Δz higher, where the
 /// next foot's ground is. `state` is the measured CoM in the stance frame.
 // Over 80 lines by design: the prediction (22)–(23) and the bounds (24)–(30f) in the paper's

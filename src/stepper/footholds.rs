@@ -98,7 +98,7 @@ pub struct FootholdChoice {
     pub count: usize,
     /// The region of the footstep in force.
     pub chosen: Option<usize>,
-    /// The chosen region's height above the stance foot's region Δz [m].
+    /// The chosen region's height above the stance foot's contact point, Δz [m].
     pub rise: f64,
     /// Whether any region's QP left its warm active set for clarabel's interior point this tick.
     pub interior_point: bool,

@@ -47,7 +47,7 @@ pub(crate) struct LastPlan {
 }
 
 /// Narrows `bounds` to what the robot can do this tick, for a footstep `rise` Δz above the
-/// stance foot's ground [m].
+/// stance foot's contact point [m].
 // The bounds' inputs, each a distinct quantity of this tick.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn bound_robot(

@@ -568,7 +568,7 @@ impl Stepper {
     }
 
     /// The prediction and the bounds of (30) for this tick, the robot's included, for a
-    /// footstep `rise` above the stance foot's ground [m].
+    /// footstep `rise` above the stance foot's contact point [m].
     fn bounds_for(
         &self,
         input: &StepperInput,
