@@ -88,11 +88,6 @@ impl Foothold {
     pub fn contains(&self, p: &Vector2<f64>, margin: f64, tol: f64) -> bool {
         self.excess(p, margin) <= tol
     }
-
-    /// Its centroid (of the corners) [m].
-    pub fn centre(&self) -> Vector2<f64> {
-        self.corners.iter().sum::<Vector2<f64>>() / self.corners.len() as f64
-    }
 }
 
 /// Foothold regions.

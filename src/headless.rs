@@ -101,7 +101,7 @@ pub fn run_scenario(
         .map(|d| model.dof_joint(d).name.clone())
         .collect();
     let mut summary = SummaryBuilder::new(joints, runner.torque_limits().to_vec())
-        .with_footholds(runner.sim().terrain().and_then(|t| t.footholds()));
+        .with_footholds(runner.footholds().cloned());
     let mut schedule = EventSchedule::new(scenario);
     let dt = runner.config().sim.dt;
     let ticks = (duration / dt).round() as usize;

@@ -235,8 +235,6 @@ pub struct Runner {
     controller: Controller,
     start_height: f64,
     fall: Option<Fall>,
-    /// The terrain's foothold map, as the controller was given it.
-    footholds: Option<crate::footholds::Footholds>,
 }
 
 /// Bolt's capability at `torque_limit` [N·m] (default: its URDF's), judging as `judged` says,
@@ -269,7 +267,8 @@ impl Runner {
             q[leg.dofs[1]] = 0.6;
             q[leg.dofs[2]] = -1.2;
         }
-        let terrain = crate::sim::Terrain::build_for(&config.sim)?;
+        let terrain = crate::sim::Terrain::for_sim(config.sim.terrain.as_ref())
+            .map_err(crate::sim::SimError::from)?;
         let footholds = terrain.as_ref().and_then(|t| t.footholds());
         let start = [Foot::Left, Foot::Right].map(|foot| (foot, foot.lateral_sign() * half_width));
         // The feet start on the ground under them: a foothold's height, with a map.
@@ -329,7 +328,7 @@ impl Runner {
         };
         let mut controller =
             Controller::new(model, layout, config.controller, &actuation, &initial)?;
-        controller.set_footholds(footholds.clone());
+        controller.set_footholds(footholds);
         let start_height = base.translation.vector.z
             - sim.ground_height(base.translation.vector.x, base.translation.vector.y);
         Ok(Self {
@@ -339,14 +338,13 @@ impl Runner {
             controller,
             start_height,
             fall: None,
-            footholds,
         })
     }
 
     /// The terrain's foothold map that the controller reads; `None` on flat ground and the
     /// heightfield.
     pub fn footholds(&self) -> Option<&crate::footholds::Footholds> {
-        self.footholds.as_ref()
+        self.controller.stepper().footholds()
     }
 
     /// What the robot can do at the torque limits in force.

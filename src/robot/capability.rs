@@ -417,7 +417,6 @@ impl Capability {
                 hip: [Vector3::zeros(); 2],
                 foot_radius: layout.foot_radius,
                 swing_acceleration: [0.0; 2],
-                lift_time: 0.0,
                 bounds: config.bounds,
                 shin: [None; 3],
             },

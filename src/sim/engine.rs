@@ -150,7 +150,7 @@ impl World {
         left_foot: &str,
         right_foot: &str,
     ) -> Result<Self, SimError> {
-        let terrain = super::world::build_terrain(&config)?;
+        let terrain = super::Terrain::for_sim(config.terrain.as_ref())?;
         Self::with_terrain(robot, config, terrain, initial, left_foot, right_foot)
     }
 

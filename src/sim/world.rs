@@ -15,9 +15,6 @@ use std::path::Path;
 /// The simulation section's range checks.
 pub(super) const SIM: Checker = Checker::new("simulation");
 
-/// The terrain's sample spacing [m], the same for every engine.
-pub(super) const TERRAIN_CELL: f64 = 0.02;
-
 /// Simulation settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -209,23 +206,6 @@ pub(super) fn foot_links(
     Ok([find(left)?, find(right)?])
 }
 
-/// The terrain of `config`, built as every engine samples it.
-pub(super) fn build_terrain(config: &SimConfig) -> Result<Option<Terrain>, SimError> {
-    Terrain::build_for(config)
-}
-
-impl Terrain {
-    /// The terrain of `config.terrain`, sampled as every engine samples it; `None` for flat
-    /// ground.
-    pub fn build_for(config: &SimConfig) -> Result<Option<Self>, SimError> {
-        Ok(config
-            .terrain
-            .as_ref()
-            .map(|t| Self::build(t, TERRAIN_CELL))
-            .transpose()?)
-    }
-}
-
 impl Sim {
     /// Builds the world with the robot in `initial` (at rest). The foot links are named
     /// `left_foot` and `right_foot`.
@@ -236,7 +216,7 @@ impl Sim {
         left_foot: &str,
         right_foot: &str,
     ) -> Result<Self, SimError> {
-        let terrain = build_terrain(&config)?;
+        let terrain = Terrain::for_sim(config.terrain.as_ref())?;
         Self::with_terrain(robot, config, terrain, initial, left_foot, right_foot)
     }
 

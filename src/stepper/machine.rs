@@ -322,6 +322,11 @@ impl Stepper {
         self.choice = FootholdChoice::default();
     }
 
+    /// The terrain's foothold map it was given.
+    pub fn footholds(&self) -> Option<&crate::footholds::Footholds> {
+        self.map.as_ref()
+    }
+
     /// Sets the cost weights of every QP for the step in force.
     fn set_weights(&mut self) {
         let (w, n) = (&self.config.weights, &self.nominal);
@@ -637,17 +642,13 @@ impl Stepper {
         let n = self.nominal;
         let f = self.config.footholds;
         let r = rotation(input.yaw);
-        let inset = f.margin
-            + self
-                .capability
-                .as_deref()
-                .map_or(0.0, |c| c.step_limits().foot_radius);
+        let limits = self.capability.as_deref().map(|c| c.step_limits());
+        let inset = f.margin + limits.as_ref().map_or(0.0, |l| l.foot_radius);
         // The footstep lands on its region's surface, the map's height: Δz is measured from
         // where the stance foot is, its sink into the ground included. (From the stance
         // region's height instead, the step aims the sink below the surface, as on open
         // ground: stairs-down and stones-push then fall on rapier, docs/measurements.md.)
         let base = self.stance_position.z;
-        let limits = self.capability.as_deref().map(|c| c.step_limits());
         let stance = self.stance_position;
         let world = |step: Vector2<f64>| (stance + r * Vector3::new(step.x, step.y, 0.0)).xy();
         if f.placement == Placement::Snap {

@@ -67,34 +67,22 @@ impl Mesh {
     }
 }
 
+/// The cube [−1, 1]³, the terrain's box geometry.
 fn unit_box() -> Mesh {
-    let mut m = Mesh::default();
-    for axis in 0..3 {
-        for sign in [-1.0f32, 1.0] {
-            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
-            let mut n = [0.0; 3];
-            n[axis] = sign;
-            let corner = |a: f32, b: f32| {
-                let mut p = [0.0; 3];
-                p[axis] = sign;
-                p[u] = a;
-                p[v] = b;
-                p
-            };
-            let i = [
-                m.push(corner(-1.0, -1.0), n),
-                m.push(corner(1.0, -1.0), n),
-                m.push(corner(1.0, 1.0), n),
-                m.push(corner(-1.0, 1.0), n),
-            ];
-            if sign > 0.0 {
-                m.quad(i[0], i[1], i[2], i[3]);
-            } else {
-                m.quad(i[0], i[3], i[2], i[1]);
-            }
-        }
+    from_geometry(&crate::sim::TerrainMesh::cuboid_of([-1.0; 3], [1.0; 3]))
+}
+
+/// A geometry-only mesh as the renderer's vertices.
+fn from_geometry(g: &crate::sim::TerrainMesh) -> Mesh {
+    Mesh {
+        vertices: g
+            .positions
+            .iter()
+            .zip(&g.normals)
+            .map(|(&position, &normal)| Vertex { position, normal })
+            .collect(),
+        indices: g.triangles.iter().flatten().copied().collect(),
     }
-    m
 }
 
 fn ring(k: usize, n: usize) -> (f32, f32) {
@@ -172,14 +160,5 @@ fn cone(n: usize) -> Mesh {
 /// The terrain as one lit mesh ([`crate::sim::Terrain::mesh`]), every sample of its
 /// heightfield, its boxes within `margin` of the region it shows.
 pub(crate) fn terrain_mesh(t: &crate::sim::Terrain, margin: f64) -> Mesh {
-    let g = t.mesh(margin, 1);
-    Mesh {
-        vertices: g
-            .positions
-            .iter()
-            .zip(&g.normals)
-            .map(|(&position, &normal)| Vertex { position, normal })
-            .collect(),
-        indices: g.triangles.iter().flatten().copied().collect(),
-    }
+    from_geometry(&t.mesh(margin, 1))
 }

@@ -708,9 +708,8 @@ fn choosing_mujoco_restarts_the_scenario_on_it_and_is_kept_across_loads() {
     }
 }
 
-#[test]
-fn the_simulation_panel_offers_mujoco_where_the_build_has_it() {
-    use egui_kittest::kittest::Queryable;
+/// The simulation panel on a default runner, collecting the commands it sends.
+fn simulation_harness() -> egui_kittest::Harness<'static, PanelState> {
     let runner =
         gaitlab::runner::Runner::new(gaitlab::robot::RobotDescription::bolt(), Default::default())
             .unwrap();
@@ -718,13 +717,19 @@ fn the_simulation_panel_offers_mujoco_where_the_build_has_it() {
         controls: Controls::new("walk-in-place", &runner),
         sent: Vec::new(),
     };
-    let mut h = egui_kittest::Harness::new_ui_state(
+    egui_kittest::Harness::new_ui_state(
         |ui, s: &mut PanelState| {
             let c = panels::simulation_panel(ui, &mut s.controls);
             s.sent.extend(c);
         },
         state,
-    );
+    )
+}
+
+#[test]
+fn the_simulation_panel_offers_mujoco_where_the_build_has_it() {
+    use egui_kittest::kittest::Queryable;
+    let mut h = simulation_harness();
     h.run();
     h.get_by_label("mujoco").click();
     h.run();
@@ -745,20 +750,7 @@ fn the_simulation_panel_offers_mujoco_where_the_build_has_it() {
 fn the_terrain_picker_sends_stairs_and_stones_and_the_session_builds_them() {
     use egui_kittest::kittest::Queryable;
     use gaitlab::sim::TerrainConfig;
-    let runner =
-        gaitlab::runner::Runner::new(gaitlab::robot::RobotDescription::bolt(), Default::default())
-            .unwrap();
-    let state = PanelState {
-        controls: Controls::new("walk-in-place", &runner),
-        sent: Vec::new(),
-    };
-    let mut h = egui_kittest::Harness::new_ui_state(
-        |ui, s: &mut PanelState| {
-            let c = panels::simulation_panel(ui, &mut s.controls);
-            s.sent.extend(c);
-        },
-        state,
-    );
+    let mut h = simulation_harness();
     h.run();
     h.get_by_label("stairs").click();
     h.run();

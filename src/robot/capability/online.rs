@@ -58,10 +58,6 @@ pub struct StepLimits {
     /// A_x, A_y: the swing foot's acceleration at the torque limit along each horizontal
     /// axis [m/s²].
     pub swing_acceleration: [f64; 2],
-    /// The shortest walking swing that lifts the foot by the swing height and sets it down
-    /// again in place, at the vertical acceleration A_z the leg has at the torque limit:
-    /// T_lift = √(max|h″|·H/A_z), h the lift σ³(1−σ)³ normalised to 1 [s].
-    pub lift_time: f64,
     /// Which bounds are on.
     pub bounds: OnlineBounds,
     /// The shank above the foot with the foot 8 cm behind, under and 8 cm ahead of where it
@@ -167,11 +163,7 @@ impl Capability {
             reach,
             hip,
             foot_radius: self.layout.foot_radius,
-            swing_acceleration: {
-                let [ax, ay, _] = self.swing_acceleration(Foot::Left);
-                [ax, ay]
-            },
-            lift_time: self.lift_time(Foot::Left),
+            swing_acceleration: self.swing_acceleration(Foot::Left),
             bounds: self.config.bounds,
             shin: [-0.08, 0.0, 0.08].map(|dx| self.shin(Foot::Left, dx)),
         }
@@ -221,24 +213,9 @@ impl Capability {
         })
     }
 
-    /// [`StepLimits::lift_time`] for the leg of `foot`; infinite when the leg cannot lift.
-    fn lift_time(&self, foot: Foot) -> f64 {
-        let a = self.swing_acceleration(foot)[2];
-        // max |h″| of the walking lift, sampled finely.
-        let b = crate::gait::swing::LIFT_DESCENT;
-        let peak = (0..=1000)
-            .map(|i| crate::gait::swing::lift_shape(i as f64 / 1000.0, b).2.abs())
-            .fold(0.0, f64::max);
-        if a > 0.0 {
-            (peak * self.motion.swing_height / a).sqrt()
-        } else {
-            f64::INFINITY
-        }
-    }
-
-    /// A_x, A_y, A_z for the leg of `foot` at mid-swing; 0 along an axis the leg cannot move
-    /// its foot in (a singular leg).
-    fn swing_acceleration(&self, foot: Foot) -> [f64; 3] {
+    /// A_x, A_y of [`StepLimits`] for the leg of `foot` at mid-swing; 0 along an axis the leg
+    /// cannot move its foot in (a singular leg).
+    fn swing_acceleration(&self, foot: Foot) -> [f64; 2] {
         let model = &self.model;
         let leg = self.layout.leg(foot);
         let mut kin = Kinematics::new(model);
@@ -265,9 +242,9 @@ impl Capability {
         let m = dynamics.mass_matrix();
         let m_leg = Matrix3::from_fn(|r, c| m[(BASE_DOFS + d[r], BASE_DOFS + d[c])]);
         let Some(j_inv) = j.try_inverse() else {
-            return [0.0; 3];
+            return [0.0; 2];
         };
-        [Vector3::x(), Vector3::y(), Vector3::z()].map(|axis| {
+        [Vector3::x(), Vector3::y()].map(|axis| {
             let per_unit = m_leg * j_inv * axis;
             (0..3)
                 .filter(|&k| per_unit[k].abs() > 1e-12)

@@ -25,7 +25,14 @@ impl TerrainMesh {
         self.triangles.extend([[a, b, c], [a, c, d]]);
     }
 
-    /// The box [lo, hi], its six faces.
+    /// The box [lo, hi] alone, its six faces lit from outside.
+    pub fn cuboid_of(lo: [f64; 3], hi: [f64; 3]) -> Self {
+        let mut m = Self::default();
+        m.cuboid(lo, hi);
+        m
+    }
+
+    /// Adds the box [lo, hi], its six faces.
     fn cuboid(&mut self, lo: [f64; 3], hi: [f64; 3]) {
         for axis in 0..3 {
             for (side, sign) in [(lo, -1.0), (hi, 1.0)] {

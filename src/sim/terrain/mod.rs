@@ -27,6 +27,9 @@ use serde::{Deserialize, Serialize};
 /// How far the ground reaches from the origin, every kind's [m].
 pub const REACH: f64 = 50.0;
 
+/// The heightfield's sample spacing [m], the same for every engine.
+pub const CELL: f64 = 0.02;
+
 /// How deep every box reaches below the lowest surface [m]: thicker than any contact's
 /// penetration.
 const DEPTH: f64 = 0.5;
@@ -56,15 +59,6 @@ impl TerrainConfig {
             Self::Heightfield(c) => Ok(c.validate()?),
             Self::Stairs(c) => c.validate(),
             Self::Stones(c) => c.validate(),
-        }
-    }
-
-    /// The kind's name, as scenario files write it.
-    pub fn kind(&self) -> &'static str {
-        match self {
-            Self::Heightfield(_) => "heightfield",
-            Self::Stairs(_) => "stairs",
-            Self::Stones(_) => "stones",
         }
     }
 }
@@ -190,6 +184,12 @@ impl Terrain {
             TerrainConfig::Stairs(c) => c.build(),
             TerrainConfig::Stones(c) => c.build(),
         }
+    }
+
+    /// The terrain of a simulation's `[sim] terrain`, sampled every [`CELL`] as every engine
+    /// samples it; `None` for flat ground.
+    pub fn for_sim(config: Option<&TerrainConfig>) -> Result<Option<Self>, TerrainError> {
+        config.map(|t| Self::build(t, CELL)).transpose()
     }
 
     /// The ground's height at (x, y): the heightfield on its patch, else the highest box top
