@@ -19,7 +19,6 @@ pub use model::{
     Collision, JointKind, JointModel, Kinematics, LinkModel, RobotModel, RobotState, Shape, Visual,
 };
 pub use urdf::RobotError;
-pub(crate) use urdf::pose as urdf_pose;
 
 /// Path of Bolt's URDF, relative to the repository root.
 pub const BOLT_URDF: &str = "assets/bolt/bolt.urdf";
@@ -27,14 +26,12 @@ pub const BOLT_URDF: &str = "assets/bolt/bolt.urdf";
 /// Bolt's URDF, built into the binary so that it runs from any directory.
 pub(crate) const BOLT_URDF_TEXT: &str = include_str!("../../assets/bolt/bolt.urdf");
 
-/// A robot as both the controller and the simulator need it: the parsed URDF and the model
-/// built from it, loaded once.
+/// A robot as both the controller and the simulators need it: the model built from its URDF,
+/// loaded once.
 #[derive(Debug, Clone)]
 pub struct RobotDescription {
     /// Where it came from, for messages.
     pub source: String,
-    /// The parsed URDF (the simulator builds its multibody from this).
-    pub urdf: urdf_rs::Robot,
     /// The controller's model.
     pub model: RobotModel,
 }
@@ -49,7 +46,6 @@ impl RobotDescription {
         let model = RobotModel::from_urdf(&urdf, source)?;
         Ok(Self {
             source: source.into(),
-            urdf,
             model,
         })
     }

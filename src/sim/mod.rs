@@ -2,13 +2,14 @@
 //! physics engine: rapier, and MuJoCo behind the `mujoco` feature (`mujoco`); the runner steps
 //! either through [`World`].
 //!
-//! - The robot is a reduced-coordinate multibody built by rapier3d-urdf, with a dynamic root (a
-//!   6-DoF floating base). Joints are driven by pure torques: rapier has no generalised-force
-//!   setter, so a joint torque τ is applied as +τ·axis on the child link and −τ·axis on the parent,
-//!   which rapier maps into the joint's generalised force. Each joint carries the motor's
-//!   reflected rotor inertia as armature. Massless leaf links on fixed joints (Bolt's feet) are
-//!   folded into their parents for rapier (module `fold`): 7 bodies instead of 9, and rapier's step
-//!   12 % shorter; their poses, contacts and pushes still answer by their own link.
+//! - The robot is a reduced-coordinate multibody built from the robot model (module
+//!   `multibody`, after rapier3d-urdf's loader), with a dynamic root (a 6-DoF floating base).
+//!   Joints are driven by pure torques: rapier has no generalised-force setter, so a joint
+//!   torque τ is applied as +τ·axis on the child link and −τ·axis on the parent, which rapier
+//!   maps into the joint's generalised force. Each joint carries the motor's reflected rotor
+//!   inertia as armature. Massless leaf links on fixed joints (Bolt's feet) are folded into their
+//!   parents for rapier: 7 bodies instead of 9, and rapier's step 12 % shorter; their poses,
+//!   contacts and pushes still answer by their own link.
 //! - The ground is a flat box, a heightfield of random terrain, stairs or stepping stones
 //!   ([`Terrain`], one description for every engine and the controller's map), with
 //!   configurable friction.
@@ -17,11 +18,13 @@
 //!   and speeds. Contacts are read for logging and fall detection only.
 
 mod engine;
-mod fold;
 #[cfg(feature = "mujoco")]
 pub mod mujoco;
+mod multibody;
 mod terrain;
 mod world;
+
+use rapier3d as rapier;
 
 pub use engine::{Engine, MujocoCone, MujocoContact, MujocoSolver, World};
 pub use terrain::{

@@ -1,16 +1,13 @@
 //! The rapier world that holds Bolt, the ground and the balls.
 
+use super::rapier::prelude::*;
 use super::terrain::TerrainError;
 use super::terrain::{Terrain, TerrainConfig};
 use crate::config::{Checker, RangeError};
 use crate::robot::{JointKind, JointVector, RobotDescription, RobotModel, RobotState};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
-use rapier3d::glamx::{Pose3, Quat, Vec3};
-use rapier3d::prelude::*;
-use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
-use std::path::Path;
 
 /// The simulation section's range checks.
 pub(super) const SIM: Checker = Checker::new("simulation");
@@ -146,7 +143,7 @@ pub struct Sim {
     config: SimConfig,
     world: PhysicsWorld,
     /// Body of each model link: its own, or its parent's when it was folded into it
-    /// ([`super::fold`]).
+    /// ([`super::multibody`]).
     bodies: Vec<RigidBodyHandle>,
     /// Pose of each model link in its body's frame (identity unless folded).
     link_offsets: Vec<Isometry3<f64>>,
@@ -162,28 +159,43 @@ pub struct Sim {
     time: f64,
 }
 
-fn v3(v: &Vector3<f64>) -> Vec3 {
-    Vec3::new(v.x as f32, v.y as f32, v.z as f32)
+/// A value in rapier's precision (f64, or f32 with the `rapier-f32` feature).
+#[allow(clippy::unnecessary_cast)]
+pub(super) fn real(x: f64) -> Real {
+    x as Real
 }
 
-fn from_v3(v: Vec3) -> Vector3<f64> {
-    Vector3::new(v.x as f64, v.y as f64, v.z as f64)
+/// A value of rapier's in f64.
+#[allow(clippy::unnecessary_cast)]
+fn wide(x: Real) -> f64 {
+    x as f64
 }
 
-fn to_pose(p: &Isometry3<f64>) -> Pose3 {
+pub(super) fn vector(v: &Vector3<f64>) -> Vector {
+    Vector::new(real(v.x), real(v.y), real(v.z))
+}
+
+fn from_vector(v: Vector) -> Vector3<f64> {
+    Vector3::new(wide(v.x), wide(v.y), wide(v.z))
+}
+
+pub(super) fn to_pose(p: &Isometry3<f64>) -> Pose {
     let q = p.rotation.quaternion();
-    Pose3::from_parts(
-        v3(&p.translation.vector),
-        Quat::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32),
+    Pose::from_parts(
+        vector(&p.translation.vector),
+        Rotation::from_xyzw(real(q.i), real(q.j), real(q.k), real(q.w)),
     )
 }
 
-fn from_pose(p: &Pose3) -> Isometry3<f64> {
+fn from_pose(p: &Pose) -> Isometry3<f64> {
     let q = p.rotation;
     Isometry3::from_parts(
-        Translation3::from(from_v3(p.translation)),
+        Translation3::from(from_vector(p.translation)),
         UnitQuaternion::from_quaternion(Quaternion::new(
-            q.w as f64, q.x as f64, q.y as f64, q.z as f64,
+            wide(q.w),
+            wide(q.x),
+            wide(q.y),
+            wide(q.z),
         )),
     )
 }
@@ -234,12 +246,21 @@ impl Sim {
         let feet = foot_links(robot, left_foot, right_foot)?;
 
         let mut world = PhysicsWorld::new();
-        world.gravity = Vec3::new(0.0, 0.0, -config.gravity as f32);
-        world.integration_parameters.dt = config.dt as f32;
+        world.gravity = Vector::new(0.0, 0.0, -real(config.gravity));
+        world.integration_parameters.dt = real(config.dt);
         world.integration_parameters.num_solver_iterations = config.solver_iterations;
 
-        let (bodies, link_offsets, link_of_collider) =
-            insert_robot(&mut world, robot, &config, initial)?;
+        let super::multibody::RobotBodies {
+            bodies,
+            offsets: link_offsets,
+            link_of_collider,
+        } = super::multibody::insert(
+            &mut world,
+            model,
+            &robot.source,
+            config.friction,
+            &initial.world_T_base,
+        )?;
         set_joints(&mut world, model, &bodies, &config, initial);
         let ground = insert_ground(&mut world, terrain.as_ref(), config.friction);
         let torque_limits = config.torque_limits(model);
@@ -305,10 +326,10 @@ impl Sim {
         let body = |link: usize| &self.world.bodies[self.bodies[link]];
         let base = body(model.root());
         let world_T_base = from_pose(base.position());
-        let omega = from_v3(base.angvel());
-        let com = from_v3(base.center_of_mass());
+        let omega = from_vector(base.angvel());
+        let com = from_vector(base.center_of_mass());
         let v_origin =
-            from_v3(base.linvel()) + omega.cross(&(world_T_base.translation.vector - com));
+            from_vector(base.linvel()) + omega.cross(&(world_T_base.translation.vector - com));
         let mut q = JointVector::zeros(model.dof_count());
         let mut qd = JointVector::zeros(model.dof_count());
         for dof in 0..model.dof_count() {
@@ -324,7 +345,8 @@ impl Sim {
             let tau = std::f64::consts::TAU;
             q[dof] -= tau * ((q[dof] + std::f64::consts::PI) / tau).floor();
             let world_axis = child.rotation * axis;
-            let w_rel = from_v3(body(joint.child).angvel()) - from_v3(body(joint.parent).angvel());
+            let w_rel =
+                from_vector(body(joint.child).angvel()) - from_vector(body(joint.parent).angvel());
             qd[dof] = w_rel.dot(&world_axis);
         }
         RobotState {
@@ -362,12 +384,12 @@ impl Sim {
         lifetime: f64,
     ) -> Ball {
         let body = RigidBodyBuilder::dynamic()
-            .translation(v3(&from))
-            .linvel(v3(&velocity))
+            .translation(vector(&from))
+            .linvel(vector(&velocity))
             .ccd_enabled(true);
         let handle = self.world.bodies.insert(body);
-        let collider = ColliderBuilder::ball(radius as f32)
-            .mass(mass as f32)
+        let collider = ColliderBuilder::ball(real(radius))
+            .mass(real(mass))
             .restitution(0.5);
         self.world
             .colliders
@@ -394,28 +416,28 @@ impl Sim {
             return None;
         }
         let dir = direction / norm;
-        let ray = Ray::new(v3(origin), v3(&dir));
+        let ray = Ray::new(vector(origin), vector(&dir));
         let robot =
             |handle: ColliderHandle, _: &Collider| self.link_of_collider.contains_key(&handle);
         let filter = QueryFilter::default().predicate(&robot);
-        let (handle, toi) = self.world.cast_ray(&ray, max as f32, true, filter)?;
+        let (handle, toi) = self.world.cast_ray(&ray, real(max), true, filter)?;
         let link = *self.link_of_collider.get(&handle)?;
-        Some((link, origin + dir * f64::from(toi)))
+        Some((link, origin + dir * wide(toi)))
     }
 
     /// The ground's height under (x, y) as rapier's colliders have it, by a ray from 10 m above
     /// [m]: a check of the colliders against [`Terrain::height_at`]. `None` off the ground, or
     /// before the first step (rapier builds its query structures in the step).
     pub fn ground_height_by_ray(&self, x: f64, y: f64) -> Option<f64> {
-        let top = 10.0f32;
+        let top = 10.0;
         let ray = Ray::new(
-            Vec3::new(x as f32, y as f32, top),
-            Vec3::new(0.0, 0.0, -1.0),
+            Vector::new(real(x), real(y), real(top)),
+            Vector::new(0.0, 0.0, -1.0),
         );
         let ground = |handle: ColliderHandle, _: &Collider| self.ground.contains(&handle);
         let filter = QueryFilter::default().predicate(&ground);
         let (_, toi) = self.world.cast_ray(&ray, 20.0, true, filter)?;
-        Some(f64::from(top - toi))
+        Some(top - wide(toi))
     }
 
     /// Position of a ball still in the world.
@@ -423,7 +445,7 @@ impl Sim {
         self.world
             .bodies
             .get(ball.handle)
-            .map(|b| from_v3(b.translation()))
+            .map(|b| from_vector(b.translation()))
     }
 
     /// The robot link of a ball–link collider pair, in either order.
@@ -479,7 +501,7 @@ impl Sim {
             let frame1 = self.world.colliders[pair.collider1].position();
             for m in pair.manifolds() {
                 for p in m.points.iter().filter(|p| p.dist <= 0.0) {
-                    point += from_v3(frame1.transform_point(p.local_p1));
+                    point += from_vector(frame1.transform_point(p.local_p1));
                     count += 1.0;
                 }
             }
@@ -494,7 +516,7 @@ impl Sim {
                     if last > 0.0 {
                         let total = p.data.tangent_impulse.norm();
                         friction +=
-                            from_v3(p.data.warmstart_tangent_world) * f64::from(total / last);
+                            from_vector(p.data.warmstart_tangent_world) * wide(total / last);
                     }
                 }
             }
@@ -504,7 +526,7 @@ impl Sim {
             let contact = FootContact {
                 point: point / count,
                 // Friction is the impulse on collider1: the opposite sign of the normal's.
-                force: sign * (from_v3(pair.total_impulse()) - friction) / dt,
+                force: sign * (from_vector(pair.total_impulse()) - friction) / dt,
             };
             // A foot on two of the ground's colliders (a step's edge, two boxes) is pushed by
             // both: the forces add, the points average by force.
@@ -551,12 +573,16 @@ impl Sim {
             };
             let child = self.bodies[joint.child];
             let rot = from_pose(self.world.bodies[child].position()).rotation;
-            let torque = v3(&(rot * axis * tau));
+            let torque = vector(&(rot * axis * tau));
             self.world.bodies[child].add_torque(torque, true);
             self.world.bodies[self.bodies[joint.parent]].add_torque(-torque, true);
         }
         for (link, force, point) in self.pending_forces.drain(..) {
-            self.world.bodies[self.bodies[link]].add_force_at_point(v3(&force), v3(&point), true);
+            self.world.bodies[self.bodies[link]].add_force_at_point(
+                vector(&force),
+                vector(&point),
+                true,
+            );
         }
         self.world.step();
         self.time += self.config.dt;
@@ -638,64 +664,6 @@ impl SimConfig {
     }
 }
 
-/// Inserts `robot` as a multibody at `initial`'s base pose: the body of each model link, and
-/// the model link of each collider.
-fn insert_robot(
-    world: &mut PhysicsWorld,
-    robot: &RobotDescription,
-    config: &SimConfig,
-    initial: &RobotState,
-) -> Result<RobotBodies, SimError> {
-    let model = &robot.model;
-    let folded = super::fold::fold(model, &robot.urdf);
-    let options = UrdfLoaderOptions {
-        shift: to_pose(&initial.world_T_base),
-        collider_blueprint: ColliderBuilder::default()
-            .density(0.0)
-            .friction(config.friction as f32),
-        rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
-        ..Default::default()
-    };
-    let urdf_robot = UrdfRobot::from_robot(&folded.urdf, options, Path::new("."));
-    let link_index: Vec<Option<usize>> = urdf_robot
-        .links
-        .iter()
-        .map(|l| model.link_index(&folded.urdf.links[l.urdf_link_index].name))
-        .collect();
-    let handles = urdf_robot.insert_using_multibody_joints(
-        &mut world.bodies,
-        &mut world.colliders,
-        &mut world.multibody_joints,
-        UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
-    );
-    let mut bodies: Vec<Option<RigidBodyHandle>> = vec![None; model.links().len()];
-    let mut link_of_collider = HashMap::new();
-    for (k, h) in handles.links.iter().enumerate() {
-        let Some(link) = link_index[k] else { continue };
-        bodies[link] = Some(h.body);
-        let owners = &folded.collision_owner[link];
-        for (n, c) in h.colliders.iter().enumerate() {
-            link_of_collider.insert(c.handle, owners.get(n).copied().unwrap_or(link));
-        }
-    }
-    let missing = |i: usize| SimError::MissingLink {
-        source_name: robot.source.clone(),
-        link: model.links()[i].name.clone(),
-    };
-    let bodies: Vec<RigidBodyHandle> = (0..bodies.len())
-        .map(|i| bodies[folded.carrier[i].0].ok_or_else(|| missing(i)))
-        .collect::<Result<_, _>>()?;
-    let offsets = folded.carrier.iter().map(|(_, o)| *o).collect();
-    Ok((bodies, offsets, link_of_collider))
-}
-
-/// Per model link: its body and its pose in that body, and the link of each robot collider.
-type RobotBodies = (
-    Vec<RigidBodyHandle>,
-    Vec<Isometry3<f64>>,
-    HashMap<ColliderHandle, usize>,
-);
-
 /// Sets the joints' armature and damping, frees the floating base of rapier's default damping,
 /// and puts the joints at `initial`'s angles, all in the multibody's coordinates.
 fn set_joints(
@@ -721,15 +689,15 @@ fn set_joints(
         }
         if let Some(mb) = world.multibody_joints.get_multibody_mut(root.multibody) {
             let n = mb.ndofs();
-            let mut disp = vec![0.0f32; n];
+            let mut disp = vec![0.0; n];
             for k in 0..n.min(6) {
                 mb.damping_mut()[k] = 0.0;
             }
             for (dof, a) in assembly.iter().enumerate() {
                 if let Some(a) = *a {
-                    mb.armature_mut()[a] = config.armature as f32;
-                    mb.damping_mut()[a] = config.joint_damping as f32;
-                    disp[a] = initial.q[dof] as f32;
+                    mb.armature_mut()[a] = real(config.armature);
+                    mb.damping_mut()[a] = real(config.joint_damping);
+                    disp[a] = real(initial.q[dof]);
                 }
             }
             mb.apply_displacements(&disp);
@@ -749,7 +717,7 @@ fn insert_ground(
     let ground_body = world.bodies.insert(RigidBodyBuilder::fixed());
     let colliders = match terrain {
         None => {
-            vec![ColliderBuilder::cuboid(50.0, 50.0, 0.5).translation(Vec3::new(0.0, 0.0, -0.5))]
+            vec![ColliderBuilder::cuboid(50.0, 50.0, 0.5).translation(Vector::new(0.0, 0.0, -0.5))]
         }
         Some(t) => {
             let mut all = Vec::with_capacity(t.blocks.len() + 1);
@@ -757,24 +725,24 @@ fn insert_ground(
                 // parry's heightfield lies in its x–z plane, rows along z: rotated by +90°
                 // about x, local z is world −y.
                 let n = f.samples;
-                let mut data = vec![0.0f32; n * n];
+                let mut data = vec![0.0; n * n];
                 for r in 0..n {
                     for j in 0..n {
-                        data[r + j * n] = f.heights[(n - 1 - r) * n + j] as f32;
+                        data[r + j * n] = real(f.heights[(n - 1 - r) * n + j]);
                     }
                 }
-                let heights = rapier3d::parry::utils::Array2::new(n, n, data);
-                let side = (2.0 * f.half_side()) as f32;
+                let heights = super::rapier::parry::utils::Array2::new(n, n, data);
+                let side = real(2.0 * f.half_side());
                 all.push(
-                    ColliderBuilder::heightfield(heights, Vec3::new(side, 1.0, side))
-                        .rotation(Vec3::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0)),
+                    ColliderBuilder::heightfield(heights, Vector::new(side, 1.0, side))
+                        .rotation(Vector::new(real(std::f64::consts::FRAC_PI_2), 0.0, 0.0)),
                 );
             }
             for b in &t.blocks {
                 let (c, h) = (b.centre, b.half);
                 all.push(
-                    ColliderBuilder::cuboid(h[0] as f32, h[1] as f32, h[2] as f32)
-                        .translation(Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)),
+                    ColliderBuilder::cuboid(real(h[0]), real(h[1]), real(h[2]))
+                        .translation(Vector::new(real(c[0]), real(c[1]), real(c[2]))),
                 );
             }
             all
@@ -784,7 +752,7 @@ fn insert_ground(
         .into_iter()
         .map(|c| {
             world.colliders.insert_with_parent(
-                c.friction(friction as f32),
+                c.friction(real(friction)),
                 ground_body,
                 &mut world.bodies,
             )
