@@ -267,9 +267,10 @@ impl Summary {
         );
         let _ = writeln!(
             s,
-            "simulator per tick median {:.1} µs ({})",
+            "simulator per tick median {:.1} µs ({}, {})",
             self.sim_tick_median_us,
-            self.engine.name()
+            self.engine.name(),
+            self.engine.precision()
         );
         let _ = writeln!(
             s,

@@ -10,7 +10,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Engine {
-    /// rapier3d 0.36 (f32), the default.
+    /// rapier 0.36, the default: f32 (rapier3d), or f64 (rapier3d-f64) in a build with
+    /// `--features rapier-f64`.
     #[default]
     Rapier,
     /// MuJoCo 3.17 (f64); needs a build with `--features mujoco`.
@@ -23,6 +24,15 @@ impl Engine {
         match self {
             Self::Rapier => "rapier",
             Self::Mujoco => "mujoco",
+        }
+    }
+
+    /// The floating-point precision it simulates in, in this build.
+    pub fn precision(&self) -> &'static str {
+        match self {
+            Self::Rapier if cfg!(feature = "rapier-f64") => "f64",
+            Self::Rapier => "f32",
+            Self::Mujoco => "f64",
         }
     }
 

@@ -24,7 +24,10 @@ mod multibody;
 mod terrain;
 mod world;
 
+#[cfg(not(feature = "rapier-f64"))]
 use rapier3d as rapier;
+#[cfg(feature = "rapier-f64")]
+use rapier3d_f64 as rapier;
 
 pub use engine::{Engine, MujocoCone, MujocoContact, MujocoSolver, World};
 pub use terrain::{

@@ -159,7 +159,7 @@ pub struct Sim {
     time: f64,
 }
 
-/// A value in rapier's precision (f64, or f32 with the `rapier-f32` feature).
+/// A value in rapier's precision (f32, or f64 with the `rapier-f64` feature).
 #[allow(clippy::unnecessary_cast)]
 pub(super) fn real(x: f64) -> Real {
     x as Real
