@@ -309,7 +309,7 @@ fn an_interrupted_sweep_keeps_its_finished_cells_and_resumes() {
         "--directions",
         "8",
         "--phases",
-        "2",
+        "8",
         "--max-impulse",
         "1.5",
         "--resolution",
@@ -348,7 +348,8 @@ fn an_interrupted_sweep_keeps_its_finished_cells_and_resumes() {
     let exit = child.wait().unwrap();
     assert!(!exit.success(), "the sweep was interrupted");
     let kept = count();
-    assert!((3..16).contains(&kept), "{kept} cells kept");
+    // 64 cells of about 50 ms each (a dev build): the interrupt lands seconds before the end.
+    assert!((3..64).contains(&kept), "{kept} cells kept");
     for e in std::fs::read_dir(&cells).unwrap() {
         let path = e.unwrap().path();
         if path.extension().is_none_or(|x| x != "json") {
@@ -371,12 +372,12 @@ fn an_interrupted_sweep_keeps_its_finished_cells_and_resumes() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     assert!(
-        err.contains(&format!("{} cells run ({kept} skipped)", 16 - kept)),
+        err.contains(&format!("{} cells run ({kept} skipped)", 64 - kept)),
         "{err}"
     );
     let merged: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("sweep.json")).unwrap()).unwrap();
-    assert_eq!(merged["cells"].as_array().unwrap().len(), 16);
+    assert_eq!(merged["cells"].as_array().unwrap().len(), 64);
 }
 
 #[test]
