@@ -309,7 +309,7 @@ fn an_interrupted_sweep_keeps_its_finished_cells_and_resumes() {
         "--directions",
         "8",
         "--phases",
-        "8",
+        "2",
         "--max-impulse",
         "1.5",
         "--resolution",
@@ -339,17 +339,17 @@ fn an_interrupted_sweep_keeps_its_finished_cells_and_resumes() {
         assert!(start.elapsed().as_secs() < 120, "no cell finished");
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
-    // Ctrl-C.
+    // A cancelled job (Slurm's scancel sends SIGTERM). Not Ctrl-C's SIGINT: a shell that
+    // starts CI in the background leaves SIGINT ignored in its children, and the sweep ran on.
     let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args(["-TERM", &child.id().to_string()])
         .status()
         .unwrap();
     assert!(status.success());
     let exit = child.wait().unwrap();
     assert!(!exit.success(), "the sweep was interrupted");
     let kept = count();
-    // 64 cells of about 50 ms each (a dev build): the interrupt lands seconds before the end.
-    assert!((3..64).contains(&kept), "{kept} cells kept");
+    assert!((3..16).contains(&kept), "{kept} cells kept");
     for e in std::fs::read_dir(&cells).unwrap() {
         let path = e.unwrap().path();
         if path.extension().is_none_or(|x| x != "json") {
@@ -372,12 +372,12 @@ fn an_interrupted_sweep_keeps_its_finished_cells_and_resumes() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     assert!(
-        err.contains(&format!("{} cells run ({kept} skipped)", 64 - kept)),
+        err.contains(&format!("{} cells run ({kept} skipped)", 16 - kept)),
         "{err}"
     );
     let merged: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("sweep.json")).unwrap()).unwrap();
-    assert_eq!(merged["cells"].as_array().unwrap().len(), 64);
+    assert_eq!(merged["cells"].as_array().unwrap().len(), 16);
 }
 
 #[test]
