@@ -3,9 +3,10 @@
 //! one reduced-coordinate joint per URDF joint.
 //!
 //! It follows rapier3d-urdf 0.36's loader, which is f32 only (its crate depends on rapier3d),
-//! and gives the same runs to f32 rounding (docs/measurements.md, "rapier in f64"): a joint frame completed once from the axis and
-//! used on both sides, density-0 colliders carrying no mass, cylinders turned from rapier's y
-//! axis to the URDF's z, joint limits on the revolute axis, self-contacts off.
+//! and gives the same runs to f32 rounding (docs/measurements.md, "rapier in f64"): a joint
+//! frame completed once from the axis and used on both sides, density-0 colliders carrying no
+//! mass, cylinders turned from rapier's y axis to the URDF's z, joint limits on the revolute
+//! axis, self-contacts off.
 //!
 //! Every massless leaf link on a fixed joint (Bolt's feet) is folded into its parent, its
 //! collision shapes moved there. Such a link would be one more body in rapier's multibody (its

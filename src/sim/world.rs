@@ -171,14 +171,17 @@ fn wide(x: Real) -> f64 {
     x as f64
 }
 
+/// A vector in rapier's types.
 pub(super) fn vector(v: &Vector3<f64>) -> Vector {
     Vector::new(real(v.x), real(v.y), real(v.z))
 }
 
+/// A vector of rapier's in nalgebra's f64.
 fn from_vector(v: Vector) -> Vector3<f64> {
     Vector3::new(wide(v.x), wide(v.y), wide(v.z))
 }
 
+/// A pose in rapier's types.
 pub(super) fn to_pose(p: &Isometry3<f64>) -> Pose {
     let q = p.rotation.quaternion();
     Pose::from_parts(
@@ -187,6 +190,7 @@ pub(super) fn to_pose(p: &Isometry3<f64>) -> Pose {
     )
 }
 
+/// A pose of rapier's in nalgebra's f64.
 fn from_pose(p: &Pose) -> Isometry3<f64> {
     let q = p.rotation;
     Isometry3::from_parts(
