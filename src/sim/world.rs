@@ -125,6 +125,25 @@ pub struct ContactReport {
     pub other_links: Vec<usize>,
     /// Links a thrown ball touches.
     pub ball_hits: Vec<usize>,
+    /// The ground's force on each foot, left then right, from contacts it does not touch yet
+    /// [N]: rapier pushes a foot that would reach the ground within the step before it does
+    /// (its speculative contacts, at every landing); MuJoCo has none. Not a touch: a foot
+    /// pushed so has no contact above.
+    pub speculative: [Vector3<f64>; 2],
+}
+
+impl ContactReport {
+    /// The whole force of the ground on the feet over the last step [N]: their contacts' and
+    /// the speculative pushes'. With gravity it is what changes the robot's momentum while no
+    /// other link touches.
+    pub fn feet_force(&self) -> Vector3<f64> {
+        let touching = [self.left, self.right]
+            .into_iter()
+            .flatten()
+            .map(|c| c.force)
+            .sum::<Vector3<f64>>();
+        touching + self.speculative[0] + self.speculative[1]
+    }
 }
 
 /// A thrown ball.
@@ -487,9 +506,6 @@ impl Sim {
                 }
                 continue;
             };
-            if !pair.has_any_active_contact() {
-                continue;
-            }
             let Some(&link) = self.link_of_collider.get(&other) else {
                 continue;
             };
@@ -524,13 +540,18 @@ impl Sim {
                     }
                 }
             }
-            if count == 0.0 {
+            // Friction is the impulse on collider1: the opposite sign of the normal's.
+            let force = sign * (from_vector(pair.total_impulse()) - friction) / dt;
+            if count == 0.0 || !pair.has_any_active_contact() {
+                // Not touching: the solver may still have pushed it (a speculative contact).
+                if let Some(side) = self.feet.iter().position(|&f| f == link) {
+                    report.speculative[side] += force;
+                }
                 continue;
             }
             let contact = FootContact {
                 point: point / count,
-                // Friction is the impulse on collider1: the opposite sign of the normal's.
-                force: sign * (from_vector(pair.total_impulse()) - friction) / dt,
+                force,
             };
             // A foot on two of the ground's colliders (a step's edge, two boxes) is pushed by
             // both: the forces add, the points average by force.

@@ -368,3 +368,67 @@ fn mujocos_contact_parameters_are_checked_in_every_build() {
         gaitlab::runner::Runner::new(RobotDescription::bolt(), scenario.runner_config()).unwrap();
     }
 }
+
+/// Per stance of a walk: the robot's momentum change, the feet's ground impulse, and its
+/// speculative part, from touchdown to touchdown after 3 s [N·s].
+struct StanceImpulses {
+    mass: f64,
+    start: Option<Vector3<f64>>,
+    impulse: Vector3<f64>,
+    speculative: Vector3<f64>,
+    stances: Vec<(Vector3<f64>, Vector3<f64>, Vector3<f64>)>,
+}
+
+impl gaitlab::headless::TickSink for StanceImpulses {
+    fn tick(
+        &mut self,
+        _: &gaitlab::runner::Runner,
+        t: &gaitlab::runner::TickRecord,
+    ) -> anyhow::Result<()> {
+        // The record's CoM is measured before its step, its contacts after it.
+        if t.stepper.event == Some(gaitlab::stepper::StepEvent::Touchdown) && t.time > 3.0 {
+            let momentum = self.mass * t.com.com_vel;
+            if let Some(start) = self.start {
+                self.stances
+                    .push((momentum - start, self.impulse, self.speculative));
+            }
+            self.start = Some(momentum);
+            self.impulse = Vector3::zeros();
+            self.speculative = Vector3::zeros();
+        }
+        let dt = 0.001;
+        let weight = Vector3::new(0.0, 0.0, self.mass * 9.81);
+        self.impulse += (t.contacts.feet_force() - weight) * dt;
+        self.speculative += (t.contacts.speculative[0] + t.contacts.speculative[1]) * dt;
+        Ok(())
+    }
+}
+
+#[test]
+fn while_walking_the_feet_forces_are_what_changes_the_momentum() {
+    // rapier pushes a landing foot before it touches (a speculative contact): 3 % of a stance's
+    // vertical impulse, at the impacts (docs/measurements.md, "rapier's contact report").
+    let mut scenario = gaitlab::scenario::Scenario::load("walk-forward").unwrap();
+    scenario.file.events.clear();
+    let mut sink = StanceImpulses {
+        mass: RobotDescription::bolt().model.total_mass(),
+        start: None,
+        impulse: Vector3::zeros(),
+        speculative: Vector3::zeros(),
+        stances: Vec::new(),
+    };
+    let summary = gaitlab::headless::run_scenario(&scenario, None, &mut sink, false).unwrap();
+    assert!(!summary.fell);
+    assert!(sink.stances.len() >= 20, "{} stances", sink.stances.len());
+    for (change, impulse, speculative) in &sink.stances {
+        let miss = impulse - change;
+        assert!(
+            miss.z.abs() < 0.005 && miss.xy().norm() < 0.01,
+            "ground impulse {impulse:?} against the momentum change {change:?}"
+        );
+        assert!(
+            speculative.z > 0.03,
+            "the landing's speculative push {speculative:?}"
+        );
+    }
+}
