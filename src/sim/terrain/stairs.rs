@@ -38,9 +38,10 @@ pub struct StairsConfig {
     pub width: f64,
 }
 
-/// Length of the approach before the first step and of the landing after the last [m].
+/// Length of the approach before the first step and of the landing after the last [m]: the
+/// landing takes 30 s of walking at 0.3 m/s (`--duration 30`).
 const APPROACH: f64 = 2.0;
-const LANDING: f64 = 4.0;
+const LANDING: f64 = 10.0;
 
 impl Default for StairsConfig {
     fn default() -> Self {
@@ -91,7 +92,7 @@ impl StairsConfig {
         )?;
         let end = self.start + self.count as f64 * self.tread + LANDING;
         check.check(
-            "terrain: the landing's end, start + count·tread + 4 m,",
+            "terrain: the landing's end, start + count·tread + 10 m,",
             end,
             "within 50 m of the origin",
             end <= REACH,
@@ -132,7 +133,7 @@ impl StairsConfig {
         Ok(Terrain {
             field: None,
             blocks,
-            shown: [[-0.5, end + 1.0], [-0.5, 0.5]],
+            shown: [[-0.5, end + LANDING], [-0.5, 0.5]],
         })
     }
 }

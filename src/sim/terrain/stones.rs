@@ -59,8 +59,9 @@ impl Default for StonesConfig {
     }
 }
 
-/// Length of the generated end platform [m].
-const END_PLATFORM: f64 = 1.5;
+/// Length of the generated end platform [m]: 30 s of walking at 0.3 m/s (`--duration 30`)
+/// ends on it.
+const END_PLATFORM: f64 = 8.0;
 
 impl StonesConfig {
     /// Checks the generator's ranges, or the list: not empty, every stone sized and above the
