@@ -509,6 +509,12 @@ impl Sim {
             let Some(&link) = self.link_of_collider.get(&other) else {
                 continue;
             };
+            let foot = self.feet.iter().position(|&f| f == link);
+            let active = pair.has_any_active_contact();
+            if !active && (foot.is_none() || pair.total_impulse() == Vector::ZERO) {
+                // Apart, and not pushed: most of the pairs rapier keeps near the ground.
+                continue;
+            }
             // The pair's impulse is the push on collider2 (the contact test checks the sign).
             let sign = if self.ground.contains(&pair.collider1) {
                 1.0
@@ -542,9 +548,9 @@ impl Sim {
             }
             // Friction is the impulse on collider1: the opposite sign of the normal's.
             let force = sign * (from_vector(pair.total_impulse()) - friction) / dt;
-            if count == 0.0 || !pair.has_any_active_contact() {
+            if count == 0.0 || !active {
                 // Not touching: the solver may still have pushed it (a speculative contact).
-                if let Some(side) = self.feet.iter().position(|&f| f == link) {
+                if let Some(side) = foot {
                     report.speculative[side] += force;
                 }
                 continue;

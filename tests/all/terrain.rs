@@ -5,8 +5,8 @@ use gaitlab::robot::{RobotDescription, RobotState};
 use gaitlab::runner::{Runner, RunnerError};
 use gaitlab::scenario::Scenario;
 use gaitlab::sim::{
-    Sim, SimConfig, SimError, StairDirection, StairsConfig, Stone, StonesConfig, Terrain,
-    TerrainConfig, TerrainError,
+    Sim, SimConfig, StairDirection, StairsConfig, Stone, StonesConfig, Terrain, TerrainConfig,
+    TerrainError,
 };
 use nalgebra::{Isometry3, Vector2};
 
@@ -197,34 +197,31 @@ fn bad_terrains_are_refused_with_the_reason_and_nothing_is_built() {
         })),
         Err(TerrainError::NoStones)
     ));
-    let _ = SimError::Terrain(TerrainError::NoStones);
+}
+
+/// A single square stone of side `size` [m], its top `height` above the pit's floor [m].
+fn one_stone(centre: [f64; 2], size: f64, height: f64) -> TerrainConfig {
+    TerrainConfig::Stones(StonesConfig {
+        stones: Some(vec![Stone {
+            centre,
+            size: [size, size],
+            height,
+        }]),
+        ..StonesConfig::default()
+    })
 }
 
 #[test]
 fn a_run_whose_start_is_on_no_foothold_is_refused() {
     let mut config = Scenario::load("walk-in-place").unwrap().runner_config();
-    config.sim.terrain = Some(TerrainConfig::Stones(StonesConfig {
-        stones: Some(vec![Stone {
-            centre: [1.0, 0.0],
-            size: [0.3, 0.3],
-            height: 0.0,
-        }]),
-        ..StonesConfig::default()
-    }));
+    config.sim.terrain = Some(one_stone([1.0, 0.0], 0.3, 0.0));
     let err = Runner::new(RobotDescription::bolt(), config.clone())
         .err()
         .expect("refused");
     assert!(matches!(err, RunnerError::StartOffFoothold { .. }), "{err}");
     assert!(err.to_string().contains("on no foothold"), "{err}");
     // A stone under both feet, raised: the robot starts on it, at its height.
-    config.sim.terrain = Some(TerrainConfig::Stones(StonesConfig {
-        stones: Some(vec![Stone {
-            centre: [0.0, 0.0],
-            size: [0.4, 0.4],
-            height: 0.05,
-        }]),
-        ..StonesConfig::default()
-    }));
+    config.sim.terrain = Some(one_stone([0.0, 0.0], 0.4, 0.05));
     let runner = Runner::new(RobotDescription::bolt(), config).unwrap();
     let base = runner.sim().measure(&runner.robot().model).world_T_base;
     assert!(base.translation.z > 0.05 + 0.25, "{}", base.translation.z);
