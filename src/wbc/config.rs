@@ -34,8 +34,8 @@ pub struct WbcConfig {
     /// Swing-foot lift at mid-swing [m] (default: 0.05).
     pub swing_height: f64,
     /// The exponent b of the swing's lift σ³(1−σ)^b in running, in [2, 6]: a smaller b keeps
-    /// the foot up longer and lands it later (default: 3, 64σ³(1−σ)³ as in walking; 2 gives
-    /// flights within 20 % of nominal and slows run-forward: docs/measurements.md).
+    /// the foot up longer and lands it later (default: 2, apex at 60 % of the swing; walking
+    /// keeps 64σ³(1−σ)³: docs/measurements.md).
     pub swing_descent_running: i32,
     /// How far below the ground the swing foot aims, so that it lands on time [m]
     /// (default: 0.0).
@@ -96,9 +96,13 @@ pub struct InverseDynamicsConfig {
     pub yaw_kp: f64,
     /// Base heading damping [1/s] (default: 10.0).
     pub yaw_kd: f64,
-    /// Weight of the feet's acceleration tasks off the ground [s⁴/m²] (default: 0.1): 1 m/s²
-    /// of a 0.18 kg leg is about 0.2 N.
+    /// Weight of the feet's acceleration tasks off the ground in the modes without flight
+    /// [s⁴/m²] (default: 0.1): 1 m/s² of a 0.18 kg leg is about 0.2 N.
     pub swing_weight: f64,
+    /// The same in running [s⁴/m²] (default: 5.0): against running's dearer attitude task, at
+    /// walking's weight the foot sags below its path in flight and lands early and hard
+    /// (docs/measurements.md).
+    pub swing_weight_running: f64,
     /// Swing-foot stiffness [1/s²] (default: 900.0).
     pub swing_kp: f64,
     /// Swing-foot damping [1/s] (default: 60.0).
@@ -172,6 +176,10 @@ impl WbcConfig {
             ("inverse_dynamics.yaw_kp", i.yaw_kp),
             ("inverse_dynamics.yaw_kd", i.yaw_kd),
             ("inverse_dynamics.swing_weight", i.swing_weight),
+            (
+                "inverse_dynamics.swing_weight_running",
+                i.swing_weight_running,
+            ),
             ("inverse_dynamics.swing_kp", i.swing_kp),
             ("inverse_dynamics.swing_kd", i.swing_kd),
             ("inverse_dynamics.posture_weight", i.posture_weight),
@@ -236,6 +244,7 @@ impl Default for InverseDynamicsConfig {
             yaw_kp: 50.0,
             yaw_kd: 10.0,
             swing_weight: 0.1,
+            swing_weight_running: 5.0,
             swing_kp: 900.0,
             swing_kd: 60.0,
             posture_weight: 1e-5,
@@ -296,7 +305,7 @@ impl Default for WbcConfig {
             swing_kp: 800.0,
             swing_kd: 20.0,
             swing_height: 0.05,
-            swing_descent_running: 3,
+            swing_descent_running: 2,
             touchdown_depth: 0.0,
             flight_lift: 0.03,
             landing_rate: 20.0,

@@ -167,7 +167,7 @@ impl Workspace {
         ];
         for (foot, target) in feet {
             if let Some(target) = target {
-                self.foot_task(i, i.layout.leg(foot).foot_link, &target);
+                self.foot_task(i, i.layout.leg(foot).foot_link, &target, targets.running);
             }
         }
         self.posture_task(i);
@@ -272,7 +272,7 @@ impl Workspace {
     }
 
     /// A foot off the ground: J·ν̇ = a_ref + k_p·e + k_d·ė − J̇ν.
-    fn foot_task(&mut self, i: &TickInputs, link: usize, target: &FootTarget) {
+    fn foot_task(&mut self, i: &TickInputs, link: usize, target: &FootTarget, running: bool) {
         let idc = &i.config.inverse_dynamics;
         let nv = self.qp.layout().velocities();
         let p = i.kin.pose(link).translation.vector;
@@ -288,7 +288,12 @@ impl Workspace {
         self.rows
             .view_mut((0, 0), (3, nv))
             .copy_from(&self.jacobian);
-        self.tasks.add(&self.rows, a.as_slice(), idc.swing_weight);
+        let weight = if running {
+            idc.swing_weight_running
+        } else {
+            idc.swing_weight
+        };
+        self.tasks.add(&self.rows, a.as_slice(), weight);
     }
 
     /// The joints toward the standing posture, weakly.

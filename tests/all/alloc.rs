@@ -123,10 +123,9 @@ fn the_controller_allocates_only_when_clarabel_runs() {
             }
         }
         assert!(in_mode > 2000, "{name}: {in_mode} ticks in {mode}");
-        assert!(
-            warm > ticks * 9 / 10,
-            "{name}: {warm} warm ticks of {ticks}"
-        );
+        // Most ticks re-solve warm: 88 % in run-forward, whose running swing moves the torque
+        // bounds in and out of the active set more often than walking's.
+        assert!(warm > ticks * 4 / 5, "{name}: {warm} warm ticks of {ticks}");
         // clarabel's solves do allocate, when there are any.
         assert!(warm == ticks || interior_allocations > 0, "{name}");
         assert!(

@@ -441,10 +441,10 @@ fn bad_controller_settings_and_limits_are_refused() {
 }
 
 /// run-in-place's mean flight per step over its last 2 s, from the simulator's contacts [s],
-/// with the running swing's lift descent `b`.
-fn run_in_place_flight(b: i32) -> f64 {
+/// with `wbc` added to the scenario's `[wbc]` table.
+fn run_in_place_flight(wbc: &str) -> f64 {
     let text = std::fs::read_to_string("assets/scenarios/run-in-place.toml").unwrap();
-    let text = format!("{text}\n[wbc]\nswing_descent_running = {b}\n");
+    let text = format!("{text}\n[wbc]\n{wbc}\n");
     let scenario = Scenario::parse(&text, "run-in-place").unwrap();
     let summary = gaitlab::headless::run_scenario(
         &scenario,
@@ -453,18 +453,20 @@ fn run_in_place_flight(b: i32) -> f64 {
         false,
     )
     .unwrap();
-    assert!(!summary.fell, "b = {b}: {}", summary.report());
+    assert!(!summary.fell, "{wbc}: {}", summary.report());
     summary.flight_time[0] / summary.flight_time[1]
 }
 
 #[test]
-fn a_swing_foot_kept_up_longer_lands_on_time_and_the_flight_lasts_as_planned() {
-    // With 64σ³(1−σ)³ the landing foot is under 5 mm up for the swing's last 15 %, touches
-    // ~38 ms early and bounces: the flight from the contacts is 70 % of nominal. With
-    // σ³(1−σ)² it lands on time: 84 % (docs/measurements.md).
-    let (low, high) = (run_in_place_flight(3), run_in_place_flight(2));
-    assert!(low < 0.75, "b = 3: {low}");
-    assert!(high > 0.8, "b = 2: {high}");
+fn a_swing_foot_kept_up_and_on_its_path_lands_on_time_and_the_flight_lasts_as_planned() {
+    // With walking's 64σ³(1−σ)³ and walking's swing weight, the landing foot sags under its
+    // path, is under 5 mm up for the swing's last 15 %, touches ~40 ms early and bounces: the
+    // flight from the contacts is 70 % of nominal. Kept up (σ³(1−σ)²) and on its path (the
+    // running swing weight), it lands on time (docs/measurements.md).
+    let old = "swing_descent_running = 3\n[wbc.inverse_dynamics]\nswing_weight_running = 0.1";
+    let (low, high) = (run_in_place_flight(old), run_in_place_flight(""));
+    assert!(low < 0.75, "the walking swing: {low}");
+    assert!(high > 0.8, "the running swing: {high}");
 }
 
 #[test]
