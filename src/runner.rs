@@ -313,6 +313,8 @@ impl Runner {
             }
         }
         let initial = RobotState::at_rest(base, q);
+        // Without terrain the ground is the plane z = 0, and the controller knows it.
+        let flat_ground = terrain.is_none().then_some(0.0);
         let sim = World::with_terrain(
             &robot,
             config.sim.clone(),
@@ -329,6 +331,7 @@ impl Runner {
         let mut controller =
             Controller::new(model, layout, config.controller, &actuation, &initial)?;
         controller.set_footholds(footholds);
+        controller.set_ground(flat_ground);
         let start_height = base.translation.vector.z
             - sim.ground_height(base.translation.vector.x, base.translation.vector.y);
         Ok(Self {

@@ -258,6 +258,12 @@ impl Controller {
         self.stepper.set_footholds(map);
     }
 
+    /// Sets the flat ground's height [m], `None` where it is not known (a heightfield): off a
+    /// foothold map the swing foot then lands on its surface (`[wbc] swing_to_ground`).
+    pub fn set_ground(&mut self, height: Option<f64>) {
+        self.wbc.set_ground(height);
+    }
+
     /// Sets the gait for the next touchdown.
     pub fn set_gait(&mut self, gait: GaitParams) -> Result<(), StepperError> {
         self.stepper.set_gait(self.trimmed(gait))?;

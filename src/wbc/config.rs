@@ -40,6 +40,12 @@ pub struct WbcConfig {
     /// How far below the ground the swing foot aims, so that it lands on time [m]
     /// (default: 0.0).
     pub touchdown_depth: f64,
+    /// Off a terrain map, the swing foot lands on the flat ground's surface where the runner
+    /// knows it (no terrain: z = 0), as it lands on a map's foothold height; otherwise on the
+    /// stance foot's contact height, which sits 1–2 mm into the simulator's soft ground under
+    /// load, so that the foot meets the ground 10–20 ms early (default: true;
+    /// docs/measurements.md).
+    pub swing_to_ground: bool,
     /// How far the leg that took off lifts its foot during flight [m] (default: 0.03).
     pub flight_lift: f64,
     /// Rate λ at which the height reference joins (13) after a touchdown that deviates from the
@@ -307,6 +313,7 @@ impl Default for WbcConfig {
             swing_height: 0.05,
             swing_descent_running: 2,
             touchdown_depth: 0.0,
+            swing_to_ground: true,
             flight_lift: 0.03,
             landing_rate: 20.0,
             gravity: 9.81,

@@ -80,6 +80,8 @@ pub(super) struct TickInputs<'a> {
     pub state: &'a RobotState,
     pub measured: &'a Measurement,
     pub step: &'a StepperOutput,
+    /// The flat ground's height where the swing foot lands on it, off a map [m].
+    pub ground: Option<f64>,
 }
 
 impl References {
@@ -120,8 +122,13 @@ impl References {
             start: i.layout.foot_frame(i.kin, stance.other()),
             start_time: 0.0,
         });
-        let goal =
+        let mut goal =
             step.plan.next_foot + Vector3::new(0.0, 0.0, i.layout.foot_radius - c.touchdown_depth);
+        // On a known flat ground the foot aims at the surface, as on a map's foothold, not at
+        // the loaded stance foot's contact, which sits in the simulator's soft ground.
+        if let (Some(z), None) = (i.ground, &step.footholds) {
+            goal.z = z + i.layout.foot_radius - c.touchdown_depth;
+        }
         let swing = sw.target(
             goal,
             step_time,

@@ -546,15 +546,16 @@ fn paper_fig2_balls_hit_change_the_step_time_and_the_dcm_offset_recovers() {
 fn paper_fig2_hardware_recovers_from_both_balls_at_most_phases_of_the_step() {
     // At 2.7 N·m whether a ball fells Bolt depends on the phase of the step it lands in, and one
     // run is one phase. So each ball is thrown at 9-10 phases over a full step instead, the
-    // other at its time. Measured (docs/measurements.md): 16 of the 19 stand (the swing that
-    // lands on time in running); with walking's swing in running, 14. In every run that stands,
-    // the DCM offset comes back within 1 cm of nominal after each ball.
+    // other at its time. Measured (docs/measurements.md): 7 of the 9 running phases stand (the
+    // running swing that keeps to its path), 5 with walking's swing in running; 8 of the 10
+    // walking phases (9 with the swing aimed at the loaded stance foot's contact). In every run
+    // that stands, the DCM offset comes back within 1 cm of nominal after each ball.
     let running: Vec<f64> = (0..10)
         .map(|k| 0.87 + 0.02 * k as f64)
         .filter(|t| (t - 0.95).abs() > 1e-9)
         .collect();
     let walking: Vec<f64> = (0..10).map(|k| 2.40 + 0.02 * k as f64).collect();
-    for (which, times, stand) in [(0, running, 7), (1, walking, 9)] {
+    for (which, times, stand) in [(0, running, 7), (1, walking, 8)] {
         let mut stood = 0;
         for &at in &times {
             let mut scenario = Scenario::load("paper-fig2-hardware").unwrap();

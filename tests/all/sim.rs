@@ -406,8 +406,9 @@ impl gaitlab::headless::TickSink for StanceImpulses {
 
 #[test]
 fn while_walking_the_feet_forces_are_what_changes_the_momentum() {
-    // rapier pushes a landing foot before it touches (a speculative contact): 3 % of a stance's
-    // vertical impulse, at the impacts (docs/measurements.md, "rapier's contact report").
+    // rapier pushes a landing foot before it touches (a speculative contact): 0.025–0.06 N·s
+    // in f32 and from 0.015 in f64, 1–5 % of a stance's vertical impulse, at the impacts
+    // (docs/measurements.md, "rapier's contact report").
     let mut scenario = gaitlab::scenario::Scenario::load("walk-forward").unwrap();
     scenario.file.events.clear();
     let mut sink = StanceImpulses {
@@ -427,7 +428,7 @@ fn while_walking_the_feet_forces_are_what_changes_the_momentum() {
             "ground impulse {impulse:?} against the momentum change {change:?}"
         );
         assert!(
-            speculative.z > 0.03,
+            speculative.z > 0.01,
             "the landing's speculative push {speculative:?}"
         );
     }

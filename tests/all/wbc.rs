@@ -478,3 +478,76 @@ fn a_running_lift_descent_outside_two_to_six_is_refused() {
         assert!(e.to_string().contains("swing_descent_running"), "{e}");
     }
 }
+
+/// How long before its planned touchdown the swing foot first touches the ground, from the
+/// simulator's contacts, averaged over the steps of `scenario` (its events removed) after 2 s;
+/// negative when it touches after [s]. `wbc` is added to the scenario's `[wbc]` table.
+fn early_touch(scenario: &str, wbc: &str) -> f64 {
+    struct Touches {
+        /// The swing foot's first contact this step.
+        first: Option<f64>,
+        /// A touchdown whose foot has not touched yet: the foot and the time.
+        pending: Option<(usize, f64)>,
+        leads: Vec<f64>,
+    }
+    impl gaitlab::headless::TickSink for Touches {
+        fn tick(&mut self, _: &Runner, t: &TickRecord) -> anyhow::Result<()> {
+            let s = &t.stepper;
+            let feet = [t.contacts.left, t.contacts.right];
+            if let Some((k, at)) = self.pending
+                && feet[k].is_some()
+            {
+                self.leads.push(at - t.time);
+                self.pending = None;
+            }
+            if s.event == Some(gaitlab::stepper::StepEvent::Touchdown) {
+                // The foot that lands now was the swing foot.
+                let k = usize::from(s.stance_foot == Foot::Right);
+                match self.first.take() {
+                    Some(first) if t.time > 2.0 => self.leads.push(t.time - first),
+                    None if t.time > 2.0 => self.pending = Some((k, t.time)),
+                    _ => {}
+                }
+                return Ok(());
+            }
+            let swing = usize::from(s.stance_foot == Foot::Left);
+            if feet[swing].is_some() && self.first.is_none() && s.phase_time > 0.05 {
+                self.first = Some(t.time);
+            }
+            Ok(())
+        }
+    }
+    let text = std::fs::read_to_string(format!("assets/scenarios/{scenario}.toml")).unwrap();
+    let mut scenario = Scenario::parse(&format!("{text}\n[wbc]\n{wbc}\n"), scenario).unwrap();
+    scenario.file.events.clear();
+    let mut sink = Touches {
+        first: None,
+        pending: None,
+        leads: Vec::new(),
+    };
+    let summary = gaitlab::headless::run_scenario(&scenario, Some(6.0), &mut sink, false).unwrap();
+    assert!(
+        !summary.fell && sink.leads.len() >= 15,
+        "{} touchdowns: {}",
+        sink.leads.len(),
+        summary.report()
+    );
+    sink.leads.iter().sum::<f64>() / sink.leads.len() as f64
+}
+
+#[test]
+fn on_flat_ground_the_swing_foot_aims_at_the_surface_and_touches_down_on_time() {
+    // The loaded stance foot sits 1–2 mm into rapier's soft ground; a swing aimed at its
+    // height meets the surface early, while it is still driven as a swing, and walks
+    // walk-forward 9 % too fast (docs/measurements.md).
+    let (surface, loaded) = (
+        early_touch("walk-forward", ""),
+        early_touch("walk-forward", "swing_to_ground = false"),
+    );
+    // Measured: 7.0 ms early on average, against 21.9 ms aimed at the loaded contact.
+    assert!(
+        surface.abs() < 0.5 * loaded,
+        "{surface} s against {loaded} s"
+    );
+    assert!(loaded > 0.015, "{loaded} s");
+}
