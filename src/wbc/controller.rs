@@ -72,7 +72,8 @@ pub(crate) struct WholeBodyController {
     transpose: JacobianTranspose,
     /// The inverse-dynamics workspace (built with the `inverse-dynamics` method).
     id: Option<Box<Workspace>>,
-    /// The flat ground's height, where it is known [m].
+    /// The flat ground's height where it is known and the swing lands on it
+    /// ([`WbcConfig::swing_to_ground`]) [m].
     ground: Option<f64>,
 }
 
@@ -127,7 +128,7 @@ impl WholeBodyController {
     /// Sets the flat ground's height [m], `None` where it is not known (a heightfield): off a
     /// foothold map the swing foot then lands on its surface ([`WbcConfig::swing_to_ground`]).
     pub fn set_ground(&mut self, height: Option<f64>) {
-        self.ground = height.filter(|z| z.is_finite());
+        self.ground = height.filter(|z| z.is_finite() && self.config.swing_to_ground);
     }
 
     /// Keeps every torque within `limits` [N·m] from the next tick (per joint); limits that
@@ -168,7 +169,7 @@ impl WholeBodyController {
             state,
             measured,
             step,
-            ground: self.ground.filter(|_| self.config.swing_to_ground),
+            ground: self.ground,
         };
         let targets = self.references.targets(&i);
         let mut output = match self.id.as_deref_mut() {

@@ -122,13 +122,13 @@ impl References {
             start: i.layout.foot_frame(i.kin, stance.other()),
             start_time: 0.0,
         });
-        let mut goal =
-            step.plan.next_foot + Vector3::new(0.0, 0.0, i.layout.foot_radius - c.touchdown_depth);
         // On a known flat ground the foot aims at the surface, as on a map's foothold, not at
         // the loaded stance foot's contact, which sits in the simulator's soft ground.
+        let mut goal = step.plan.next_foot;
         if let (Some(z), None) = (i.ground, &step.footholds) {
-            goal.z = z + i.layout.foot_radius - c.touchdown_depth;
+            goal.z = z;
         }
+        goal.z += i.layout.foot_radius - c.touchdown_depth;
         let swing = sw.target(
             goal,
             step_time,

@@ -440,12 +440,16 @@ fn bad_controller_settings_and_limits_are_refused() {
     assert!(out.wbc.torques.iter().all(|t| t.abs() <= 1.0 + 1e-9));
 }
 
+/// The built-in scenario `name` with `wbc` added to its `[wbc]` table.
+fn with_wbc(name: &str, wbc: &str) -> Scenario {
+    let text = std::fs::read_to_string(format!("assets/scenarios/{name}.toml")).unwrap();
+    Scenario::parse(&format!("{text}\n[wbc]\n{wbc}\n"), name).unwrap()
+}
+
 /// run-in-place's mean flight per step over its last 2 s, from the simulator's contacts [s],
 /// with `wbc` added to the scenario's `[wbc]` table.
 fn run_in_place_flight(wbc: &str) -> f64 {
-    let text = std::fs::read_to_string("assets/scenarios/run-in-place.toml").unwrap();
-    let text = format!("{text}\n[wbc]\n{wbc}\n");
-    let scenario = Scenario::parse(&text, "run-in-place").unwrap();
+    let scenario = with_wbc("run-in-place", wbc);
     let summary = gaitlab::headless::run_scenario(
         &scenario,
         Some(6.0),
@@ -517,8 +521,7 @@ fn early_touch(scenario: &str, wbc: &str) -> f64 {
             Ok(())
         }
     }
-    let text = std::fs::read_to_string(format!("assets/scenarios/{scenario}.toml")).unwrap();
-    let mut scenario = Scenario::parse(&format!("{text}\n[wbc]\n{wbc}\n"), scenario).unwrap();
+    let mut scenario = with_wbc(scenario, wbc);
     scenario.file.events.clear();
     let mut sink = Touches {
         first: None,
