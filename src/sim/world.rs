@@ -9,6 +9,10 @@ use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
+/// How far the base may be from rapier's origin, horizontally, before the floating origin moves
+/// the world back under it [m] ([`SimConfig::floating_origin`]).
+pub const FLOATING_ORIGIN_RADIUS: f64 = 1.0;
+
 /// The simulation section's range checks.
 pub(super) const SIM: Checker = Checker::new("simulation");
 
@@ -37,6 +41,13 @@ pub struct SimConfig {
     /// rapier's `num_solver_iterations`, which in rapier 0.36 are substeps of dt, in [1, 64]
     /// (default: 1; rapier's 4 cost 4× the time for the same outcomes: docs/measurements.md).
     pub solver_iterations: usize,
+    /// Keeps rapier's frame under the robot: whenever the base is more than
+    /// [`FLOATING_ORIGIN_RADIUS`] from rapier's origin horizontally, the world (robot, balls and
+    /// terrain; a flat ground is the same everywhere) moves back by whole metres, and every
+    /// position is reported in the world frame. f32 loses precision far from the origin, and long runs slowed down with it
+    /// (docs/measurements.md, "A floating origin for rapier"). rapier only; MuJoCo is f64
+    /// (default: true).
+    pub floating_origin: bool,
     /// The physics engine (default: rapier).
     pub engine: super::Engine,
     /// MuJoCo's contact and solver parameters, checked only when the engine is MuJoCo
@@ -55,6 +66,7 @@ impl Default for SimConfig {
             joint_damping: 0.0,
             terrain: None,
             solver_iterations: 1,
+            floating_origin: true,
             engine: super::Engine::Rapier,
             mujoco: super::MujocoContact::default(),
         }
@@ -168,8 +180,15 @@ pub struct Sim {
     link_offsets: Vec<Isometry3<f64>>,
     link_of_collider: HashMap<ColliderHandle, usize>,
     feet: [usize; 2],
+    /// The model's root link, the floating base.
+    root: usize,
+    /// The fixed body that carries the ground.
+    ground_body: RigidBodyHandle,
     /// The ground's colliders: a box, or the terrain and the flat ground around it.
     ground: Vec<ColliderHandle>,
+    /// Where rapier's origin is in the world frame [m]: whole metres, horizontal, moved by the
+    /// floating origin. Every position in and out of [`Sim`] is in the world frame.
+    origin: Vector3<f64>,
     terrain: Option<Terrain>,
     torque_limits: Vec<f64>,
     applied: Vec<f64>,
@@ -285,7 +304,7 @@ impl Sim {
             &initial.world_T_base,
         )?;
         set_joints(&mut world, model, &bodies, &config, initial);
-        let ground = insert_ground(&mut world, terrain.as_ref(), config.friction);
+        let (ground_body, ground) = insert_ground(&mut world, terrain.as_ref(), config.friction);
         let torque_limits = config.torque_limits(model);
         Ok(Self {
             config,
@@ -294,7 +313,10 @@ impl Sim {
             link_offsets,
             link_of_collider,
             feet,
+            root: model.root(),
+            ground_body,
             ground,
+            origin: Vector3::zeros(),
             terrain,
             torque_limits,
             applied: vec![0.0; model.dof_count()],
@@ -348,9 +370,10 @@ impl Sim {
     pub fn measure(&self, model: &RobotModel) -> RobotState {
         let body = |link: usize| &self.world.bodies[self.bodies[link]];
         let base = body(model.root());
-        let world_T_base = from_pose(base.position());
+        let mut world_T_base = from_pose(base.position());
+        world_T_base.translation.vector += self.origin;
         let omega = from_vector(base.angvel());
-        let com = from_vector(base.center_of_mass());
+        let com = from_vector(base.center_of_mass()) + self.origin;
         let v_origin =
             from_vector(base.linvel()) + omega.cross(&(world_T_base.translation.vector - com));
         let mut q = JointVector::zeros(model.dof_count());
@@ -386,7 +409,7 @@ impl Sim {
         self.bodies
             .iter()
             .zip(&self.link_offsets)
-            .map(|(h, offset)| from_pose(self.world.bodies[*h].position()) * offset)
+            .map(|(h, offset)| self.to_world(from_pose(self.world.bodies[*h].position())) * offset)
             .collect()
     }
 
@@ -407,7 +430,7 @@ impl Sim {
         lifetime: f64,
     ) -> Ball {
         let body = RigidBodyBuilder::dynamic()
-            .translation(vector(&from))
+            .translation(vector(&(from - self.origin)))
             .linvel(vector(&velocity))
             .ccd_enabled(true);
         let handle = self.world.bodies.insert(body);
@@ -439,7 +462,7 @@ impl Sim {
             return None;
         }
         let dir = direction / norm;
-        let ray = Ray::new(vector(origin), vector(&dir));
+        let ray = Ray::new(vector(&(origin - self.origin)), vector(&dir));
         let robot =
             |handle: ColliderHandle, _: &Collider| self.link_of_collider.contains_key(&handle);
         let filter = QueryFilter::default().predicate(&robot);
@@ -454,7 +477,7 @@ impl Sim {
     pub fn ground_height_by_ray(&self, x: f64, y: f64) -> Option<f64> {
         let top = 10.0;
         let ray = Ray::new(
-            Vector::new(real(x), real(y), real(top)),
+            Vector::new(real(x - self.origin.x), real(y - self.origin.y), real(top)),
             Vector::new(0.0, 0.0, -1.0),
         );
         let ground = |handle: ColliderHandle, _: &Collider| self.ground.contains(&handle);
@@ -468,7 +491,7 @@ impl Sim {
         self.world
             .bodies
             .get(ball.handle)
-            .map(|b| from_vector(b.translation()))
+            .map(|b| from_vector(b.translation()) + self.origin)
     }
 
     /// The robot link of a ball–link collider pair, in either order.
@@ -527,7 +550,7 @@ impl Sim {
             let frame1 = self.world.colliders[pair.collider1].position();
             for m in pair.manifolds() {
                 for p in m.points.iter().filter(|p| p.dist <= 0.0) {
-                    point += from_vector(frame1.transform_point(p.local_p1));
+                    point += from_vector(frame1.transform_point(p.local_p1)) + self.origin;
                     count += 1.0;
                 }
             }
@@ -611,11 +634,14 @@ impl Sim {
         for (link, force, point) in self.pending_forces.drain(..) {
             self.world.bodies[self.bodies[link]].add_force_at_point(
                 vector(&force),
-                vector(&point),
+                vector(&(point - self.origin)),
                 true,
             );
         }
         self.world.step();
+        if self.config.floating_origin {
+            self.follow_robot();
+        }
         self.time += self.config.dt;
         let now = self.time;
         let world = &mut self.world;
@@ -626,6 +652,66 @@ impl Sim {
             }
             keep
         });
+    }
+}
+
+impl Sim {
+    /// A pose in rapier's frame, in the world frame.
+    fn to_world(&self, mut pose: Isometry3<f64>) -> Isometry3<f64> {
+        pose.translation.vector += self.origin;
+        pose
+    }
+
+    /// Where rapier's origin is in the world frame [m] ([`SimConfig::floating_origin`]).
+    pub fn origin(&self) -> Vector3<f64> {
+        self.origin
+    }
+
+    /// The floating origin: moves the whole world back by whole metres when the base is more
+    /// than [`FLOATING_ORIGIN_RADIUS`] from rapier's origin horizontally. Whole metres are exact
+    /// in f32, so world positions lose nothing; velocities and contacts do not change.
+    fn follow_robot(&mut self) {
+        let base = self.bodies[self.root];
+        let at = from_vector(self.world.bodies[base].translation());
+        if at.x.abs() <= FLOATING_ORIGIN_RADIUS && at.y.abs() <= FLOATING_ORIGIN_RADIUS {
+            return;
+        }
+        let shift = Vector3::new(at.x.round(), at.y.round(), 0.0);
+        let Some(root) = self.world.multibody_joints.rigid_body_link(base).copied() else {
+            return;
+        };
+        let world = &mut self.world;
+        let moved = |b: &mut RigidBody| {
+            let t = b.translation() - vector(&shift);
+            b.set_translation(t, false);
+        };
+        let Some(mb) = world.multibody_joints.get_multibody_mut(root.multibody) else {
+            return;
+        };
+        // Moved as bodies first, so that rapier moves their colliders before the next contacts
+        // (the multibody's own update below does not), then as the multibody.
+        for link in mb.links() {
+            moved(&mut world.bodies[link.rigid_body_handle()]);
+        }
+        // The free root joint's first three coordinates are the base's world translation.
+        let mut disp = vec![0.0; mb.ndofs()];
+        disp[0] = -real(shift.x);
+        disp[1] = -real(shift.y);
+        mb.apply_displacements(&disp);
+        mb.forward_kinematics(&world.bodies, false);
+        mb.update_rigid_bodies(&mut world.bodies, true);
+        // A flat ground is the same under any shift, and its box stays centred under the robot:
+        // parry computes a contact in the box's frame, where a point 9 m from its centre is as
+        // imprecise as one 9 m from the origin. A terrain moves with the world.
+        if self.terrain.is_some() {
+            moved(&mut world.bodies[self.ground_body]);
+        }
+        for ball in &self.balls {
+            if let Some(b) = world.bodies.get_mut(ball.handle) {
+                moved(b);
+            }
+        }
+        self.origin += shift;
     }
 }
 
@@ -739,12 +825,12 @@ fn set_joints(
 }
 
 /// Inserts the ground: a large box top at z = 0, or the terrain's heightfield and the flat
-/// ground around it.
+/// ground around it. Returns the ground's body and its colliders.
 fn insert_ground(
     world: &mut PhysicsWorld,
     terrain: Option<&Terrain>,
     friction: f64,
-) -> Vec<ColliderHandle> {
+) -> (RigidBodyHandle, Vec<ColliderHandle>) {
     let ground_body = world.bodies.insert(RigidBodyBuilder::fixed());
     let colliders = match terrain {
         None => {
@@ -779,7 +865,7 @@ fn insert_ground(
             all
         }
     };
-    colliders
+    let handles = colliders
         .into_iter()
         .map(|c| {
             world.colliders.insert_with_parent(
@@ -788,5 +874,6 @@ fn insert_ground(
                 &mut world.bodies,
             )
         })
-        .collect()
+        .collect();
+    (ground_body, handles)
 }

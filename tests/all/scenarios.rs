@@ -53,6 +53,19 @@ fn walk_forward() {
     passes("walk-forward");
 }
 
+/// rapier's f32 loses precision far from its origin, and LIPM walking used to slow to 0.263
+/// m/s by 30 s, 9 m out (docs/measurements.md, "A floating origin for rapier").
+#[test]
+fn walk_forward_holds_its_speed_for_30_s() {
+    let mut scenario = Scenario::load("walk-forward").unwrap();
+    scenario.file.duration = 30.0;
+    let summary = run_scenario(&scenario, None, &mut NoSink, false).unwrap();
+    let report = summary.report();
+    assert!(!summary.fell && summary.distance > 8.5, "{report}");
+    let speed = summary.mean_speed[0];
+    assert!((speed - 0.3).abs() < 0.05 * 0.3, "{speed} m/s\n{report}");
+}
+
 #[test]
 fn walk_sideways() {
     passes("walk-sideways");

@@ -192,6 +192,60 @@ fn an_impulse_on_the_base_changes_the_momentum_by_the_impulse() {
     assert!((dv - 0.2 / model.total_mass()).abs() < 2e-3, "Δv = {dv}");
 }
 
+/// Drops Bolt from `at` (x, y), holds its posture, pushes its base, rolls a ball against its
+/// shin, and returns each step's base position, contact points and ball position, all in the
+/// world frame, less `at`.
+fn dropped_pushed_and_hit(at: Vector3<f64>, floating_origin: bool) -> (Vec<Vector3<f64>>, Sim) {
+    let config = SimConfig {
+        floating_origin,
+        ..SimConfig::default()
+    };
+    let state = RobotState::at_rest(Isometry3::translation(at.x, at.y, 0.36), standing());
+    let (robot, mut sim) = sim_with(config, &state);
+    let model = &robot.model;
+    let mut track = Vec::new();
+    for k in 0..600 {
+        let m = sim.measure(model);
+        if k == 300 {
+            let point = m.world_T_base.translation.vector + Vector3::new(0.0, 0.02, 0.0);
+            sim.push_link(model.root(), point, Vector3::new(0.3, -0.1, 0.0));
+            let from = at + Vector3::new(-0.5, 0.0, 0.15);
+            sim.throw_ball(from, Vector3::new(3.0, 0.0, 0.0), 0.05, 0.02, 1.0);
+        }
+        let tau: Vec<f64> = (0..6)
+            .map(|d| 6.0 * (standing()[d] - m.q[d]) - 0.1 * m.qd[d])
+            .collect();
+        sim.step(model, &tau);
+        track.push(sim.measure(model).world_T_base.translation.vector - at);
+        let c = sim.contacts();
+        for f in [c.left, c.right].into_iter().flatten() {
+            track.push(f.point - at);
+        }
+        for b in sim.balls() {
+            track.extend(sim.ball_position(b).map(|p| p - at));
+        }
+    }
+    (track, sim)
+}
+
+#[test]
+fn a_world_moved_by_the_floating_origin_runs_as_it_does_at_the_origin() {
+    let far = Vector3::new(7.0, -4.0, 0.0);
+    let (near, _) = dropped_pushed_and_hit(Vector3::zeros(), false);
+    let (moved, sim) = dropped_pushed_and_hit(far, true);
+    // rapier's frame followed the robot: it stands within a metre of rapier's origin.
+    assert_eq!(sim.origin(), far);
+    assert_eq!(near.len(), moved.len(), "the same contacts, step by step");
+    let worst = near
+        .iter()
+        .zip(&moved)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    // f32's rounding of the first step, taken 8 m out, grows to 0.12 mm (measured); a position
+    // left in rapier's frame would be metres off.
+    assert!(worst < 1e-3, "positions differ by up to {worst} m");
+}
+
 #[test]
 fn bad_settings_and_missing_feet_are_errors() {
     let robot = RobotDescription::bolt();

@@ -80,7 +80,15 @@ fn generated_stones_lie_apart_by_their_gaps_over_a_pit() {
 
 #[test]
 fn rapiers_colliders_are_the_terrains_surfaces() {
-    let state = RobotState::at_rest(Isometry3::translation(0.0, 0.0, 2.0), vec![0.0; 6]);
+    // From x = 0 rapier's frame stays; from x = 2.6 the floating origin moves it by 3 m in the
+    // first step, and the terrain must move with it.
+    for x0 in [0.0, 2.6] {
+        colliders_are_the_terrains_surfaces(x0);
+    }
+}
+
+fn colliders_are_the_terrains_surfaces(x0: f64) {
+    let state = RobotState::at_rest(Isometry3::translation(x0, 0.0, 2.0), vec![0.0; 6]);
     for terrain in [
         stairs(StairDirection::Up),
         stairs(StairDirection::Down),
@@ -94,6 +102,8 @@ fn rapiers_colliders_are_the_terrains_surfaces() {
         let robot = RobotDescription::bolt();
         let mut sim = Sim::new(&robot, config, &state, "FL_FOOT", "FR_FOOT").unwrap();
         sim.step(&robot.model, &[0.0; 6]);
+        sim.step(&robot.model, &[0.0; 6]);
+        assert_eq!(sim.origin().x, x0.round());
         let t = sim.terrain().unwrap().clone();
         let mut worst: f64 = 0.0;
         for k in 0..400 {
@@ -113,7 +123,7 @@ fn rapiers_colliders_are_the_terrains_surfaces() {
         }
         assert!(
             worst < 1e-4,
-            "{terrain:?}: rapier's ground is {worst} m off"
+            "{terrain:?}, robot at x = {x0}: rapier's ground is {worst} m off"
         );
     }
 }
