@@ -501,13 +501,31 @@ fn outcome_and_part_names_are_their_file_names() {
 #[test]
 fn the_template_keeps_the_papers_bounds_and_its_envelope() {
     // The point mass swings no leg: its shortest stance is the paper's 0.05 s, not the robot's
-    // 0.08 s, and pushed in any of four directions at mid-stance of LIPM walking it recovers
-    // the paper's model's 2.5 m/s (toward the stance foot's side, 1.56 m/s with the robot's
-    // floor).
-    let mut spec = push_spec("walk-in-place", Model::Template, 4, 2);
+    // 0.08 s. Pushed in any of eight directions at mid-stance, LIPM walking recovers the paper's
+    // model's 2.5 m/s (measured 2.51 toward the stance foot's side, 1.56 m/s with the robot's
+    // floor), and the paper's running 2.2 m/s (2.27 measured, toward the stance foot's side).
+    let lipm = Scenario::load("walk-in-place").unwrap();
+    let walking = mid_stance_envelope(&lipm, 2, 0.5);
+    assert!(walking >= 2.5, "LIPM walking: {walking} m/s");
+    // run-in-place with the paper's running gait (ω 10.18, Ts 0.1, Tf ≈ 0.2 s): mid-stance is
+    // a sixth of the step.
+    let text = std::fs::read_to_string("assets/scenarios/run-in-place.toml").unwrap();
+    let paper = text.replace("preset = \"running\"", "preset = \"paper-running\"");
+    assert_ne!(paper, text);
+    let running = Scenario::parse(&paper, "paper-run-in-place").unwrap();
+    let running = mid_stance_envelope(&running, 6, 1.0 / 6.0);
+    assert!(running >= 2.2, "the paper's running: {running} m/s");
+}
+
+/// The template's smallest recovered push [m/s] over eight directions at `phase` of the step,
+/// from a sweep over `phases` phases.
+fn mid_stance_envelope(scenario: &Scenario, phases: usize, phase: f64) -> f64 {
+    let mut spec = push_spec("walk-in-place", Model::Template, 8, phases);
+    spec.scenario = scenario.name.clone();
+    spec.scenario_toml = toml::to_string(&scenario.file).unwrap();
     spec.max_impulse = 3.6;
     spec.resolution = 0.15;
-    let dir = temp_dir("template-envelope");
+    let dir = temp_dir(&format!("template-envelope-{}", scenario.name));
     run(
         &SweepSpec::Push(spec),
         &dir,
@@ -515,15 +533,16 @@ fn the_template_keeps_the_papers_bounds_and_its_envelope() {
     )
     .unwrap();
     let m = merged(&dir);
-    let mid: Vec<f64> = m["cells"]
+    let at: Vec<(f64, &str)> = m["cells"]
         .as_array()
         .unwrap()
         .iter()
-        .filter(|c| (c["phase"].as_f64().unwrap() - 0.5).abs() < 1e-9)
-        .map(|c| c["max_dv"].as_f64().unwrap())
+        .filter(|c| (c["phase"].as_f64().unwrap() - phase).abs() < 1e-6)
+        .map(|c| (c["max_dv"].as_f64().unwrap(), c["part"].as_str().unwrap()))
         .collect();
-    assert_eq!(mid.len(), 4);
-    assert!(mid.iter().all(|dv| *dv >= 2.5), "{mid:?}");
+    assert_eq!(at.len(), 8, "{}", scenario.name);
+    assert!(at.iter().all(|(_, part)| *part == "stance"), "{at:?}");
+    at.iter().map(|(dv, _)| *dv).fold(f64::INFINITY, f64::min)
 }
 
 #[test]
