@@ -231,7 +231,7 @@ fn dropped_pushed_and_hit(at: Vector3<f64>, floating_origin: bool) -> (Vec<Vecto
 #[test]
 fn a_world_moved_by_the_floating_origin_runs_as_it_does_at_the_origin() {
     let far = Vector3::new(7.0, -4.0, 0.0);
-    let (near, _) = dropped_pushed_and_hit(Vector3::zeros(), false);
+    let (near, near_sim) = dropped_pushed_and_hit(Vector3::zeros(), false);
     let (moved, sim) = dropped_pushed_and_hit(far, true);
     // rapier's frame followed the robot: it stands within a metre of rapier's origin.
     assert_eq!(sim.origin(), far);
@@ -244,6 +244,18 @@ fn a_world_moved_by_the_floating_origin_runs_as_it_does_at_the_origin() {
     // f32's rounding of the first step, taken 8 m out, grows to 0.12 mm (measured); a position
     // left in rapier's frame would be metres off.
     assert!(worst < 1e-3, "positions differ by up to {worst} m");
+    // A click on the robot (the viewer's ray cast) hits the same link at the same place.
+    let down = Vector3::new(0.0, 0.0, -1.0);
+    let above = |sim: &Sim, at: Vector3<f64>| {
+        let robot = RobotDescription::bolt();
+        let base = sim.measure(&robot.model).world_T_base.translation.vector;
+        sim.ray_cast(&(base + Vector3::new(0.0, 0.0, 0.5)), &down, 1.0)
+            .map(|(link, p)| (link, p - at))
+    };
+    let (a, b) = (above(&near_sim, Vector3::zeros()), above(&sim, far));
+    let ((la, pa), (lb, pb)) = (a.expect("a hit at the origin"), b.expect("a hit 8 m out"));
+    assert_eq!(la, lb);
+    assert!((pa - pb).norm() < 1e-3, "{pa:?} against {pb:?}");
 }
 
 #[test]
