@@ -34,4 +34,6 @@ pub use terrain::{
     Block, HeightField, HeightfieldConfig, StairDirection, StairsConfig, Stone, StonesConfig,
     Terrain, TerrainConfig, TerrainError, TerrainMesh,
 };
-pub use world::{Ball, ContactReport, FootContact, Sim, SimConfig, SimError};
+pub use world::{
+    Ball, ContactReport, FLOATING_ORIGIN_RADIUS, FootContact, Sim, SimConfig, SimError,
+};

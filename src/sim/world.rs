@@ -42,11 +42,11 @@ pub struct SimConfig {
     /// (default: 1; rapier's 4 cost 4× the time for the same outcomes: docs/measurements.md).
     pub solver_iterations: usize,
     /// Keeps rapier's frame under the robot: whenever the base is more than
-    /// [`FLOATING_ORIGIN_RADIUS`] from rapier's origin horizontally, the world (robot, balls and
-    /// terrain; a flat ground is the same everywhere) moves back by whole metres, and every
-    /// position is reported in the world frame. f32 loses precision far from the origin, and long runs slowed down with it
-    /// (docs/measurements.md, "A floating origin for rapier"). rapier only; MuJoCo is f64
-    /// (default: true).
+    /// [`FLOATING_ORIGIN_RADIUS`] (1 m) from rapier's origin horizontally, the robot, the balls
+    /// and a terrain move back by whole metres (a flat ground is the same everywhere), and every
+    /// position is reported in the world frame. f32 loses precision far from the origin, and
+    /// long runs slowed down with it (docs/measurements.md, "A floating origin for rapier").
+    /// rapier only; MuJoCo is f64 (default: true).
     pub floating_origin: bool,
     /// The physics engine (default: rapier).
     pub engine: super::Engine,
@@ -667,9 +667,10 @@ impl Sim {
         self.origin
     }
 
-    /// The floating origin: moves the whole world back by whole metres when the base is more
-    /// than [`FLOATING_ORIGIN_RADIUS`] from rapier's origin horizontally. Whole metres are exact
-    /// in f32, so world positions lose nothing; velocities and contacts do not change.
+    /// The floating origin: moves the robot, the balls and a terrain back by whole metres when
+    /// the base is more than [`FLOATING_ORIGIN_RADIUS`] from rapier's origin horizontally.
+    /// Whole metres are exact in f32, so world positions lose nothing; velocities and contacts
+    /// do not change.
     fn follow_robot(&mut self) {
         let base = self.bodies[self.root];
         let at = from_vector(self.world.bodies[base].translation());
