@@ -180,10 +180,6 @@ pub struct Sim {
     link_offsets: Vec<Isometry3<f64>>,
     link_of_collider: HashMap<ColliderHandle, usize>,
     feet: [usize; 2],
-    /// The model's root link, the floating base.
-    root: usize,
-    /// The fixed body that carries the ground.
-    ground_body: RigidBodyHandle,
     /// The ground's colliders: a box, or the terrain and the flat ground around it.
     ground: Vec<ColliderHandle>,
     /// Where rapier's origin is in the world frame [m]: whole metres, horizontal, moved by the
@@ -304,7 +300,7 @@ impl Sim {
             &initial.world_T_base,
         )?;
         set_joints(&mut world, model, &bodies, &config, initial);
-        let (ground_body, ground) = insert_ground(&mut world, terrain.as_ref(), config.friction);
+        let ground = insert_ground(&mut world, terrain.as_ref(), config.friction);
         let torque_limits = config.torque_limits(model);
         Ok(Self {
             config,
@@ -313,8 +309,6 @@ impl Sim {
             link_offsets,
             link_of_collider,
             feet,
-            root: model.root(),
-            ground_body,
             ground,
             origin: Vector3::zeros(),
             terrain,
@@ -640,7 +634,7 @@ impl Sim {
         }
         self.world.step();
         if self.config.floating_origin {
-            self.follow_robot();
+            self.follow_robot(model.root());
         }
         self.time += self.config.dt;
         let now = self.time;
@@ -671,8 +665,8 @@ impl Sim {
     /// the base is more than [`FLOATING_ORIGIN_RADIUS`] from rapier's origin horizontally.
     /// Whole metres are exact in f32, so world positions lose nothing; velocities and contacts
     /// do not change.
-    fn follow_robot(&mut self) {
-        let base = self.bodies[self.root];
+    fn follow_robot(&mut self, root: usize) {
+        let base = self.bodies[root];
         let at = from_vector(self.world.bodies[base].translation());
         if at.x.abs() <= FLOATING_ORIGIN_RADIUS && at.y.abs() <= FLOATING_ORIGIN_RADIUS {
             return;
@@ -704,8 +698,12 @@ impl Sim {
         // A flat ground is the same under any shift, and its box stays centred under the robot:
         // parry computes a contact in the box's frame, where a point 9 m from its centre is as
         // imprecise as one 9 m from the origin. A terrain moves with the world.
-        if self.terrain.is_some() {
-            moved(&mut world.bodies[self.ground_body]);
+        let ground_body = self
+            .ground
+            .first()
+            .and_then(|c| world.colliders[*c].parent());
+        if let (Some(_), Some(body)) = (&self.terrain, ground_body) {
+            moved(&mut world.bodies[body]);
         }
         for ball in &self.balls {
             if let Some(b) = world.bodies.get_mut(ball.handle) {
@@ -826,12 +824,12 @@ fn set_joints(
 }
 
 /// Inserts the ground: a large box top at z = 0, or the terrain's heightfield and the flat
-/// ground around it. Returns the ground's body and its colliders.
+/// ground around it, all on one fixed body.
 fn insert_ground(
     world: &mut PhysicsWorld,
     terrain: Option<&Terrain>,
     friction: f64,
-) -> (RigidBodyHandle, Vec<ColliderHandle>) {
+) -> Vec<ColliderHandle> {
     let ground_body = world.bodies.insert(RigidBodyBuilder::fixed());
     let colliders = match terrain {
         None => {
@@ -866,7 +864,7 @@ fn insert_ground(
             all
         }
     };
-    let handles = colliders
+    colliders
         .into_iter()
         .map(|c| {
             world.colliders.insert_with_parent(
@@ -875,6 +873,5 @@ fn insert_ground(
                 &mut world.bodies,
             )
         })
-        .collect();
-    (ground_body, handles)
+        .collect()
 }

@@ -133,7 +133,7 @@ impl StairsConfig {
         Ok(Terrain {
             field: None,
             blocks,
-            shown: [[-0.5, end + LANDING], [-0.5, 0.5]],
+            shown: [[-0.5, end + 1.0], [-0.5, 0.5]],
         })
     }
 }
