@@ -83,14 +83,17 @@ pub fn step_limits_line(capability: &Capability) -> String {
     let on = l.bounds;
     let state = |b: bool| if b { "on" } else { "off" };
     format!(
-        "{:<20} hip to foot ≤ {:.3} m (reach {}), swing foot {:.0} m/s² along x and {:.0} along y \
-         (flight step {}, swing time {})",
+        "{:<20} hip to foot ≤ {:.3} m (reach {}), swing foot {:.0} m/s² along x, {:.0} along y and {:.0} along z \
+         (flight step {}, swing time {}, landing {}, landing reach {})",
         "robot bounds",
         l.reach,
         state(on.reach),
         l.swing_acceleration[0],
         l.swing_acceleration[1],
+        l.swing_acceleration[2],
         state(on.flight_step),
-        state(on.swing_time)
+        state(on.swing_time),
+        state(on.landing),
+        state(on.landing_reach)
     )
 }

@@ -416,7 +416,7 @@ impl Capability {
                 reach: 0.0,
                 hip: [Vector3::zeros(); 2],
                 foot_radius: layout.foot_radius,
-                swing_acceleration: [0.0; 2],
+                swing_acceleration: [0.0; 3],
                 bounds: config.bounds,
                 shin: [None; 3],
             },

@@ -9,6 +9,8 @@
 //!               the touchdown height; ρ_i its chord at the plan's offset along the other axis)
 //! swing time    Γ ≥ e^{ω(t + T_sw − T_f)}      T_sw: the swing foot's shortest time to the plan's
 //!               footstep, from where it is and how fast it moves                 (in stance)
+//! landing       Γ ≥ e^{ω(t + T_z)}             T_z: the swing foot's shortest time down to its
+//!               ground, from its height and vertical speed          (in a walking stance)
 //! flight step   u_T,i ∈ p_i + v_i·T_r/2 ± (A_i·T_r²/4 − v_i²/(4A_i)),  T_r = T_f − τ   (in flight)
 //! ```
 //!
@@ -31,6 +33,10 @@ pub(crate) struct SwingFoot {
     pub position: Vector2<f64>,
     /// Horizontal velocity [m/s].
     pub velocity: Vector2<f64>,
+    /// Height of the contact point above the footstep's ground [m].
+    pub height: f64,
+    /// Vertical velocity [m/s].
+    pub climb: f64,
 }
 
 /// The plan of the last tick, stance frame.
@@ -66,6 +72,12 @@ pub(crate) fn bound_robot(
     }
     let Some(swing) = swing else { return };
     let omega = nominal.omega;
+    if let PhaseClock::Stance { t } = clock
+        && on.landing
+        && !nominal.mode.is_ballistic()
+    {
+        bound_landing(limits, nominal, t, swing, last, bounds);
+    }
     let (remaining, per_gamma_time) = match clock {
         // T_r = Ts − t + T_f, and dT_r/dΓ = 1/(ωΓ_0) at the plan's Γ_0.
         PhaseClock::Stance { t } if on.swing_time => (
@@ -126,6 +138,41 @@ pub(crate) fn bound_robot(
         ];
     }
     bounds.footstep = Some(footstep);
+}
+
+/// Γ ≥ min{e^{ω(t + T)}, Γ_0}, T = max{T_x, T_y, T_z}: a walking stance ends when the next foot
+/// lands, so the QP cannot cut it shorter than the swing foot needs to reach the plan's
+/// footstep (T_x, T_y) and come down (T_z). It does not lengthen the plan Γ_0: a later
+/// touchdown slows the swing path, which keeps the foot up, which would then put the
+/// touchdown later again (measured: the stance grows without end). Where the floor is past the
+/// longest stance, Γ keeps its upper bound.
+fn bound_landing(
+    limits: &StepLimits,
+    nominal: &NominalStep,
+    t: f64,
+    swing: &SwingFoot,
+    last: &LastPlan,
+    bounds: &mut StepBounds,
+) {
+    let mut need = limits.landing_time(swing.height, swing.climb);
+    if limits.bounds.landing_reach {
+        for i in 0..2 {
+            let offset = swing.position[i] - last.step[i];
+            need = need.max(limits.arrival_time(i, offset, swing.velocity[i]));
+        }
+    }
+    let floor = (nominal.omega * (t + need)).exp();
+    let lo = floor.min(last.gamma);
+    let gamma = &mut bounds.gamma;
+    if lo <= gamma.lo || gamma.is_pinned() {
+        return;
+    }
+    if lo < gamma.hi {
+        gamma.lo = lo;
+    } else {
+        bounds.relaxed.swing_time = true;
+        *gamma = Interval::pinned(gamma.hi);
+    }
 }
 
 /// The narrowest footstep box: two rows a point apart would both be active and make the active

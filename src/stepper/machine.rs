@@ -589,6 +589,8 @@ impl Stepper {
                 (Some(p), Some(v)) => Some(SwingFoot {
                     position: (r.inverse() * (p - self.stance_position)).xy(),
                     velocity: (r.inverse() * v).xy(),
+                    height: p.z - self.stance_position.z - rise,
+                    climb: v.z,
                 }),
                 _ => None,
             };

@@ -423,6 +423,132 @@ fn the_swing_reach_is_the_bang_bang_double_integrator() {
     assert!(limits.swing_reach(0, 0.0, 20.0, 0.05).is_none());
 }
 
+/// Per walking touchdown the stepper declares after `from` [s]: how long until the simulator
+/// reports the landing foot's contact [s], `None` when the next touchdown came first.
+struct Arrivals {
+    from: f64,
+    pending: Option<(Foot, f64)>,
+    delays: Vec<Option<f64>>,
+}
+
+impl TickSink for Arrivals {
+    fn tick(&mut self, _: &Runner, tick: &TickRecord) -> anyhow::Result<()> {
+        let s = &tick.stepper;
+        if s.event == Some(gaitlab::stepper::StepEvent::Touchdown) && tick.time >= self.from {
+            if self.pending.is_some() {
+                self.delays.push(None);
+            }
+            self.pending = Some((s.stance_foot, tick.time));
+        }
+        if let Some((foot, declared)) = self.pending {
+            let contact = match foot {
+                Foot::Left => tick.contacts.left,
+                Foot::Right => tick.contacts.right,
+            };
+            if contact.is_some() {
+                self.delays.push(Some(tick.time - declared));
+                self.pending = None;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// walk-in-place pushed 0.75 N·s at 45°, 37.5 % into a step (the worst cell of its envelope
+/// before the bound): the QP cuts the stance 5 ms later. With the landing bound, the swing foot
+/// reaches the ground after every touchdown the stepper declares, and the robot recovers;
+/// without it, the stepper declares touchdowns for a foot still in the air (one never lands
+/// before the next), and the robot falls. Measured: at most 15 ms from the declared
+/// touchdown to the simulator's contact with the bound (docs/measurements.md, "A stance floor
+/// from the swing foot").
+#[test]
+fn a_walking_stance_lasts_until_the_swing_foot_can_land() {
+    let run = |landing: bool| {
+        let text = std::fs::read_to_string("assets/scenarios/walk-in-place.toml").unwrap();
+        let text = text.split("[[events]]").next().unwrap();
+        let text = format!(
+            "{text}\n[[events]]\nkind = \"push\"\ntime = 2.225\nlink = \"base_link\"\n\
+             impulse = [0.5303, 0.5303, 0.0]\n\n[capability.bounds]\nlanding = {landing}\n"
+        );
+        let scenario = Scenario::parse(&text, "walk-in-place, pushed at 45°").unwrap();
+        let mut sink = Arrivals {
+            from: 2.2,
+            pending: None,
+            delays: Vec::new(),
+        };
+        let summary = run_scenario(&scenario, None, &mut sink, false).unwrap();
+        (sink.delays, summary.fell)
+    };
+    let (on, fell_on) = run(true);
+    assert!(!fell_on && on.len() >= 20, "{on:?}");
+    assert!(on.iter().all(|d| d.is_some_and(|d| d < 0.02)), "{on:?}");
+    let (off, fell_off) = run(false);
+    assert!(fell_off && off.contains(&None), "{off:?}");
+}
+
+/// The swing foot's arrival and landing times against the double integrator integrated: the
+/// bang-bang profile brings it to rest at the target at that time, the single switch that
+/// stops it 2 % sooner leaves it short, and a foot too fast to stop before the ground lands
+/// braking.
+#[test]
+fn the_landing_time_is_the_bang_bang_double_integrator() {
+    let limits = bolt().step_limits();
+    let a = limits.swing_acceleration;
+    assert!(a[2] > 100.0 && a[2] < 300.0, "{a:?}");
+    // From offset e at speed v: `sign`·A before `switch`, −`sign`·A after.
+    let fly = |a: f64, e: f64, v: f64, sign: f64, switch: f64, t: f64| {
+        let steps = 100_000;
+        let dt = t / steps as f64;
+        let (mut x, mut u) = (e, v);
+        for k in 0..steps {
+            let acc = if (k as f64 + 0.5) * dt < switch {
+                sign
+            } else {
+                -sign
+            } * a;
+            x += u * dt + 0.5 * acc * dt * dt;
+            u += acc * dt;
+        }
+        (x, u)
+    };
+    // (axis, offset, speed): the far side of the switching curve, where the foot first
+    // accelerates toward the target, and the near side, where it brakes first.
+    for (i, e, v) in [
+        (2, 0.05, 0.0),
+        (2, 0.03, 0.5),
+        (2, 0.04, -0.6),
+        (2, 0.01, 1.0),
+        (0, -0.08, 0.4),
+        (1, 0.02, -1.2),
+    ] {
+        let t = limits.arrival_time(i, e, v);
+        let far = e + v * v.abs() / (2.0 * a[i]) >= 0.0;
+        let sign = if far { -1.0 } else { 1.0 };
+        // Zero speed at t needs the switch where v + sign·A·s − sign·A·(t − s) = 0.
+        let switch = |t: f64| 0.5 * (t - sign * v / a[i]);
+        let (x, u) = fly(a[i], e, v, sign, switch(t), t);
+        assert!(
+            x.abs() < 1e-5 && u.abs() < 1e-3,
+            "({i}, {e}, {v}): {x} {u} at {t}"
+        );
+        let sooner = 0.98 * t;
+        let (x, u) = fly(a[i], e, v, sign, switch(sooner), sooner);
+        assert!(
+            x.abs() > 1e-4 && u.abs() < 1e-3,
+            "({i}, {e}, {v}) arrives by {sooner}: {x}"
+        );
+        if i == 2 {
+            assert_eq!(limits.landing_time(e, v), t);
+        }
+    }
+    // 5 mm up, coming down at 1.5 m/s: it cannot stop before the ground, and lands braking.
+    let (h, w) = (0.005, -1.5);
+    let t = limits.landing_time(h, w);
+    let (z, v) = fly(a[2], h, w, 1.0, t, t);
+    assert!(z.abs() < 1e-6 && v < 0.0, "{z} {v}");
+    assert_eq!(limits.landing_time(0.0, 0.3), 0.0);
+}
+
 /// The shank's clearance of an edge, against the distance from the edge to the shank's
 /// cylinder computed point by point: at the clearance the edge is clear of the cylinder, and
 /// where it meets the cylinder's side (not below its lower end) it touches it exactly: its

@@ -5,6 +5,8 @@
 //! reach      ‖u_T + r·e_z − p_hip(touchdown)‖ ≤ R       R: the leg's longest hip-to-foot distance
 //! swing      the foot as a double integrator, |p̈_i| ≤ A_i per horizontal axis, from (p, v) now
 //!            to rest at u_T in T_r:   |u_T,i − p_i − v_i·T_r/2| ≤ A_i·T_r²/4 − v_i²/(4A_i)
+//! landing    the same vertically, |z̈| ≤ A_z: from height h rising at ż to rest on the ground in
+//!            T_z = (ż + 2√(A_z·h + ż²/2))/A_z   (h above the switching curve −ż|ż|/(2A_z))
 //! ```
 //!
 //! A_i is the acceleration the swing leg's joints give the foot along axis i at the torque limit
@@ -33,6 +35,12 @@ pub struct OnlineBounds {
     /// In flight, the footstep within what the swing foot can still reach before touchdown
     /// (default: true).
     pub flight_step: bool,
+    /// In a walking stance, the stance long enough for the swing foot to come down from where
+    /// it is (default: true).
+    pub landing: bool,
+    /// With `landing`, the stance also long enough for the swing foot to reach the plan's
+    /// footstep (default: true).
+    pub landing_reach: bool,
 }
 
 impl Default for OnlineBounds {
@@ -41,6 +49,8 @@ impl Default for OnlineBounds {
             reach: true,
             swing_time: false,
             flight_step: true,
+            landing: true,
+            landing_reach: true,
         }
     }
 }
@@ -55,9 +65,9 @@ pub struct StepLimits {
     pub hip: [Vector3<f64>; 2],
     /// The foot sphere's radius r [m].
     pub foot_radius: f64,
-    /// A_x, A_y: the swing foot's acceleration at the torque limit along each horizontal
-    /// axis [m/s²].
-    pub swing_acceleration: [f64; 2],
+    /// A_x, A_y, A_z: the swing foot's acceleration at the torque limit along each axis
+    /// [m/s²].
+    pub swing_acceleration: [f64; 3],
     /// Which bounds are on.
     pub bounds: OnlineBounds,
     /// The shank above the foot with the foot 8 cm behind, under and 8 cm ahead of where it
@@ -139,6 +149,37 @@ impl StepLimits {
         let centre = p + v * t / 2.0;
         (half >= 0.0).then_some([centre - half, centre + half])
     }
+
+    /// The shortest time in which a swing foot `height` above its landing ground, rising at
+    /// `climb`, can be on that ground, |z̈| ≤ A_z [s]: at rest when it can stop in time
+    /// ([`Self::arrival_time`]), else braking all the way, at T = (−ż − √(ż² − 2A·h))/A; at or
+    /// below the ground, 0.
+    pub fn landing_time(&self, height: f64, climb: f64) -> f64 {
+        let a = self.swing_acceleration[2].max(1e-9);
+        let (h, w) = (height, climb);
+        if h <= 0.0 {
+            0.0
+        } else if w >= 0.0 || h >= w * w / (2.0 * a) {
+            self.arrival_time(2, h, w)
+        } else {
+            (-w - (w * w - 2.0 * a * h).sqrt()) / a
+        }
+    }
+
+    /// The shortest time in which the swing foot, `offset` from a target along axis `i`
+    /// (0 = x, 1 = y, 2 = z) and moving at `v`, can be at rest there, |p̈_i| ≤ A_i: the
+    /// bang-bang double integrator's time to the origin [s]. On the far side of the switching
+    /// curve e = −v|v|/(2A) it first accelerates toward the target, T = (v + 2√(A·e + v²/2))/A;
+    /// on the near side it brakes first, T = (−v + 2√(v²/2 − A·e))/A.
+    pub fn arrival_time(&self, i: usize, offset: f64, v: f64) -> f64 {
+        let a = self.swing_acceleration[i].max(1e-9);
+        let e = offset;
+        if e + v * v.abs() / (2.0 * a) >= 0.0 {
+            (v + 2.0 * (a * e + 0.5 * v * v).max(0.0).sqrt()) / a
+        } else {
+            (-v + 2.0 * (0.5 * v * v - a * e).max(0.0).sqrt()) / a
+        }
+    }
 }
 
 impl Capability {
@@ -213,9 +254,9 @@ impl Capability {
         })
     }
 
-    /// A_x, A_y of [`StepLimits`] for the leg of `foot` at mid-swing; 0 along an axis the leg
-    /// cannot move its foot in (a singular leg).
-    fn swing_acceleration(&self, foot: Foot) -> [f64; 2] {
+    /// A_x, A_y, A_z of [`StepLimits`] for the leg of `foot` at mid-swing; 0 along an axis
+    /// the leg cannot move its foot in (a singular leg).
+    fn swing_acceleration(&self, foot: Foot) -> [f64; 3] {
         let model = &self.model;
         let leg = self.layout.leg(foot);
         let mut kin = Kinematics::new(model);
@@ -242,9 +283,9 @@ impl Capability {
         let m = dynamics.mass_matrix();
         let m_leg = Matrix3::from_fn(|r, c| m[(BASE_DOFS + d[r], BASE_DOFS + d[c])]);
         let Some(j_inv) = j.try_inverse() else {
-            return [0.0; 2];
+            return [0.0; 3];
         };
-        [Vector3::x(), Vector3::y()].map(|axis| {
+        [Vector3::x(), Vector3::y(), Vector3::z()].map(|axis| {
             let per_unit = m_leg * j_inv * axis;
             (0..3)
                 .filter(|&k| per_unit[k].abs() > 1e-12)
