@@ -116,6 +116,9 @@ pub struct Prediction {
     /// The flight time at which the ballistic CoM comes down through the touchdown height z0, the
     /// target that steers z (0 when walking) [s].
     pub flight_time_target: f64,
+    /// In stance, the CoM's and the DCM's heights above the VRP now, (z − z_vrp, ξ_z − z_vrp),
+    /// from which the take-off at any Γ follows (34); `None` in flight [m].
+    pub stance_heights: Option<[f64; 2]>,
 }
 
 /// Which bounds had to give way so that the hard bounds stay feasible.
@@ -212,7 +215,7 @@ pub struct StepBounds {
 
 /// The time at which a ballistic CoM at height `z` rising at `vz` comes down through `level`,
 /// or `None` if its apex stays below `level`.
-fn descent_through(z: f64, vz: f64, g: f64, level: f64) -> Option<f64> {
+pub(super) fn descent_through(z: f64, vz: f64, g: f64, level: f64) -> Option<f64> {
     let disc = vz * vz + 2.0 * g * (z - level);
     (disc >= 0.0).then(|| (vz + disc.sqrt()) / g)
 }
@@ -279,6 +282,7 @@ pub fn predict_and_bound_onto(
                 takeoff_velocity: takeoff.com_vel,
                 takeoff_com: takeoff.com,
                 flight_time_target: 0.0,
+                stance_heights: Some([state.com.z - vrp.z, e.z]),
             };
             (p, gamma, 0.0)
         }
@@ -290,6 +294,7 @@ pub fn predict_and_bound_onto(
                 takeoff_velocity: takeoff.com_vel,
                 takeoff_com: takeoff.com,
                 flight_time_target: 0.0,
+                stance_heights: None,
             };
             (p, Interval::pinned(gamma), tau)
         }

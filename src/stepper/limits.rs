@@ -9,8 +9,10 @@
 //!               the touchdown height; ρ_i its chord at the plan's offset along the other axis)
 //! swing time    Γ ≥ e^{ω(t + T_sw − T_f)}      T_sw: the swing foot's shortest time to the plan's
 //!               footstep, from where it is and how fast it moves                 (in stance)
-//! landing       Γ ≥ e^{ω(t + T_z)}             T_z: the swing foot's shortest time down to its
-//!               ground, from its height and vertical speed          (in a walking stance)
+//! landing       Γ ≥ min{e^{ω(t + T)}, Γ_0}     T = max{T_x, T_y, T_z}: the swing foot's shortest
+//!               time to the plan's footstep and down to its ground, at rest  (walking stance)
+//! take-off      ln(G)/ω + T_f(G) ≥ T           G = Γ·e^{−ωt}, T_f(G) the descent to z0 of the
+//!               take-off at G                                          (running stance)
 //! flight step   u_T,i ∈ p_i + v_i·T_r/2 ± (A_i·T_r²/4 − v_i²/(4A_i)),  T_r = T_f − τ   (in flight)
 //! ```
 //!
@@ -22,7 +24,7 @@
 //! with the paper's gives way to them and says so in [`super::Relaxations`].
 
 use super::bounds::{FootstepBox, Interval, PhaseClock, Prediction, StepBounds};
-use crate::gait::NominalStep;
+use crate::gait::{Mode, NominalStep};
 use crate::robot::StepLimits;
 use nalgebra::Vector2;
 
@@ -72,11 +74,15 @@ pub(crate) fn bound_robot(
     }
     let Some(swing) = swing else { return };
     let omega = nominal.omega;
-    if let PhaseClock::Stance { t } = clock
-        && on.landing
-        && !nominal.mode.is_ballistic()
-    {
-        bound_landing(limits, nominal, t, swing, last, bounds);
+    if let PhaseClock::Stance { t } = clock {
+        let need = swing_need(limits, swing, last);
+        if on.landing && !nominal.mode.is_ballistic() {
+            let floor = (nominal.omega * (t + need)).exp();
+            raise_gamma(floor.min(last.gamma), bounds);
+        }
+        if on.takeoff && nominal.mode == Mode::Running {
+            bound_takeoff(nominal, t, need, prediction, rise, bounds);
+        }
     }
     let (remaining, per_gamma_time) = match clock {
         // T_r = Ts − t + T_f, and dT_r/dΓ = 1/(ωΓ_0) at the plan's Γ_0.
@@ -140,20 +146,9 @@ pub(crate) fn bound_robot(
     bounds.footstep = Some(footstep);
 }
 
-/// Γ ≥ min{e^{ω(t + T)}, Γ_0}, T = max{T_x, T_y, T_z}: a walking stance ends when the next foot
-/// lands, so the QP cannot cut it shorter than the swing foot needs to reach the plan's
-/// footstep (T_x, T_y) and come down (T_z). It does not lengthen the plan Γ_0: a later
-/// touchdown slows the swing path, which keeps the foot up, which would then put the
-/// touchdown later again (measured: the stance grows without end). Where the floor is past the
-/// longest stance, Γ keeps its upper bound.
-fn bound_landing(
-    limits: &StepLimits,
-    nominal: &NominalStep,
-    t: f64,
-    swing: &SwingFoot,
-    last: &LastPlan,
-    bounds: &mut StepBounds,
-) {
+/// T = max{T_x, T_y, T_z}: the swing foot's shortest time to come down (T_z) and, with
+/// `landing_reach`, to reach the last plan's footstep along each axis, at rest [s].
+fn swing_need(limits: &StepLimits, swing: &SwingFoot, last: &LastPlan) -> f64 {
     let mut need = limits.landing_time(swing.height, swing.climb);
     if limits.bounds.landing_reach {
         for i in 0..2 {
@@ -161,8 +156,11 @@ fn bound_landing(
             need = need.max(limits.arrival_time(i, offset, swing.velocity[i]));
         }
     }
-    let floor = (nominal.omega * (t + need)).exp();
-    let lo = floor.min(last.gamma);
+    need
+}
+
+/// Γ ≥ `lo`, or Γ pinned at its upper end where `lo` lies past it.
+fn raise_gamma(lo: f64, bounds: &mut StepBounds) {
     let gamma = &mut bounds.gamma;
     if lo <= gamma.lo || gamma.is_pinned() {
         return;
@@ -173,6 +171,56 @@ fn bound_landing(
         bounds.relaxed.swing_time = true;
         *gamma = Interval::pinned(gamma.hi);
     }
+}
+
+/// Running: the take-off at Γ must carry a flight that, with the rest of the stance, leaves
+/// the swing foot its time T: ln(G)/ω + T_f(G) ≥ T, G = Γ·e^{−ωt}, T_f the ballistic descent
+/// to z0 (Δz higher) from the take-off (34) at G, or its apex where that lies below z0 (the
+/// flight-step bound's no-hover cap). The left side grows with G while the CoM rises at
+/// take-off, so the least G is found by bisection. Unlike walking's, this floor may lengthen
+/// the plan: the QP cuts a pushed running stance at its first ticks, while the swing foot is
+/// still rising and its floor lies well ahead, so a floor capped at the plan would never bind.
+fn bound_takeoff(
+    nominal: &NominalStep,
+    t: f64,
+    need: f64,
+    prediction: &Prediction,
+    rise: f64,
+    bounds: &mut StepBounds,
+) {
+    let Some([d, e]) = prediction.stance_heights else {
+        return;
+    };
+    if e <= 0.0 || bounds.gamma.is_pinned() {
+        return;
+    }
+    let (omega, g) = (nominal.omega, nominal.gravity);
+    let z_vrp = nominal.vrp().z;
+    let level = nominal.com_height + rise;
+    let slack = |growth: f64| {
+        let z = z_vrp + 0.5 * (growth * e + (2.0 * d - e) / growth);
+        let vz = 0.5 * omega * (growth * e - (2.0 * d - e) / growth);
+        let flight = super::bounds::descent_through(z, vz, g, level).unwrap_or((vz / g).max(0.0));
+        growth.ln() / omega + flight - need
+    };
+    let now = (-omega * t).exp();
+    let (mut lo, mut hi) = (bounds.gamma.lo * now, bounds.gamma.hi * now);
+    if slack(lo) >= 0.0 {
+        return;
+    }
+    if slack(hi) < 0.0 {
+        raise_gamma(bounds.gamma.hi, bounds);
+        return;
+    }
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        if slack(mid) >= 0.0 {
+            hi = mid
+        } else {
+            lo = mid
+        }
+    }
+    raise_gamma(hi / now, bounds);
 }
 
 /// The narrowest footstep box: two rows a point apart would both be active and make the active

@@ -454,6 +454,23 @@ impl TickSink for Arrivals {
     }
 }
 
+/// The declared touchdowns' delays to the simulator's contact from `from` [s] (see
+/// [`Arrivals`]), and whether the robot fell, in `scenario` with `event` appended before its
+/// expectations and `bound` set in `[capability.bounds]`.
+fn arrivals(scenario: &str, event: &str, bound: &str, from: f64) -> (Vec<Option<f64>>, bool) {
+    let text = std::fs::read_to_string(format!("assets/scenarios/{scenario}.toml")).unwrap();
+    let text = text.split("[expect]").next().unwrap();
+    let text = format!("{text}\n{event}\n\n[capability.bounds]\n{bound}\n");
+    let scenario = Scenario::parse(&text, scenario).unwrap();
+    let mut sink = Arrivals {
+        from,
+        pending: None,
+        delays: Vec::new(),
+    };
+    let summary = run_scenario(&scenario, None, &mut sink, false).unwrap();
+    (sink.delays, summary.fell)
+}
+
 /// walk-in-place pushed 0.75 N·s at 45°, 37.5 % into a step (the worst cell of its envelope
 /// before the bound): the QP cuts the stance 5 ms later. With the landing bound, the swing foot
 /// reaches the ground after every touchdown the stepper declares, and the robot recovers;
@@ -463,26 +480,29 @@ impl TickSink for Arrivals {
 /// from the swing foot").
 #[test]
 fn a_walking_stance_lasts_until_the_swing_foot_can_land() {
-    let run = |landing: bool| {
-        let text = std::fs::read_to_string("assets/scenarios/walk-in-place.toml").unwrap();
-        let text = text.split("[[events]]").next().unwrap();
-        let text = format!(
-            "{text}\n[[events]]\nkind = \"push\"\ntime = 2.225\nlink = \"base_link\"\n\
-             impulse = [0.5303, 0.5303, 0.0]\n\n[capability.bounds]\nlanding = {landing}\n"
-        );
-        let scenario = Scenario::parse(&text, "walk-in-place, pushed at 45°").unwrap();
-        let mut sink = Arrivals {
-            from: 2.2,
-            pending: None,
-            delays: Vec::new(),
-        };
-        let summary = run_scenario(&scenario, None, &mut sink, false).unwrap();
-        (sink.delays, summary.fell)
-    };
-    let (on, fell_on) = run(true);
+    let push = "[[events]]\nkind = \"push\"\ntime = 2.225\nlink = \"base_link\"\n\
+                impulse = [0.5303, 0.5303, 0.0]";
+    let (on, fell_on) = arrivals("walk-in-place", push, "landing = true", 2.2);
     assert!(!fell_on && on.len() >= 20, "{on:?}");
     assert!(on.iter().all(|d| d.is_some_and(|d| d < 0.02)), "{on:?}");
-    let (off, fell_off) = run(false);
+    let (off, fell_off) = arrivals("walk-in-place", push, "landing = false", 2.2);
+    assert!(fell_off && off.contains(&None), "{off:?}");
+}
+
+/// run-in-place pushed 0.45 N·s leftward at a touchdown (the worst cell of its envelope before
+/// the bound): the QP cuts the stance to 0.08 s. With the take-off bound, that stance lasts
+/// until its take-off carries a flight in which the landing foot can come down, every declared
+/// touchdown's foot reaches the ground, and the robot recovers. Without it the take-off carries
+/// 10 ms of flight, the stepper declares a landing with the foot 43 mm up, a later declared
+/// landing never touches before the next, and the robot falls (docs/measurements.md).
+#[test]
+fn a_running_stance_lasts_until_its_flight_lets_the_swing_foot_land() {
+    let push = "[[events]]\nkind = \"push\"\ntime = 3.212\nlink = \"base_link\"\n\
+                impulse = [0.0, 0.45, 0.0]";
+    let (on, fell_on) = arrivals("run-in-place", push, "takeoff = true", 3.2);
+    assert!(!fell_on && on.len() >= 8, "{on:?}");
+    assert!(on.iter().all(|d| d.is_some_and(|d| d < 0.02)), "{on:?}");
+    let (off, fell_off) = arrivals("run-in-place", push, "takeoff = false", 3.2);
     assert!(fell_off && off.contains(&None), "{off:?}");
 }
 

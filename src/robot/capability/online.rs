@@ -41,6 +41,9 @@ pub struct OnlineBounds {
     /// With `landing`, the stance also long enough for the swing foot to reach the plan's
     /// footstep (default: true).
     pub landing_reach: bool,
+    /// In a running stance, the stance long enough for its take-off to carry a flight that
+    /// leaves the swing foot that time too (default: true).
+    pub takeoff: bool,
 }
 
 impl Default for OnlineBounds {
@@ -51,6 +54,7 @@ impl Default for OnlineBounds {
             flight_step: true,
             landing: true,
             landing_reach: true,
+            takeoff: true,
         }
     }
 }
