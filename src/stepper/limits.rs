@@ -6,7 +6,8 @@
 //!
 //! ```text
 //! reach         |s_i − x̃_i − p_hip,i| ≤ ρ_i,   ρ² = R² − (z_td + p_hip,z − r)²  (the leg's circle at
-//!               the touchdown height; ρ_i its chord at the plan's offset along the other axis)
+//!               the touchdown height; ρ_i its chord at the plan's offset along the other axis);
+//!               outward it replaces (26)'s widest step, a number the leg need not share
 //! swing time    Γ ≥ e^{ω(t + T_sw − T_f)}      T_sw: the swing foot's shortest time to the plan's
 //!               footstep, from where it is and how fast it moves                 (in stance)
 //! landing       Γ ≥ min{e^{ω(t + T)}, Γ_0}     T = max{T_x, T_y, T_z}: the swing foot's shortest
@@ -253,11 +254,20 @@ fn bound_reach(
     let centre = prediction.takeoff_com.xy() + hip.xy();
     let offset = last.step - last.ballistic_time * prediction.takeoff_velocity.xy() - centre;
     let mut narrowed = [bounds.step_x, bounds.step_y];
+    // The side away from the stance foot, where the leg's reach replaces (26)'s outer width.
+    let outward = nominal.stance_foot.other().lateral_sign();
     for (i, n) in narrowed.iter_mut().enumerate() {
         // The chord at the plan's offset along the other axis, at least the inscribed square's.
         let across = offset[1 - i].powi(2).min(rho2 / 2.0);
         let half = (rho2 - across).sqrt();
-        let (lo, hi) = (n.lo.max(centre[i] - half), n.hi.min(centre[i] + half));
+        let (mut lo, mut hi) = (n.lo.max(centre[i] - half), n.hi.min(centre[i] + half));
+        if i == 1 && limits.bounds.reach_width {
+            if outward > 0.0 {
+                hi = centre[i] + half;
+            } else {
+                lo = centre[i] - half;
+            }
+        }
         if hi - lo < MIN_WIDTH {
             bounds.relaxed.reach = true;
             return;

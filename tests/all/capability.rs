@@ -506,6 +506,68 @@ fn a_running_stance_lasts_until_its_flight_lets_the_swing_foot_land() {
     assert!(fell_off && off.contains(&None), "{off:?}");
 }
 
+/// The simulator's first contact point of each foot that lands after `from` [s].
+struct Landed {
+    from: f64,
+    pending: Option<Foot>,
+    points: Vec<nalgebra::Vector3<f64>>,
+}
+
+impl TickSink for Landed {
+    fn tick(&mut self, _: &Runner, tick: &TickRecord) -> anyhow::Result<()> {
+        let s = &tick.stepper;
+        if s.event == Some(gaitlab::stepper::StepEvent::Touchdown) && tick.time >= self.from {
+            self.pending = Some(s.stance_foot);
+        }
+        if let Some(foot) = self.pending {
+            let contact = match foot {
+                Foot::Left => tick.contacts.left,
+                Foot::Right => tick.contacts.right,
+            };
+            if let Some(c) = contact {
+                self.points.push(c.point);
+                self.pending = None;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// walk-in-place pushed 0.9 N·s leftward 25 ms into a left stance (the worst cell of its
+/// envelope with the paper's box): the right foot can only step in beside the left, and the
+/// left must then step far out. With the leg's reach as the outward bound, the feet land more
+/// than (26)'s 0.30 m apart (the simulator's contact points) and the robot recovers; held at
+/// 0.30 m, it falls (docs/measurements.md, "The leg's reach instead of the paper's widest
+/// step").
+#[test]
+fn a_step_away_from_the_stance_foot_may_go_as_far_as_the_leg_reaches() {
+    let run = |reach_width: bool| {
+        let text = std::fs::read_to_string("assets/scenarios/walk-in-place.toml").unwrap();
+        let text = text.split("[[events]]").next().unwrap();
+        let text = format!(
+            "{text}\n[[events]]\nkind = \"push\"\ntime = 2.175\nlink = \"base_link\"\n\
+             impulse = [0.0, 0.9, 0.0]\n\n[capability.bounds]\nreach_width = {reach_width}\n"
+        );
+        let scenario = Scenario::parse(&text, "walk-in-place, pushed leftward").unwrap();
+        let mut sink = Landed {
+            from: 2.2,
+            pending: None,
+            points: Vec::new(),
+        };
+        let summary = run_scenario(&scenario, None, &mut sink, false).unwrap();
+        let widest = sink
+            .points
+            .windows(2)
+            .map(|w| (w[1].y - w[0].y).abs())
+            .fold(0.0, f64::max);
+        (widest, summary.fell)
+    };
+    let (on, fell_on) = run(true);
+    assert!(!fell_on && on > 0.32, "{on}");
+    let (off, fell_off) = run(false);
+    assert!(fell_off && off < 0.32, "{off}");
+}
+
 /// The swing foot's arrival and landing times against the double integrator integrated: the
 /// bang-bang profile brings it to rest at the target at that time, the single switch that
 /// stops it 2 % sooner leaves it short, and a foot too fast to stop before the ground lands

@@ -28,6 +28,9 @@ pub struct OnlineBounds {
     /// The footstep within the leg's reach from the hip at the predicted touchdown
     /// (default: true).
     pub reach: bool,
+    /// With `reach`, the leg's reach, not (26)'s widest step, bounds a step away from the
+    /// stance foot (default: true; the template keeps (26)).
+    pub reach_width: bool,
     /// In stance, the footstep within what the swing foot reaches by touchdown, which a longer
     /// stance extends (default: false: the walking stance then waits for a foot that chases a
     /// diverging DCM, and falls; docs/measurements.md).
@@ -50,6 +53,7 @@ impl Default for OnlineBounds {
     fn default() -> Self {
         Self {
             reach: true,
+            reach_width: true,
             swing_time: false,
             flight_step: true,
             landing: true,
