@@ -477,15 +477,26 @@ fn arrivals(scenario: &str, event: &str, bound: &str, from: f64) -> (Vec<Option<
 /// without it, the stepper declares touchdowns for a foot still in the air (one never lands
 /// before the next), and the robot falls. Measured: at most 15 ms from the declared
 /// touchdown to the simulator's contact with the bound (docs/measurements.md, "A stance floor
-/// from the swing foot").
+/// from the swing foot"). Both with (26)'s widest step, where the cell was measured: with the
+/// leg's reach instead, a wider second step saves it either way.
 #[test]
 fn a_walking_stance_lasts_until_the_swing_foot_can_land() {
     let push = "[[events]]\nkind = \"push\"\ntime = 2.225\nlink = \"base_link\"\n\
                 impulse = [0.5303, 0.5303, 0.0]";
-    let (on, fell_on) = arrivals("walk-in-place", push, "landing = true", 2.2);
+    let (on, fell_on) = arrivals(
+        "walk-in-place",
+        push,
+        "landing = true\nreach_width = false",
+        2.2,
+    );
     assert!(!fell_on && on.len() >= 20, "{on:?}");
     assert!(on.iter().all(|d| d.is_some_and(|d| d < 0.02)), "{on:?}");
-    let (off, fell_off) = arrivals("walk-in-place", push, "landing = false", 2.2);
+    let (off, fell_off) = arrivals(
+        "walk-in-place",
+        push,
+        "landing = false\nreach_width = false",
+        2.2,
+    );
     assert!(fell_off && off.contains(&None), "{off:?}");
 }
 
@@ -494,15 +505,26 @@ fn a_walking_stance_lasts_until_the_swing_foot_can_land() {
 /// until its take-off carries a flight in which the landing foot can come down, every declared
 /// touchdown's foot reaches the ground, and the robot recovers. Without it the take-off carries
 /// 10 ms of flight, the stepper declares a landing with the foot 43 mm up, a later declared
-/// landing never touches before the next, and the robot falls (docs/measurements.md).
+/// landing never touches before the next, and the robot falls (docs/measurements.md). Both
+/// with (26)'s widest step, as the walking test.
 #[test]
 fn a_running_stance_lasts_until_its_flight_lets_the_swing_foot_land() {
     let push = "[[events]]\nkind = \"push\"\ntime = 3.212\nlink = \"base_link\"\n\
                 impulse = [0.0, 0.45, 0.0]";
-    let (on, fell_on) = arrivals("run-in-place", push, "takeoff = true", 3.2);
+    let (on, fell_on) = arrivals(
+        "run-in-place",
+        push,
+        "takeoff = true\nreach_width = false",
+        3.2,
+    );
     assert!(!fell_on && on.len() >= 8, "{on:?}");
     assert!(on.iter().all(|d| d.is_some_and(|d| d < 0.02)), "{on:?}");
-    let (off, fell_off) = arrivals("run-in-place", push, "takeoff = false", 3.2);
+    let (off, fell_off) = arrivals(
+        "run-in-place",
+        push,
+        "takeoff = false\nreach_width = false",
+        3.2,
+    );
     assert!(fell_off && off.contains(&None), "{off:?}");
 }
 
