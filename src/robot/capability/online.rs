@@ -45,7 +45,8 @@ pub struct OnlineBounds {
     /// footstep (default: true).
     pub landing_reach: bool,
     /// In a running stance, the stance long enough for its take-off to carry a flight that
-    /// leaves the swing foot that time too (default: true).
+    /// leaves the swing foot that time too (default: false: with `reach_width` it no longer
+    /// widens run-in-place's envelope; docs/measurements.md).
     pub takeoff: bool,
 }
 
@@ -58,7 +59,7 @@ impl Default for OnlineBounds {
             flight_step: true,
             landing: true,
             landing_reach: true,
-            takeoff: true,
+            takeoff: false,
         }
     }
 }
