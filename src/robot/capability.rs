@@ -48,10 +48,15 @@ pub struct CapabilityConfig {
     pub enforce: bool,
     /// Which of the robot's limits the stepper's QP takes as bounds every tick (default: all).
     pub bounds: OnlineBounds,
+    /// The smallest vertical force a nominal stance may ask for [N] (default: 2.0), or the
+    /// controller's contact threshold where that is higher. Above the controller's 1 N: the
+    /// realised force dips below the nominal, and the switches whose nominal dips to 1–2 N
+    /// fall (docs/measurements.md, "An unloaded stance foot on the ground").
+    pub min_stance_force: f64,
 }
 
 impl CapabilityConfig {
-    /// Checks the margin in [0, 1) and 4–1000 samples.
+    /// Checks the margin in [0, 1), 4–1000 samples and a stance force of at least 0.
     pub fn validate(&self) -> Result<(), crate::config::RangeError> {
         let check = crate::config::Checker::new("capability");
         check.check(
@@ -65,6 +70,12 @@ impl CapabilityConfig {
             self.samples as f64,
             "in 4..=1000",
             (4..=1000).contains(&self.samples),
+        )?;
+        check.check(
+            "min_stance_force",
+            self.min_stance_force,
+            "at least 0",
+            self.min_stance_force >= 0.0,
         )
     }
 }
@@ -76,6 +87,7 @@ impl Default for CapabilityConfig {
             samples: 40,
             enforce: true,
             bounds: OnlineBounds::default(),
+            min_stance_force: 2.0,
         }
     }
 }
@@ -519,7 +531,7 @@ impl Capability {
             stance_time: n.stance_time,
             step_time: n.step_time,
         };
-        let carries = self.motion.contact_force;
+        let carries = self.config.min_stance_force.max(self.motion.contact_force);
         let lowest = placed
             .iter()
             .filter_map(|p| p.force.map(|f| (f.z, p.time)))

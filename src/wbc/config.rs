@@ -131,8 +131,10 @@ pub struct InverseDynamicsConfig {
     /// Damping of the contact point's velocity, so that a slip does not persist [1/s]
     /// (default: 0.0).
     pub contact_damping: f64,
-    /// Estimated normal force above which the stance foot carries the robot [N] (default: 2.0,
-    /// a sixth of Bolt's weight). Below it the stance foot is treated as off the ground.
+    /// Estimated normal force above which the stance foot carries the robot [N] (default: 1.0,
+    /// a twelfth of Bolt's weight). Below it the stance foot is treated as off the ground; a foot
+    /// that lands lightly under it gets no force and stays light (2 N felled walk-forward under
+    /// a 0.3 N·s push: docs/measurements.md, "An unloaded stance foot on the ground").
     pub contact_force: f64,
     /// Speed at which a stance foot that is off the ground reaches down for it [m/s]
     /// (default: 0.3).
@@ -261,7 +263,7 @@ impl Default for InverseDynamicsConfig {
             normal_max: 80.0,
             joint_limit_horizon: 0.05,
             contact_damping: 0.0,
-            contact_force: 2.0,
+            contact_force: 1.0,
             ground_search_speed: 0.3,
             contact_grace: 0.02,
         }

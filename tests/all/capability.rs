@@ -261,8 +261,9 @@ fn a_gait_refused_for_reach_drives_the_leg_to_its_full_length() {
 fn a_switch_whose_stance_unloads_is_refused_and_falls_when_run_anyway() {
     // From LIPM walking into running at ω 7.4 with a long stance: the landing at LIPM's speed
     // asks the height task to let the CoM drop after the running nominal, and the stance force
-    // falls below the controller's contact threshold. Run anyway, the simulator's stance foot
-    // unloads and the robot falls in the first running step.
+    // falls below the model's 2 N floor. Run anyway, the stance foot unloads again and again
+    // (the controller reaches for the ground it stands on) and the robot falls, 3 s after the
+    // switch at the controller's 1 N threshold (in the first running step at 2 N).
     let params = GaitParams {
         omega: 7.4,
         stance_time: 0.35,
@@ -270,7 +271,7 @@ fn a_switch_whose_stance_unloads_is_refused_and_falls_when_run_anyway() {
         mode: None,
         ..GaitParams::default()
     };
-    let mut file = ScenarioFile::switching_to(&params, 1.0, 2.0, "unloads".into()).unwrap();
+    let mut file = ScenarioFile::switching_to(&params, 1.0, 6.0, "unloads".into()).unwrap();
     let scenario = Scenario::parse(&toml::to_string(&file).unwrap(), "unloads").unwrap();
     let start = Gait::try_from(scenario.runner_config().controller.gait).unwrap();
     let to = Gait::try_from(params).unwrap();

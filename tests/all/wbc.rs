@@ -554,3 +554,60 @@ fn on_flat_ground_the_swing_foot_aims_at_the_surface_and_touches_down_on_time() 
     );
     assert!(loaded > 0.015, "{loaded} s");
 }
+
+/// Stance ticks after `from` [s] on which the simulator has the stance foot on the ground
+/// while the controller, finding it unloaded, reaches down for it and commands no force.
+struct Unloaded {
+    from: f64,
+    ticks: usize,
+}
+
+impl gaitlab::headless::TickSink for Unloaded {
+    fn tick(&mut self, _: &Runner, tick: &TickRecord) -> anyhow::Result<()> {
+        let s = &tick.stepper;
+        let on_ground = match s.stance_foot {
+            Foot::Left => tick.contacts.left,
+            Foot::Right => tick.contacts.right,
+        }
+        .is_some();
+        if tick.time >= self.from
+            && s.phase == gaitlab::stepper::Phase::Stance
+            && tick.wbc.stance_force.is_none()
+            && on_ground
+        {
+            self.ticks += 1;
+        }
+        Ok(())
+    }
+}
+
+/// walk-forward pushed 0.3 N·s leftward 45 ms into a left stance (a hole of its envelope at
+/// `contact_force` 2 N: larger pushes were recovered). The next stance foot lands lightly; at
+/// 2 N the controller takes it for off the ground once the touchdown's grace is over, commands
+/// no force, and so the foot stays light: 100 ms without support on a foot the simulator has on
+/// the ground, and the robot falls. At the 1 N default the stance force goes on and the robot
+/// recovers (docs/measurements.md, "An unloaded stance foot on the ground").
+#[test]
+fn a_stance_foot_on_the_ground_gets_its_force_even_when_it_lands_lightly() {
+    let run = |contact_force: f64| {
+        let text = std::fs::read_to_string("assets/scenarios/walk-forward.toml").unwrap();
+        let text = text.split("[[events]]").next().unwrap();
+        let text = format!(
+            "{text}\n[[events]]\nkind = \"push\"\ntime = 2.245\nlink = \"base_link\"\n\
+             impulse = [0.0, 0.3, 0.0]\n\n[wbc.inverse_dynamics]\n\
+             contact_force = {contact_force}\n"
+        );
+        let scenario = Scenario::parse(&text, "walk-forward, pushed leftward").unwrap();
+        let mut sink = Unloaded {
+            from: 2.2,
+            ticks: 0,
+        };
+        let summary =
+            gaitlab::headless::run_scenario(&scenario, Some(4.0), &mut sink, false).unwrap();
+        (sink.ticks, summary.fell)
+    };
+    let (light, fell) = run(1.0);
+    assert!(!fell && light < 10, "{light}");
+    let (light, fell) = run(2.0);
+    assert!(fell && light > 50, "{light}");
+}
