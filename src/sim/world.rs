@@ -145,6 +145,14 @@ pub struct ContactReport {
 }
 
 impl ContactReport {
+    /// The contact of `foot`, if it touches.
+    pub fn foot(&self, foot: crate::gait::Foot) -> Option<FootContact> {
+        match foot {
+            crate::gait::Foot::Left => self.left,
+            crate::gait::Foot::Right => self.right,
+        }
+    }
+
     /// The whole force of the ground on the feet over the last step [N]: their contacts' and
     /// the speculative pushes'. With gravity it is what changes the robot's momentum while no
     /// other link touches.

@@ -116,9 +116,9 @@ pub struct Prediction {
     /// The flight time at which the ballistic CoM comes down through the touchdown height z0, the
     /// target that steers z (0 when walking) [s].
     pub flight_time_target: f64,
-    /// In stance, the CoM's and the DCM's heights above the VRP now, (z − z_vrp, ξ_z − z_vrp),
-    /// from which the take-off at any Γ follows (34); `None` in flight [m].
-    pub stance_heights: Option<[f64; 2]>,
+    /// In stance, the measured state, from which the take-off at any Γ follows (34); `None` in
+    /// flight.
+    pub stance_state: Option<CentroidalState>,
 }
 
 /// Which bounds had to give way so that the hard bounds stay feasible.
@@ -215,9 +215,15 @@ pub struct StepBounds {
 
 /// The time at which a ballistic CoM at height `z` rising at `vz` comes down through `level`,
 /// or `None` if its apex stays below `level`.
-pub(super) fn descent_through(z: f64, vz: f64, g: f64, level: f64) -> Option<f64> {
+fn descent_through(z: f64, vz: f64, g: f64, level: f64) -> Option<f64> {
     let disc = vz * vz + 2.0 * g * (z - level);
     (disc >= 0.0).then(|| (vz + disc.sqrt()) / g)
+}
+
+/// The flight that T_f steers toward: the descent through the touchdown height `level`, or the
+/// apex's time where the apex stays below it [s].
+pub(super) fn flight_to(z: f64, vz: f64, g: f64, level: f64) -> f64 {
+    descent_through(z, vz, g, level).unwrap_or((vz / g).max(0.0))
 }
 
 /// Prediction and bounds for one tick, on flat ground. `state` is the measured CoM in the
@@ -282,7 +288,7 @@ pub fn predict_and_bound_onto(
                 takeoff_velocity: takeoff.com_vel,
                 takeoff_com: takeoff.com,
                 flight_time_target: 0.0,
-                stance_heights: Some([state.com.z - vrp.z, e.z]),
+                stance_state: Some(*state),
             };
             (p, gamma, 0.0)
         }
@@ -294,7 +300,7 @@ pub fn predict_and_bound_onto(
                 takeoff_velocity: takeoff.com_vel,
                 takeoff_com: takeoff.com,
                 flight_time_target: 0.0,
-                stance_heights: None,
+                stance_state: None,
             };
             (p, Interval::pinned(gamma), tau)
         }
@@ -307,7 +313,7 @@ pub fn predict_and_bound_onto(
             .unwrap_or(0.0)
             .max(tau);
         let hi = descent_through(z, vz, g, config.min_com_height + rise).unwrap_or(apex);
-        let target = descent_through(z, vz, g, nominal.com_height + rise).unwrap_or(apex);
+        let target = flight_to(z, vz, g, nominal.com_height + rise);
         if hi > lo {
             prediction.flight_time_target = target.clamp(lo, hi);
             Interval::new(lo, hi)

@@ -24,7 +24,8 @@
 //! footstep and the flight time are this tick's unknowns. A bound that cannot hold together
 //! with the paper's gives way to them and says so in [`super::Relaxations`].
 
-use super::bounds::{FootstepBox, Interval, PhaseClock, Prediction, StepBounds};
+use super::bounds::{FootstepBox, Interval, PhaseClock, Prediction, StepBounds, flight_to};
+use crate::centroidal::stance_grow;
 use crate::gait::{Mode, NominalStep};
 use crate::robot::StepLimits;
 use nalgebra::Vector2;
@@ -76,13 +77,15 @@ pub(crate) fn bound_robot(
     let Some(swing) = swing else { return };
     let omega = nominal.omega;
     if let PhaseClock::Stance { t } = clock {
-        let need = swing_need(limits, swing, last);
-        if on.landing && !nominal.mode.is_ballistic() {
-            let floor = (nominal.omega * (t + need)).exp();
-            raise_gamma(floor.min(last.gamma), bounds);
-        }
-        if on.takeoff && nominal.mode == Mode::Running {
-            bound_takeoff(nominal, t, need, prediction, rise, bounds);
+        let landing = on.landing && !nominal.mode.is_ballistic();
+        let takeoff = on.takeoff && nominal.mode == Mode::Running;
+        if landing || takeoff {
+            let need = swing_need(limits, swing, last);
+            if landing {
+                raise_gamma((omega * (t + need)).exp().min(last.gamma), bounds);
+            } else {
+                bound_takeoff(nominal, t, need, prediction, rise, bounds);
+            }
         }
     }
     let (remaining, per_gamma_time) = match clock {
@@ -189,19 +192,17 @@ fn bound_takeoff(
     rise: f64,
     bounds: &mut StepBounds,
 ) {
-    let Some([d, e]) = prediction.stance_heights else {
+    let Some(state) = prediction.stance_state else {
         return;
     };
-    if e <= 0.0 || bounds.gamma.is_pinned() {
+    let (omega, g, vrp) = (nominal.omega, nominal.gravity, nominal.vrp());
+    if state.dcm(omega).z <= vrp.z || bounds.gamma.is_pinned() {
         return;
     }
-    let (omega, g) = (nominal.omega, nominal.gravity);
-    let z_vrp = nominal.vrp().z;
     let level = nominal.com_height + rise;
     let slack = |growth: f64| {
-        let z = z_vrp + 0.5 * (growth * e + (2.0 * d - e) / growth);
-        let vz = 0.5 * omega * (growth * e - (2.0 * d - e) / growth);
-        let flight = super::bounds::descent_through(z, vz, g, level).unwrap_or((vz / g).max(0.0));
+        let takeoff = stance_grow(&state, &vrp, omega, growth);
+        let flight = flight_to(takeoff.com.z, takeoff.com_vel.z, g, level);
         growth.ln() / omega + flight - need
     };
     let now = (-omega * t).exp();
