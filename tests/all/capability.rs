@@ -340,15 +340,11 @@ impl TickSink for Landings {
         } else {
             self.plans.clear();
         }
-        if let Some((foot, plan, moved)) = self.pending {
-            let contact = match foot {
-                Foot::Left => tick.contacts.left,
-                Foot::Right => tick.contacts.right,
-            };
-            if let Some(c) = contact {
-                self.misses.push(((c.point - plan).xy().norm(), moved));
-                self.pending = None;
-            }
+        if let Some((foot, plan, moved)) = self.pending
+            && let Some(c) = tick.contacts.foot(foot)
+        {
+            self.misses.push(((c.point - plan).xy().norm(), moved));
+            self.pending = None;
         }
         Ok(())
     }
@@ -441,35 +437,46 @@ impl TickSink for Arrivals {
             }
             self.pending = Some((s.stance_foot, tick.time));
         }
-        if let Some((foot, declared)) = self.pending {
-            let contact = match foot {
-                Foot::Left => tick.contacts.left,
-                Foot::Right => tick.contacts.right,
-            };
-            if contact.is_some() {
-                self.delays.push(Some(tick.time - declared));
-                self.pending = None;
-            }
+        if let Some((foot, declared)) = self.pending
+            && tick.contacts.foot(foot).is_some()
+        {
+            self.delays.push(Some(tick.time - declared));
+            self.pending = None;
         }
         Ok(())
     }
 }
 
-/// The declared touchdowns' delays to the simulator's contact from `from` [s] (see
-/// [`Arrivals`]), and whether the robot fell, in `scenario` with `event` appended before its
-/// expectations and `bound` set in `[capability.bounds]`.
-fn arrivals(scenario: &str, event: &str, bound: &str, from: f64) -> (Vec<Option<f64>>, bool) {
-    let text = std::fs::read_to_string(format!("assets/scenarios/{scenario}.toml")).unwrap();
-    let text = text.split("[expect]").next().unwrap();
-    let text = format!("{text}\n{event}\n\n[capability.bounds]\n{bound}\n");
-    let scenario = Scenario::parse(&text, scenario).unwrap();
-    let mut sink = Arrivals {
-        from,
-        pending: None,
-        delays: Vec::new(),
+/// A floor's cell: `scenario` pushed by `impulse` at `time`, run with the bound that `set` turns
+/// on and then off (both with (26)'s widest step, where the cell was measured: with the leg's
+/// reach instead, a wider second step saves it either way). With it, at least `landings`
+/// declared touchdowns from `from` whose feet all touch within 20 ms, and no fall; without it,
+/// a declared touchdown whose foot never touches before the next, and a fall.
+fn floor_saves(
+    scenario: &str,
+    time: f64,
+    impulse: [f64; 3],
+    set: fn(&mut gaitlab::robot::OnlineBounds, bool),
+    landings: usize,
+) {
+    let run = |on: bool| {
+        let scenario = super::scenarios::pushed(scenario, time, impulse, |f| {
+            f.capability.bounds.reach_width = false;
+            set(&mut f.capability.bounds, on);
+        });
+        let mut sink = Arrivals {
+            from: time - 0.025,
+            pending: None,
+            delays: Vec::new(),
+        };
+        let summary = run_scenario(&scenario, None, &mut sink, false).unwrap();
+        (sink.delays, summary.fell)
     };
-    let summary = run_scenario(&scenario, None, &mut sink, false).unwrap();
-    (sink.delays, summary.fell)
+    let (on, fell_on) = run(true);
+    assert!(!fell_on && on.len() >= landings, "{on:?}");
+    assert!(on.iter().all(|d| d.is_some_and(|d| d < 0.02)), "{on:?}");
+    let (off, fell_off) = run(false);
+    assert!(fell_off && off.contains(&None), "{off:?}");
 }
 
 /// walk-in-place pushed 0.75 N·s at 45°, 37.5 % into a step (the worst cell of its envelope
@@ -478,27 +485,16 @@ fn arrivals(scenario: &str, event: &str, bound: &str, from: f64) -> (Vec<Option<
 /// without it, the stepper declares touchdowns for a foot still in the air (one never lands
 /// before the next), and the robot falls. Measured: at most 15 ms from the declared
 /// touchdown to the simulator's contact with the bound (docs/measurements.md, "A stance floor
-/// from the swing foot"). Both with (26)'s widest step, where the cell was measured: with the
-/// leg's reach instead, a wider second step saves it either way.
+/// from the swing foot").
 #[test]
 fn a_walking_stance_lasts_until_the_swing_foot_can_land() {
-    let push = "[[events]]\nkind = \"push\"\ntime = 2.225\nlink = \"base_link\"\n\
-                impulse = [0.5303, 0.5303, 0.0]";
-    let (on, fell_on) = arrivals(
+    floor_saves(
         "walk-in-place",
-        push,
-        "landing = true\nreach_width = false",
-        2.2,
+        2.225,
+        [0.5303, 0.5303, 0.0],
+        |b, on| b.landing = on,
+        20,
     );
-    assert!(!fell_on && on.len() >= 20, "{on:?}");
-    assert!(on.iter().all(|d| d.is_some_and(|d| d < 0.02)), "{on:?}");
-    let (off, fell_off) = arrivals(
-        "walk-in-place",
-        push,
-        "landing = false\nreach_width = false",
-        2.2,
-    );
-    assert!(fell_off && off.contains(&None), "{off:?}");
 }
 
 /// run-in-place pushed 0.45 N·s leftward at a touchdown (the worst cell of its envelope before
@@ -506,27 +502,16 @@ fn a_walking_stance_lasts_until_the_swing_foot_can_land() {
 /// until its take-off carries a flight in which the landing foot can come down, every declared
 /// touchdown's foot reaches the ground, and the robot recovers. Without it the take-off carries
 /// 10 ms of flight, the stepper declares a landing with the foot 43 mm up, a later declared
-/// landing never touches before the next, and the robot falls (docs/measurements.md). Both
-/// with (26)'s widest step, as the walking test.
+/// landing never touches before the next, and the robot falls (docs/measurements.md).
 #[test]
 fn a_running_stance_lasts_until_its_flight_lets_the_swing_foot_land() {
-    let push = "[[events]]\nkind = \"push\"\ntime = 3.212\nlink = \"base_link\"\n\
-                impulse = [0.0, 0.45, 0.0]";
-    let (on, fell_on) = arrivals(
+    floor_saves(
         "run-in-place",
-        push,
-        "takeoff = true\nreach_width = false",
-        3.2,
+        3.212,
+        [0.0, 0.45, 0.0],
+        |b, on| b.takeoff = on,
+        8,
     );
-    assert!(!fell_on && on.len() >= 8, "{on:?}");
-    assert!(on.iter().all(|d| d.is_some_and(|d| d < 0.02)), "{on:?}");
-    let (off, fell_off) = arrivals(
-        "run-in-place",
-        push,
-        "takeoff = false\nreach_width = false",
-        3.2,
-    );
-    assert!(fell_off && off.contains(&None), "{off:?}");
 }
 
 /// The simulator's first contact point of each foot that lands after `from` [s].
@@ -542,15 +527,11 @@ impl TickSink for Landed {
         if s.event == Some(gaitlab::stepper::StepEvent::Touchdown) && tick.time >= self.from {
             self.pending = Some(s.stance_foot);
         }
-        if let Some(foot) = self.pending {
-            let contact = match foot {
-                Foot::Left => tick.contacts.left,
-                Foot::Right => tick.contacts.right,
-            };
-            if let Some(c) = contact {
-                self.points.push(c.point);
-                self.pending = None;
-            }
+        if let Some(foot) = self.pending
+            && let Some(c) = tick.contacts.foot(foot)
+        {
+            self.points.push(c.point);
+            self.pending = None;
         }
         Ok(())
     }
@@ -565,13 +546,9 @@ impl TickSink for Landed {
 #[test]
 fn a_step_away_from_the_stance_foot_may_go_as_far_as_the_leg_reaches() {
     let run = |reach_width: bool| {
-        let text = std::fs::read_to_string("assets/scenarios/walk-in-place.toml").unwrap();
-        let text = text.split("[[events]]").next().unwrap();
-        let text = format!(
-            "{text}\n[[events]]\nkind = \"push\"\ntime = 2.175\nlink = \"base_link\"\n\
-             impulse = [0.0, 0.9, 0.0]\n\n[capability.bounds]\nreach_width = {reach_width}\n"
-        );
-        let scenario = Scenario::parse(&text, "walk-in-place, pushed leftward").unwrap();
+        let scenario = super::scenarios::pushed("walk-in-place", 2.175, [0.0, 0.9, 0.0], |f| {
+            f.capability.bounds.reach_width = reach_width;
+        });
         let mut sink = Landed {
             from: 2.2,
             pending: None,

@@ -10,6 +10,28 @@ use gaitlab::sim::FootContact;
 use gaitlab::stepper::{Phase, StepEvent};
 use gaitlab::wbc::WbcMethod;
 
+/// Built-in scenario `name` pushed by `impulse` [N·s] on the base at `time` [s], without its
+/// own later events and its expectations, and with `change` made to its file.
+pub fn pushed(
+    name: &str,
+    time: f64,
+    impulse: [f64; 3],
+    change: impl FnOnce(&mut gaitlab::scenario::ScenarioFile),
+) -> Scenario {
+    use gaitlab::scenario::EventSpec;
+    let mut file = Scenario::load(name).unwrap().file;
+    file.events.retain(|e| e.time() < time);
+    file.events.push(EventSpec::Push {
+        time,
+        link: "base_link".into(),
+        impulse,
+        offset: [0.0; 3],
+    });
+    file.expect = Default::default();
+    change(&mut file);
+    Scenario::parse(&toml::to_string(&file).unwrap(), name).unwrap()
+}
+
 fn passes(name: &str) {
     meets_expectations(name, Some(5.0));
 }

@@ -565,11 +565,7 @@ struct Unloaded {
 impl gaitlab::headless::TickSink for Unloaded {
     fn tick(&mut self, _: &Runner, tick: &TickRecord) -> anyhow::Result<()> {
         let s = &tick.stepper;
-        let on_ground = match s.stance_foot {
-            Foot::Left => tick.contacts.left,
-            Foot::Right => tick.contacts.right,
-        }
-        .is_some();
+        let on_ground = tick.contacts.foot(s.stance_foot).is_some();
         if tick.time >= self.from
             && s.phase == gaitlab::stepper::Phase::Stance
             && tick.wbc.stance_force.is_none()
@@ -590,14 +586,9 @@ impl gaitlab::headless::TickSink for Unloaded {
 #[test]
 fn a_stance_foot_on_the_ground_gets_its_force_even_when_it_lands_lightly() {
     let run = |contact_force: f64| {
-        let text = std::fs::read_to_string("assets/scenarios/walk-forward.toml").unwrap();
-        let text = text.split("[[events]]").next().unwrap();
-        let text = format!(
-            "{text}\n[[events]]\nkind = \"push\"\ntime = 2.245\nlink = \"base_link\"\n\
-             impulse = [0.0, 0.3, 0.0]\n\n[wbc.inverse_dynamics]\n\
-             contact_force = {contact_force}\n"
-        );
-        let scenario = Scenario::parse(&text, "walk-forward, pushed leftward").unwrap();
+        let scenario = super::scenarios::pushed("walk-forward", 2.245, [0.0, 0.3, 0.0], |f| {
+            f.wbc.inverse_dynamics.contact_force = contact_force;
+        });
         let mut sink = Unloaded {
             from: 2.2,
             ticks: 0,
