@@ -106,6 +106,9 @@ impl SweepRunArgs {
                 "other shards' cells are missing: `gaitlab sweep merge` once they are done".into()
             }
         );
+        if report.complete {
+            print_summary(&self.out)?;
+        }
         Ok(())
     }
 }
@@ -442,6 +445,16 @@ fn sweep_merge(args: MergeArgs) -> anyhow::Result<()> {
         merged.cells.len(),
         out.display()
     );
+    println!("{}", gaitlab::sweep::summary::summary(&merged)?);
+    Ok(())
+}
+
+/// Prints the summary that a complete sweep wrote into `dir`.
+fn print_summary(dir: &std::path::Path) -> anyhow::Result<()> {
+    let path = dir.join("summary.txt");
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    print!("{text}");
     Ok(())
 }
 

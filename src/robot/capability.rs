@@ -237,6 +237,57 @@ pub enum Limit {
     },
 }
 
+/// Which of [`Limit`]'s kinds a limit is, as a sweep's files name it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LimitKind {
+    /// [`Limit::Unload`].
+    Unload,
+    /// [`Limit::Reach`].
+    Reach,
+    /// [`Limit::Torque`].
+    Torque,
+    /// [`Limit::Swing`].
+    Swing,
+    /// [`Limit::Lift`].
+    Lift,
+}
+
+impl LimitKind {
+    /// Every kind, in the order a summary lists them.
+    pub const ALL: [LimitKind; 5] = [
+        LimitKind::Unload,
+        LimitKind::Torque,
+        LimitKind::Reach,
+        LimitKind::Swing,
+        LimitKind::Lift,
+    ];
+
+    /// Its name, as the cells' files write it.
+    pub fn name(self) -> &'static str {
+        match self {
+            LimitKind::Unload => "unload",
+            LimitKind::Reach => "reach",
+            LimitKind::Torque => "torque",
+            LimitKind::Swing => "swing",
+            LimitKind::Lift => "lift",
+        }
+    }
+}
+
+impl Limit {
+    /// Its kind.
+    pub fn kind(&self) -> LimitKind {
+        match self {
+            Limit::Unload { .. } => LimitKind::Unload,
+            Limit::Reach { .. } => LimitKind::Reach,
+            Limit::Torque { .. } => LimitKind::Torque,
+            Limit::Swing { .. } => LimitKind::Swing,
+            Limit::Lift { .. } => LimitKind::Lift,
+        }
+    }
+}
+
 /// The peak demands of an accepted gait.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Demands {

@@ -10,7 +10,7 @@ mod model;
 mod urdf;
 
 pub use capability::{
-    Capability, CapabilityConfig, CapabilityError, Limit, OnlineBounds, Shin, StepLimits,
+    Capability, CapabilityConfig, CapabilityError, Limit, LimitKind, OnlineBounds, Shin, StepLimits,
 };
 pub use dynamics::{BASE_DOFS, Dynamics, MAX_VELOCITIES, skew};
 pub use joints::{JointVector, MAX_DOFS};

@@ -74,6 +74,7 @@ pub(crate) const CSV_COLUMNS: &[&str] = &[
     "outcome",
     "refused",
     "robot",
+    "robot_limit",
     "nominal.mode",
     "nominal.ballistic_time",
     "nominal.step_length",
@@ -268,6 +269,9 @@ pub struct GaitCell {
     /// was not judged). Such a cell is refused.
     #[serde(default)]
     pub robot: Option<String>,
+    /// The kind of that limit.
+    #[serde(default)]
+    pub robot_limit: Option<crate::robot::LimitKind>,
     /// The closed-loop run, when the stepper accepts the gait.
     pub run: Option<RunSummary>,
 }
@@ -343,6 +347,7 @@ impl Prepared {
             refused: None,
             nominal: None,
             robot: None,
+            robot_limit: None,
             run: None,
         };
         let gait = match Gait::try_from(params) {
@@ -371,6 +376,7 @@ impl Prepared {
             && let Err(e) = self.capability.judge_change(&start, &gait)
         {
             cell.robot = Some(e.to_string());
+            cell.robot_limit = Some(e.kind());
             if self.spec.capability.enforce {
                 cell.refused = Some(format!("robot: {e}"));
                 return Ok(cell);

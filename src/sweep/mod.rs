@@ -12,8 +12,8 @@
 //!   that an interrupted run (Ctrl-C, a cancelled job) leaves only whole cells; `--resume` skips
 //!   them;
 //! - once every cell is there (a whole run, or [`merge`] of the shards' folders): `sweep.json`
-//!   (the spec and every cell, in index order), `sweep.csv` (one row per cell) and the pictures
-//!   of [`plot`].
+//!   (the spec and every cell, in index order), `sweep.csv` (one row per cell), the pictures
+//!   of [`plot`] and `summary.txt`, the figures of [`summary`].
 //!
 //! Cells run in parallel on a rayon pool, each run single-threaded. `--shard K/N` runs the cells
 //! whose index is K modulo N; without it, a Slurm job array's `SLURM_ARRAY_TASK_ID` (less
@@ -22,6 +22,7 @@
 pub mod gait;
 pub mod plot;
 pub mod push;
+pub mod summary;
 
 use anyhow::{Context, bail};
 use serde::{Deserialize, Serialize};
@@ -554,6 +555,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> anyhow::Result<Merged> {
     )?;
     write_atomic(&out.join("sweep.csv"), csv(&merged))?;
     plot::pictures(&merged, out)?;
+    write_atomic(
+        &out.join("summary.txt"),
+        &(summary::summary(&merged)? + "\n"),
+    )?;
     Ok(merged)
 }
 

@@ -89,6 +89,16 @@ fn the_robot_recovers_small_pushes_and_falls_past_its_envelope() {
     assert_eq!((reader.info().width, reader.info().height), (900, 900));
     let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 4);
+    // The summary beside it names the smallest Δv of the cells.
+    let smallest = cells
+        .iter()
+        .map(|c| c.cell.max_dv)
+        .fold(f64::INFINITY, f64::min);
+    let summary = std::fs::read_to_string(dir.join("summary.txt")).unwrap();
+    assert!(
+        summary.starts_with(&format!("push envelope   minimum Δv {smallest:.2} m/s")),
+        "{summary}"
+    );
     // Side by side with the template model's sweep of the same cells.
     let read = |d: &Path| -> gaitlab::sweep::Merged {
         serde_json::from_str(&std::fs::read_to_string(d.join("sweep.json")).unwrap()).unwrap()
@@ -573,7 +583,96 @@ fn a_gait_map_refuses_cells_beyond_the_robot_only_when_the_capability_enforces()
             cell["robot"].as_str().unwrap().contains("_KFE needs"),
             "{cell}"
         );
+        assert_eq!(cell["robot_limit"], "torque", "{cell}");
         let expected = if enforce { "refused" } else { "nominal" };
         assert_eq!(cell["outcome"], expected, "{cell}");
     }
+}
+
+#[test]
+fn the_summary_gives_the_envelopes_and_the_maps_figures() {
+    use gaitlab::sweep::summary::{GaitSummary, PushSummary};
+    use serde_json::json;
+    let push = |index: usize, dv: f64, holes: &[f64], beyond: bool| {
+        serde_json::from_value(json!({
+            "index": index, "wall_s": 1.0, "direction_deg": 45.0 * index as f64,
+            "phase": 0.25, "part": "stance", "push_time": 2.0, "max_impulse": dv * 1.25,
+            "max_dv": dv, "beyond_range": beyond, "holes": holes, "trials_run": 3, "trials": []
+        }))
+        .unwrap()
+    };
+    let cells = vec![
+        push(0, 1.0, &[0.9], false),
+        push(1, 0.5, &[], false),
+        push(2, 1.5, &[1.2, 0.6], false),
+        push(3, 2.0, &[], true),
+    ];
+    let s = PushSummary::of(&cells).unwrap();
+    assert_eq!(s.minimum, (0.5, 45.0, 0.25, "stance".to_string()));
+    assert_eq!((s.median, s.mean), (1.25, 1.25));
+    assert_eq!(
+        (s.with_holes, s.lowest_hole, s.beyond_range),
+        (2, Some(0.6), 1)
+    );
+    let text = s.to_string();
+    assert!(
+        text.contains("minimum Δv 0.50 m/s (45°, phase 0.250, stance)"),
+        "{text}"
+    );
+    assert!(text.contains("2 cells with holes (the smallest unrecovered impulse 0.60 N·s)"));
+    assert!(PushSummary::of(&[]).is_none());
+
+    // A gait map: refusals by either judge, cells run at and off their speed and flight.
+    let gait = |index: usize, outcome: &str, robot: Option<&str>, run: Option<(bool, f64, f64)>| {
+        let flight = if outcome == "runs" { 0.12 } else { 0.0 };
+        serde_json::from_value(json!({
+            "index": index, "wall_s": 1.0, "omega": 5.0, "stance_time": 0.2, "vx": 0.3,
+            "vy": 0.4, "outcome": outcome, "refused": robot.map(|_| "robot: …"),
+            "nominal": { "mode": "walking", "ballistic_time": flight, "step_length": 0.1,
+                         "step_width": 0.1 },
+            "robot": robot.map(|_| "a limit"), "robot_limit": robot.filter(|r| !r.is_empty()),
+            "run": run.map(|(fell, error, flight)| json!({
+                "fell": fell, "speed_error": error, "flight_time": flight, "peak_torque": 2.0,
+                "torque_limit": 2.7, "constraint_angle_p95_deg": 1.0,
+                "constraint_magnitude_p95": 0.1 }))
+        }))
+        .unwrap()
+    };
+    let cells = vec![
+        gait(0, "refused", None, None),
+        gait(1, "refused", Some("torque"), None),
+        gait(2, "refused", Some("unload"), None),
+        gait(3, "refused", Some("unload"), None),
+        // From a file written before the kinds were: a robot refusal of no kind.
+        gait(4, "refused", Some(""), None),
+        gait(5, "walks", None, Some((false, 0.049, 0.0))),
+        gait(6, "walks", None, Some((false, 0.051, 0.0))),
+        gait(7, "runs", None, Some((false, 0.01, 0.1))),
+        gait(8, "runs", None, Some((false, 0.01, 0.09))),
+        gait(9, "falls", None, Some((true, 0.4, 0.0))),
+    ];
+    let s = GaitSummary::of(&cells);
+    assert_eq!(
+        (s.cells, s.refused_by_paper, s.refused_by_robot),
+        (10, 1, 4)
+    );
+    assert_eq!(s.by_limit, [2, 1, 0, 0, 0]);
+    // 10 % of |(0.3, 0.4)| = 0.05 m/s.
+    assert_eq!((s.run, s.stood, s.at_speed), (5, 4, 3));
+    // 0.1 s is within 20 % of 0.12 s, 0.09 s is not.
+    assert_eq!((s.flying, s.flights_as_planned), (2, 1));
+    let text = s.to_string();
+    assert!(
+        text.contains("10 cells: 2 walks, 2 runs, 1 falls, 5 refused"),
+        "{text}"
+    );
+    assert!(text.contains("1 by the paper's bounds, 4 by the robot's limits (2 unload, 1 torque)"));
+    assert!(
+        text.contains("4 of 5 stood, 3 within 10 % of the command"),
+        "{text}"
+    );
+    assert!(
+        text.contains("1 of 2 flying gaits flew within 20 %"),
+        "{text}"
+    );
 }
