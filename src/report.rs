@@ -84,8 +84,8 @@ pub fn step_limits_line(capability: &Capability) -> String {
     let state = |b: bool| if b { "on" } else { "off" };
     format!(
         "{:<20} hip to foot ≤ {:.3} m (reach {}, reach as the widest step {}), swing foot {:.0} \
-         m/s² along x, {:.0} along y and {:.0} along z (flight step {}, swing time {}, landing {}, \
-         landing reach {}, take-off {})",
+         m/s² along x, {:.0} along y and {:.0} along z (flight step {}, flight landing {}, swing \
+         time {}, landing {}, landing reach {}, take-off {})",
         "robot bounds",
         l.reach,
         state(on.reach),
@@ -94,6 +94,7 @@ pub fn step_limits_line(capability: &Capability) -> String {
         l.swing_acceleration[1],
         l.swing_acceleration[2],
         state(on.flight_step),
+        state(on.flight_landing),
         state(on.swing_time),
         state(on.landing),
         state(on.landing_reach),

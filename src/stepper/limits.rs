@@ -88,6 +88,15 @@ pub(crate) fn bound_robot(
             }
         }
     }
+    if let PhaseClock::Ballistic { tau, .. } = clock
+        && on.flight_landing
+        && nominal.mode.has_flight()
+    {
+        // Capped at the plan's flight, as walking's floor is at its Γ: the landing foot follows
+        // a path timed to the plan, so a floor past the plan would delay what it waits on.
+        let need = tau + limits.landing_time(swing.height, swing.climb);
+        raise_flight_time(need.min(last.ballistic_time), bounds);
+    }
     let (remaining, per_gamma_time) = match clock {
         // T_r = Ts − t + T_f, and dT_r/dΓ = 1/(ωΓ_0) at the plan's Γ_0.
         PhaseClock::Stance { t } if on.swing_time => (
@@ -102,7 +111,7 @@ pub(crate) fn bound_robot(
             if !tf.is_pinned() {
                 tf.hi = tf.hi.min(prediction.flight_time_target.max(tf.lo));
             }
-            (prediction.flight_time_target - tau, 0.0)
+            (prediction.flight_time_target.max(tf.lo) - tau, 0.0)
         }
         _ => return,
     };
@@ -165,15 +174,30 @@ fn swing_need(limits: &StepLimits, swing: &SwingFoot, last: &LastPlan) -> f64 {
 
 /// Γ ≥ `lo`, or Γ pinned at its upper end where `lo` lies past it.
 fn raise_gamma(lo: f64, bounds: &mut StepBounds) {
-    let gamma = &mut bounds.gamma;
-    if lo <= gamma.lo || gamma.is_pinned() {
-        return;
-    }
-    if lo < gamma.hi {
-        gamma.lo = lo;
-    } else {
+    if raise(&mut bounds.gamma, lo) {
         bounds.relaxed.swing_time = true;
-        *gamma = Interval::pinned(gamma.hi);
+    }
+}
+
+/// T_f ≥ `lo`: the flight ends no sooner than the landing foot can be on the ground, or, where
+/// that lies past the CoM's descent to its lowest height, at that descent.
+fn raise_flight_time(lo: f64, bounds: &mut StepBounds) {
+    if raise(&mut bounds.flight_time, lo) {
+        bounds.relaxed.flight_time = true;
+    }
+}
+
+/// Raises `interval`'s lower end to `lo`, or pins it at its upper end where `lo` lies past it
+/// (then returns true); a pinned interval stays as it is.
+fn raise(interval: &mut Interval, lo: f64) -> bool {
+    if lo <= interval.lo || interval.is_pinned() {
+        false
+    } else if lo < interval.hi {
+        interval.lo = lo;
+        false
+    } else {
+        *interval = Interval::pinned(interval.hi);
+        true
     }
 }
 

@@ -447,11 +447,10 @@ impl TickSink for Arrivals {
     }
 }
 
-/// A floor's cell: `scenario` pushed by `impulse` at `time`, run with the bound that `set` turns
-/// on and then off (both with (26)'s widest step, where the cell was measured: with the leg's
-/// reach instead, a wider second step saves it either way). With it, at least `landings`
-/// declared touchdowns from `from` whose feet all touch within 20 ms, and no fall; without it,
-/// a declared touchdown whose foot never touches before the next, and a fall.
+/// A floor's cell: `scenario` pushed by `impulse` at `time`, run with the bounds that `set`
+/// gives it with the floor on and then off. With it, at least `landings` declared touchdowns
+/// from `from` whose feet all touch within 20 ms, and no fall; without it, a declared touchdown
+/// whose foot never touches before the next, and a fall.
 fn floor_saves(
     scenario: &str,
     time: f64,
@@ -461,8 +460,7 @@ fn floor_saves(
 ) {
     let run = |on: bool| {
         let scenario = super::scenarios::pushed(scenario, time, impulse, |f| {
-            f.capability.bounds.reach_width = false;
-            set(&mut f.capability.bounds, on);
+            set(&mut f.capability.bounds, on)
         });
         let mut sink = Arrivals {
             from: time - 0.025,
@@ -492,7 +490,12 @@ fn a_walking_stance_lasts_until_the_swing_foot_can_land() {
         "walk-in-place",
         2.225,
         [0.5303, 0.5303, 0.0],
-        |b, on| b.landing = on,
+        // (26)'s widest step, where the cell was measured: with the leg's reach instead, a
+        // wider second step saves it either way.
+        |b, on| {
+            b.landing = on;
+            b.reach_width = false;
+        },
         20,
     );
 }
@@ -509,9 +512,73 @@ fn a_running_stance_lasts_until_its_flight_lets_the_swing_foot_land() {
         "run-in-place",
         3.212,
         [0.0, 0.45, 0.0],
-        |b, on| b.takeoff = on,
+        |b, on| {
+            b.takeoff = on;
+            b.flight_landing = false;
+            b.reach_width = false;
+        },
         8,
     );
+}
+
+/// Every flight from `from` [s]: its length from the take-off to the touchdown the stepper
+/// declares [s], and how far the landing foot's sphere is above the ground then, by the
+/// simulator's link pose [m].
+struct Flights {
+    from: f64,
+    feet: [usize; 2],
+    takeoff: Option<f64>,
+    flights: Vec<(f64, f64)>,
+}
+
+impl TickSink for Flights {
+    fn tick(&mut self, _: &Runner, tick: &TickRecord) -> anyhow::Result<()> {
+        use gaitlab::stepper::StepEvent;
+        let s = &tick.stepper;
+        match s.event {
+            Some(StepEvent::TakeOff) if tick.time >= self.from => self.takeoff = Some(tick.time),
+            Some(StepEvent::Touchdown) => {
+                if let Some(t) = self.takeoff.take() {
+                    let link = self.feet[usize::from(s.stance_foot == Foot::Right)];
+                    let up = tick.link_poses[link].translation.vector.z - 0.016;
+                    self.flights.push((tick.time - t, up));
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
+/// run-in-place pushed 0.9 N·s at 45°, 12.5 % into a step, with the defaults: the QP cuts the
+/// stance to 0.08 s, and its take-off carries a flight that the QP would end at once. With the
+/// flight's floor (the landing foot's time to come down, capped at the plan's flight), that
+/// flight lasts 36 ms, and the robot recovers. Without it, the stepper declares the landing
+/// 1 ms after the take-off with the landing foot 43 mm up, and the robot falls
+/// (docs/measurements.md, "A flight floor from the landing foot").
+#[test]
+fn a_running_flight_lasts_until_the_landing_foot_can_come_down() {
+    let model = RobotDescription::bolt().model;
+    let run = |on: bool| {
+        let scenario =
+            super::scenarios::pushed("run-in-place", 3.249, [0.6364, 0.6364, 0.0], |f| {
+                f.capability.bounds.flight_landing = on
+            });
+        let mut sink = Flights {
+            from: 3.249,
+            feet: ["FL_FOOT", "FR_FOOT"].map(|f| model.link_index(f).unwrap()),
+            takeoff: None,
+            flights: Vec::new(),
+        };
+        let summary = run_scenario(&scenario, None, &mut sink, false).unwrap();
+        (sink.flights, summary.fell)
+    };
+    let (on, fell_on) = run(true);
+    assert!(!fell_on && on.len() >= 8, "{on:?}");
+    assert!(on[0].0 >= 0.03 && on[0].1 < 0.02, "{on:?}");
+    let (off, fell_off) = run(false);
+    assert!(fell_off, "{off:?}");
+    assert!(off[0].0 <= 0.005 && off[0].1 > 0.03, "{off:?}");
 }
 
 /// The simulator's first contact point of each foot that lands after `from` [s].

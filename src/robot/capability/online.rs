@@ -6,7 +6,8 @@
 //! swing      the foot as a double integrator, |p̈_i| ≤ A_i per horizontal axis, from (p, v) now
 //!            to rest at u_T in T_r:   |u_T,i − p_i − v_i·T_r/2| ≤ A_i·T_r²/4 − v_i²/(4A_i)
 //! landing    the same vertically, |z̈| ≤ A_z: from height h rising at ż to rest on the ground in
-//!            T_z = (ż + 2√(A_z·h + ż²/2))/A_z   (h above the switching curve −ż|ż|/(2A_z))
+//!            T_z = (ż + 2√(A_z·h + ż²/2))/A_z   (h above the switching curve −ż|ż|/(2A_z));
+//!            a walking stance (Γ) and a running flight (T_f) last until then
 //! ```
 //!
 //! A_i is the acceleration the swing leg's joints give the foot along axis i at the torque limit
@@ -38,6 +39,9 @@ pub struct OnlineBounds {
     /// In flight, the footstep within what the swing foot can still reach before touchdown
     /// (default: true).
     pub flight_step: bool,
+    /// In a running flight, the flight long enough for the landing foot to come down from
+    /// where it is (default: true).
+    pub flight_landing: bool,
     /// In a walking stance, the stance long enough for the swing foot to come down from where
     /// it is (default: true).
     pub landing: bool,
@@ -57,6 +61,7 @@ impl Default for OnlineBounds {
             reach_width: true,
             swing_time: false,
             flight_step: true,
+            flight_landing: true,
             landing: true,
             landing_reach: true,
             takeoff: false,
