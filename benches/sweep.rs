@@ -18,6 +18,7 @@ fn bench_sweep(c: &mut Criterion) {
         model: Model::Robot,
         directions: 8,
         phases: 1,
+        steps: 1,
         max_impulse: 0.6,
         resolution: 0.3,
         after: None,

@@ -127,6 +127,9 @@ struct PushSweepArgs {
     /// Phases of the step, from its touchdown.
     #[arg(long, default_value_t = 4)]
     phases: usize,
+    /// Consecutive steps pushed, each at every phase: 2 pushes both stance feet.
+    #[arg(long, default_value_t = 1)]
+    steps: usize,
     /// The largest impulse tried [N·s].
     #[arg(long, default_value_t = 3.0)]
     max_impulse: f64,
@@ -380,6 +383,7 @@ fn sweep_push(args: PushSweepArgs) -> anyhow::Result<()> {
         model: args.model,
         directions: args.directions,
         phases: args.phases,
+        steps: args.steps,
         max_impulse: args.max_impulse,
         resolution: args.resolution,
         after: args.after,

@@ -25,7 +25,7 @@ pub fn pictures(merged: &Merged, out: &Path) -> anyhow::Result<()> {
                 "Push recovery: {} ({:?}), largest Δv of the CoM [m/s]",
                 spec.scenario, spec.model
             );
-            let svg = push_envelope(&merged.push_cells()?, spec.phases, &title, None)?;
+            let svg = push_envelope(&merged.push_cells()?, spec.phase_count(), &title, None)?;
             write(&svg, &out.join("push-envelope"))
         }
         SweepSpec::Gait(spec) => {
@@ -118,13 +118,15 @@ pub fn compare(first: &Merged, second: &Merged) -> anyhow::Result<String> {
     let (SweepSpec::Push(a), SweepSpec::Push(b)) = (&first.spec, &second.spec) else {
         anyhow::bail!("both sweeps must be push sweeps");
     };
-    if (a.directions, a.phases) != (b.directions, b.phases) {
+    if (a.directions, a.phases, a.steps) != (b.directions, b.phases, b.steps) {
         anyhow::bail!(
-            "the sweeps cover different cells: {}×{} and {}×{} directions × phases",
+            "the sweeps cover different cells: {}×{}×{} and {}×{}×{} directions × phases × steps",
             a.directions,
             a.phases,
+            a.steps,
             b.directions,
-            b.phases
+            b.phases,
+            b.steps
         );
     }
     // The second is named by its scenario too when that differs (stones against flat ground).
@@ -141,7 +143,7 @@ pub fn compare(first: &Merged, second: &Merged) -> anyhow::Result<String> {
     let label = format!("{second_name}: minimum over the phases");
     push_envelope(
         &first.push_cells()?,
-        a.phases,
+        a.phase_count(),
         &title,
         Some((&label, envelope_minimum(&second.push_cells()?))),
     )

@@ -59,8 +59,12 @@ pub struct PushSpec {
     pub model: Model,
     /// Directions in the horizontal plane, ≥ 1.
     pub directions: usize,
-    /// Phases of the step, ≥ 1.
+    /// Phases of each pushed step, ≥ 1.
     pub phases: usize,
+    /// Consecutive steps pushed, each at every phase, ≥ 1 (default: 1): 2 pushes both stance
+    /// feet, whose envelopes differ where the gait or the robot's state is not a mirror image.
+    #[serde(default = "one_step")]
+    pub steps: usize,
     /// The largest impulse tried [N·s].
     pub max_impulse: f64,
     /// The step between the impulses tried [N·s].
@@ -71,6 +75,13 @@ pub struct PushSpec {
     /// How long after the push the robot must keep going [s] (default: [`WINDOW`]).
     pub window: f64,
 }
+
+fn one_step() -> usize {
+    1
+}
+
+/// The most consecutive steps a sweep pushes.
+pub const MAX_STEPS: usize = 4;
 
 /// How long after a push the robot must keep going, by default [s].
 pub const WINDOW: f64 = 3.0;
@@ -99,11 +110,15 @@ impl PushSpec {
         if self.phases == 0 {
             bail!("--phases must be at least 1");
         }
+        if !(1..=MAX_STEPS).contains(&self.steps) {
+            bail!("--steps must be 1 to {MAX_STEPS}, not {}", self.steps);
+        }
         if self.cell_count() > super::MAX_CELLS {
             bail!(
-                "{} directions × {} phases: at most {} cells",
+                "{} directions × {} phases × {} steps: at most {} cells",
                 self.directions,
                 self.phases,
+                self.steps,
                 super::MAX_CELLS
             );
         }
@@ -147,9 +162,15 @@ impl PushSpec {
         Ok(())
     }
 
-    /// Directions × phases.
+    /// Directions × phases × steps.
     pub fn cell_count(&self) -> usize {
-        self.directions.saturating_mul(self.phases)
+        self.directions.saturating_mul(self.phase_count())
+    }
+
+    /// The phases of all pushed steps: per direction, cell k pushes step k / phases at its
+    /// phase k % phases.
+    pub fn phase_count(&self) -> usize {
+        self.phases.saturating_mul(self.steps)
     }
 
     /// The scenario without its pushes and balls, the first run, and the checks that make the
@@ -173,14 +194,14 @@ impl PushSpec {
             spec: self.clone(),
             scenario,
             mass: RobotDescription::bolt().model.total_mass(),
-            step: StepTimes::default(),
+            steps: Vec::new(),
             heading: 0.0,
             speed_tolerance: expect.speed_tolerance,
         };
-        let (step, heading) = prepared.first_run(after)?;
-        prepared.step = step;
+        let (steps, heading) = prepared.first_run(after)?;
+        prepared.steps = steps;
         prepared.heading = heading;
-        for k in 0..self.phases {
+        for k in 0..self.phase_count() {
             let (time, _, _) = prepared.phase(k);
             let baseline = prepared.trial(time, Vector3::zeros())?;
             if !baseline.recovered {
@@ -195,7 +216,7 @@ impl PushSpec {
     }
 }
 
-/// The pushed step, from the first run's stepper events [s].
+/// A pushed step, from the first run's stepper events [s].
 #[derive(Debug, Clone, Copy, Default)]
 struct StepTimes {
     touchdown: f64,
@@ -208,7 +229,8 @@ pub struct Prepared {
     spec: PushSpec,
     scenario: Scenario,
     mass: f64,
-    step: StepTimes,
+    /// The pushed steps, in order.
+    steps: Vec<StepTimes>,
     heading: f64,
     speed_tolerance: f64,
 }
@@ -250,7 +272,8 @@ impl std::fmt::Display for Part {
 pub struct PushCell {
     /// The direction from the heading [°], counter-clockwise.
     pub direction_deg: f64,
-    /// The fraction of the step from its touchdown.
+    /// The fraction of the step from its touchdown, plus the step's index among the pushed
+    /// steps (so 1.25 is a quarter into the second).
     pub phase: f64,
     /// The part of the step the push fell in.
     pub part: Part,
@@ -440,7 +463,7 @@ impl TickSink for Events {
 impl Prepared {
     /// The step to push, and the heading: the base's yaw at the start, which the controller
     /// keeps (the yaw at an instant swings with the gait).
-    fn first_run(&self, after: f64) -> anyhow::Result<(StepTimes, f64)> {
+    fn first_run(&self, after: f64) -> anyhow::Result<(Vec<StepTimes>, f64)> {
         let mut events = Events::default();
         match self.spec.model {
             Model::Robot => {
@@ -468,32 +491,40 @@ impl Prepared {
             .iter()
             .filter(|(t, e)| *e == StepEvent::Touchdown && *t >= after)
             .collect();
-        let (Some(first), Some(next)) = (touchdowns.first(), touchdowns.get(1)) else {
+        let wanted = self.spec.steps;
+        if touchdowns.len() <= wanted {
             bail!(
-                "`{}` takes fewer than two steps between {after:.2} s and {:.2} s",
+                "`{}` takes fewer than {} steps between {after:.2} s and {:.2} s",
                 self.spec.scenario,
+                wanted + 1,
                 after + 2.0
             );
-        };
-        let takeoff = events
-            .events
-            .iter()
-            .find(|(t, e)| *e == StepEvent::TakeOff && *t > first.0 && *t < next.0)
-            .map(|(t, _)| *t);
-        Ok((
-            StepTimes {
-                touchdown: first.0,
-                takeoff,
-                next_touchdown: next.0,
-            },
-            events.heading.unwrap_or(0.0),
-        ))
+        }
+        let steps = touchdowns
+            .windows(2)
+            .take(wanted)
+            .map(|w| {
+                let (first, next) = (w[0].0, w[1].0);
+                StepTimes {
+                    touchdown: first,
+                    takeoff: events
+                        .events
+                        .iter()
+                        .find(|(t, e)| *e == StepEvent::TakeOff && *t > first && *t < next)
+                        .map(|(t, _)| *t),
+                    next_touchdown: next,
+                }
+            })
+            .collect();
+        Ok((steps, events.heading.unwrap_or(0.0)))
     }
 
-    /// Phase `k`: its time, its part of the step, and its fraction of the step.
+    /// Phase `k` of [`PushSpec::phase_count`]: its time, its part of the step, and its place
+    /// in the pushed steps (the step's index plus its fraction of that step).
     fn phase(&self, k: usize) -> (f64, Part, f64) {
-        let s = self.step;
-        let p = k as f64 / self.spec.phases as f64;
+        let phases = self.spec.phases;
+        let s = self.steps[(k / phases).min(self.steps.len() - 1)];
+        let p = (k % phases) as f64 / phases as f64;
         let dt = self.scenario.file.sim.dt;
         // On a control tick, so that the push falls where the first run's events say.
         let time = ((s.touchdown + p * (s.next_touchdown - s.touchdown)) / dt).round() * dt;
@@ -501,7 +532,7 @@ impl Prepared {
             Some(t) if time >= t => Part::Ballistic,
             _ => Part::Stance,
         };
-        (time, part, p)
+        (time, part, (k / phases) as f64 + p)
     }
 
     fn template(&self) -> anyhow::Result<TemplateSim> {
@@ -581,7 +612,8 @@ impl Prepared {
 
     /// Cell `index`: bisection for the largest recovered impulse, then the ladder below it.
     pub(crate) fn run_cell(&self, index: usize) -> anyhow::Result<PushCell> {
-        let (j, k) = (index / self.spec.phases, index % self.spec.phases);
+        let phases = self.spec.phase_count();
+        let (j, k) = (index / phases, index % phases);
         let angle = std::f64::consts::TAU * j as f64 / self.spec.directions as f64;
         let (time, part, phase) = self.phase(k);
         let dir = Vector3::new(

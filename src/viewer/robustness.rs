@@ -62,7 +62,7 @@ impl Envelope {
         };
         Ok(Self::from_cells(
             format!("{} ({:?}, {})", spec.scenario, spec.model, path.display()),
-            spec.phases,
+            spec.phase_count(),
             &merged.push_cells()?,
         ))
     }
@@ -139,7 +139,7 @@ impl Robustness {
             self.error = Some("the robustness panel computes push sweeps only".into());
             return;
         };
-        let phases = push.phases;
+        let phases = push.phase_count();
         let cells = (0..spec.cell_count()).collect();
         self.error = None;
         self.job = Some((SweepJob::spawn(spec, cells), source, phases));

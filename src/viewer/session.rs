@@ -254,6 +254,7 @@ impl Session {
                 model: crate::sweep::push::Model::Robot,
                 directions: 8,
                 phases: 2,
+                steps: 1,
                 max_impulse: 2.0,
                 resolution: 0.25,
                 after: Some(3.0),

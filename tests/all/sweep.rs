@@ -23,6 +23,7 @@ fn push_spec(scenario: &str, model: Model, directions: usize, phases: usize) -> 
         model,
         directions,
         phases,
+        steps: 1,
         max_impulse: 1.5,
         resolution: 0.25,
         after: None,
@@ -193,6 +194,11 @@ fn bad_sweeps_are_refused_with_the_reason() {
     bad.max_impulse = f64::NAN;
     check(&bad, "--max-impulse");
     bad.max_impulse = 1.0;
+    bad.steps = 0;
+    check(&bad, "--steps must be 1 to 4");
+    bad.steps = 5;
+    check(&bad, "--steps must be 1 to 4, not 5");
+    bad.steps = 1;
     bad.scenario_toml = "duration = [".into();
     check(&bad, "malformed");
     assert!(!dir.exists(), "nothing written for a refused sweep");
@@ -675,4 +681,58 @@ fn the_summary_gives_the_envelopes_and_the_maps_figures() {
         text.contains("1 of 2 flying gaits flew within 20 %"),
         "{text}"
     );
+}
+
+#[test]
+fn two_pushed_steps_cover_both_stance_feet_and_the_template_mirrors_them() {
+    // The point mass walking in place is a mirror image of itself from one step to the next:
+    // the second step's envelope is the first's with left and right exchanged. The first
+    // step's cells are those of a one-step sweep.
+    let spec = |steps: usize| {
+        let mut s = push_spec("walk-in-place", Model::Template, 4, 2);
+        s.steps = steps;
+        s
+    };
+    let (one, two) = (temp_dir("steps-1"), temp_dir("steps-2"));
+    for (dir, steps) in [(&one, 1), (&two, 2)] {
+        run(
+            &SweepSpec::Push(spec(steps)),
+            dir,
+            &options(2, Shard::default(), false),
+        )
+        .unwrap();
+    }
+    let read = |d: &Path| -> Vec<gaitlab::sweep::Record<gaitlab::sweep::push::PushCell>> {
+        let text = std::fs::read_to_string(d.join("sweep.json")).unwrap();
+        let m: gaitlab::sweep::Merged = serde_json::from_str(&text).unwrap();
+        m.push_cells().unwrap()
+    };
+    let (a, b) = (read(&one), read(&two));
+    assert_eq!((a.len(), b.len()), (8, 16));
+    let cell =
+        |cells: &[gaitlab::sweep::Record<gaitlab::sweep::push::PushCell>], d: f64, p: f64| {
+            cells
+                .iter()
+                .find(|c| c.cell.direction_deg == d && (c.cell.phase - p).abs() < 1e-9)
+                .unwrap_or_else(|| panic!("no cell at {d}°, phase {p}"))
+                .cell
+                .clone()
+        };
+    for c in &a {
+        let (d, p) = (c.cell.direction_deg, c.cell.phase);
+        assert_eq!(c.cell, cell(&b, d, p), "{d}°, phase {p}");
+        let next = cell(&b, d, 1.0 + p);
+        let mirror = cell(&b, (360.0 - d) % 360.0, p);
+        assert!(next.push_time > c.cell.push_time + 0.15, "{next:?}");
+        assert!(
+            (next.max_dv - mirror.max_dv).abs() < 1e-9,
+            "{d}° at {} against {}° at {p}: {} and {}",
+            1.0 + p,
+            (360.0 - d) % 360.0,
+            next.max_dv,
+            mirror.max_dv
+        );
+    }
+    let summary = std::fs::read_to_string(two.join("summary.txt")).unwrap();
+    assert!(summary.contains("over 16 cells"), "{summary}");
 }
