@@ -449,11 +449,10 @@ fn sweep_merge(args: MergeArgs) -> anyhow::Result<()> {
         merged.cells.len(),
         out.display()
     );
-    println!("{}", gaitlab::sweep::summary::summary(&merged)?);
-    Ok(())
+    print_summary(&out)
 }
 
-/// Prints the summary that a complete sweep wrote into `dir`.
+/// Prints the summary that a complete sweep (or its merge) wrote into `dir`.
 fn print_summary(dir: &std::path::Path) -> anyhow::Result<()> {
     let path = dir.join("summary.txt");
     let text = std::fs::read_to_string(&path)

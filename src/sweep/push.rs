@@ -523,7 +523,7 @@ impl Prepared {
     /// in the pushed steps (the step's index plus its fraction of that step).
     fn phase(&self, k: usize) -> (f64, Part, f64) {
         let phases = self.spec.phases;
-        let s = self.steps[(k / phases).min(self.steps.len() - 1)];
+        let s = self.steps[k / phases];
         let p = (k % phases) as f64 / phases as f64;
         let dt = self.scenario.file.sim.dt;
         // On a control tick, so that the push falls where the first run's events say.

@@ -1,6 +1,7 @@
 //! The robot's capability model (reach, stance torque, swing), checked against the robot's
 //! geometry and against what the simulator applies.
 
+use super::scenarios::run_pushed;
 use gaitlab::gait::{Foot, Gait, GaitParams, Preset};
 use gaitlab::headless::{TickSink, run_scenario};
 use gaitlab::robot::{Capability, Limit, RobotDescription};
@@ -459,16 +460,14 @@ fn floor_saves(
     landings: usize,
 ) {
     let run = |on: bool| {
-        let scenario = super::scenarios::pushed(scenario, time, impulse, |f| {
-            set(&mut f.capability.bounds, on)
-        });
-        let mut sink = Arrivals {
+        let sink = Arrivals {
             from: time - 0.025,
             pending: None,
             delays: Vec::new(),
         };
-        let summary = run_scenario(&scenario, None, &mut sink, false).unwrap();
-        (sink.delays, summary.fell)
+        let change = |f: &mut ScenarioFile| set(&mut f.capability.bounds, on);
+        let (sink, fell) = run_pushed(scenario, time, impulse, change, None, sink);
+        (sink.delays, fell)
     };
     let (on, fell_on) = run(true);
     assert!(!fell_on && on.len() >= landings, "{on:?}");
@@ -560,18 +559,22 @@ impl TickSink for Flights {
 fn a_running_flight_lasts_until_the_landing_foot_can_come_down() {
     let model = RobotDescription::bolt().model;
     let run = |on: bool| {
-        let scenario =
-            super::scenarios::pushed("run-in-place", 3.249, [0.6364, 0.6364, 0.0], |f| {
-                f.capability.bounds.flight_landing = on
-            });
-        let mut sink = Flights {
+        let sink = Flights {
             from: 3.249,
             feet: ["FL_FOOT", "FR_FOOT"].map(|f| model.link_index(f).unwrap()),
             takeoff: None,
             flights: Vec::new(),
         };
-        let summary = run_scenario(&scenario, None, &mut sink, false).unwrap();
-        (sink.flights, summary.fell)
+        let change = |f: &mut ScenarioFile| f.capability.bounds.flight_landing = on;
+        let (sink, fell) = run_pushed(
+            "run-in-place",
+            3.249,
+            [0.6364, 0.6364, 0.0],
+            change,
+            None,
+            sink,
+        );
+        (sink.flights, fell)
     };
     let (on, fell_on) = run(true);
     assert!(!fell_on && on.len() >= 8, "{on:?}");
@@ -613,21 +616,19 @@ impl TickSink for Landed {
 #[test]
 fn a_step_away_from_the_stance_foot_may_go_as_far_as_the_leg_reaches() {
     let run = |reach_width: bool| {
-        let scenario = super::scenarios::pushed("walk-in-place", 2.175, [0.0, 0.9, 0.0], |f| {
-            f.capability.bounds.reach_width = reach_width;
-        });
-        let mut sink = Landed {
+        let sink = Landed {
             from: 2.2,
             pending: None,
             points: Vec::new(),
         };
-        let summary = run_scenario(&scenario, None, &mut sink, false).unwrap();
+        let change = |f: &mut ScenarioFile| f.capability.bounds.reach_width = reach_width;
+        let (sink, fell) = run_pushed("walk-in-place", 2.175, [0.0, 0.9, 0.0], change, None, sink);
         let widest = sink
             .points
             .windows(2)
             .map(|w| (w[1].y - w[0].y).abs())
             .fold(0.0, f64::max);
-        (widest, summary.fell)
+        (widest, fell)
     };
     let (on, fell_on) = run(true);
     assert!(!fell_on && on > 0.32, "{on}");

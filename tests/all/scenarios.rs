@@ -32,6 +32,21 @@ pub fn pushed(
     Scenario::parse(&toml::to_string(&file).unwrap(), name).unwrap()
 }
 
+/// [`pushed`] run into `sink` for `duration` (the scenario's own when `None`): the sink, and
+/// whether the robot fell.
+pub fn run_pushed<S: TickSink>(
+    name: &str,
+    time: f64,
+    impulse: [f64; 3],
+    change: impl FnOnce(&mut gaitlab::scenario::ScenarioFile),
+    duration: Option<f64>,
+    mut sink: S,
+) -> (S, bool) {
+    let scenario = pushed(name, time, impulse, change);
+    let summary = run_scenario(&scenario, duration, &mut sink, false).unwrap();
+    (sink, summary.fell)
+}
+
 fn passes(name: &str) {
     meets_expectations(name, Some(5.0));
 }

@@ -586,16 +586,22 @@ impl gaitlab::headless::TickSink for Unloaded {
 #[test]
 fn a_stance_foot_on_the_ground_gets_its_force_even_when_it_lands_lightly() {
     let run = |contact_force: f64| {
-        let scenario = super::scenarios::pushed("walk-forward", 2.245, [0.0, 0.3, 0.0], |f| {
-            f.wbc.inverse_dynamics.contact_force = contact_force;
-        });
-        let mut sink = Unloaded {
+        let sink = Unloaded {
             from: 2.2,
             ticks: 0,
         };
-        let summary =
-            gaitlab::headless::run_scenario(&scenario, Some(4.0), &mut sink, false).unwrap();
-        (sink.ticks, summary.fell)
+        let change = |f: &mut gaitlab::scenario::ScenarioFile| {
+            f.wbc.inverse_dynamics.contact_force = contact_force
+        };
+        let (sink, fell) = super::scenarios::run_pushed(
+            "walk-forward",
+            2.245,
+            [0.0, 0.3, 0.0],
+            change,
+            Some(4.0),
+            sink,
+        );
+        (sink.ticks, fell)
     };
     let (light, fell) = run(1.0);
     assert!(!fell && light < 10, "{light}");
