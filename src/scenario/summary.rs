@@ -129,6 +129,10 @@ pub struct Summary {
     /// Mean flight time of the steps in the last window (the longest time each spent with no
     /// foot on the ground, from the simulator's contacts), and the nominal [s].
     pub flight_time: [f64; 2],
+    /// The base's yaw from the simulator, against its start: at the end, and the largest |·|
+    /// on the way [rad]. Bolt has no hip yaw, so its heading drifts; the footsteps keep the
+    /// starting one.
+    pub heading: [f64; 2],
     /// Peak |τ| each joint was asked for, before the clamp: (joint, N·m).
     pub peak_torque: Vec<(String, f64)>,
     /// The torque limit the simulation enforced on each joint [N·m].
@@ -237,6 +241,11 @@ impl Summary {
             100.0 * self.flight_fraction,
             self.flight_time[0],
             self.flight_time[1]
+        );
+        let _ = writeln!(
+            s,
+            "heading             base yaw {:+.3} rad from the start at the end, at most {:.3} away",
+            self.heading[0], self.heading[1]
         );
         let torques: Vec<String> = self
             .peak_torque
@@ -439,6 +448,8 @@ pub(crate) struct SummaryBuilder {
     fall: Option<String>,
     start: Option<Vector3<f64>>,
     last: Vector3<f64>,
+    /// The base's yaw at the first tick, the last tick's unwrapped, and the largest |change|.
+    yaw: Option<[f64; 3]>,
     time: f64,
 }
 
@@ -469,6 +480,7 @@ impl SummaryBuilder {
             fall: None,
             start: None,
             last: Vector3::zeros(),
+            yaw: None,
             time: 0.0,
         }
     }
@@ -510,6 +522,20 @@ impl SummaryBuilder {
         }
     }
 
+    /// The base's yaw, unwrapped across ±π.
+    fn add_yaw(&mut self, f: &TickRecord) {
+        let r = f.state.world_T_base.rotation.to_rotation_matrix();
+        let yaw = r[(1, 0)].atan2(r[(0, 0)]);
+        if !yaw.is_finite() {
+            return;
+        }
+        let [start, last, peak] = self.yaw.get_or_insert([yaw, yaw, 0.0]);
+        let turn = (yaw - *last + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+            - std::f64::consts::PI;
+        *last += turn;
+        *peak = peak.max((*last - *start).abs());
+    }
+
     /// The realised ground force against the commanded one, on stance ticks more than 20 ms
     /// after the touchdown.
     fn add_constraint(&mut self, f: &TickRecord) {
@@ -540,6 +566,7 @@ impl SummaryBuilder {
         self.start.get_or_insert(com);
         self.last = com;
         self.time = f.time;
+        self.add_yaw(f);
         for (p, t) in self.peak.iter_mut().zip(&f.wbc.torques) {
             *p = p.max(t.abs());
         }
@@ -644,6 +671,9 @@ impl SummaryBuilder {
             step_time: [mean(&steps.times), nom_t],
             step_length: [mean(&steps.lengths), nom_l],
             flight_time: [mean(&steps.flights), nom_f],
+            heading: self
+                .yaw
+                .map_or([0.0; 2], |[start, last, peak]| [last - start, peak]),
             peak_torque: self
                 .joints
                 .iter()

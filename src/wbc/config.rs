@@ -87,6 +87,10 @@ pub struct InverseDynamicsConfig {
     pub momentum_weight: f64,
     /// Rate k_L at which L is driven to zero [1/s] (default: 5.0).
     pub momentum_gain: f64,
+    /// The same task's weight on its vertical row, L̇_z [1/(N·m)²] (default: 1.0). A point
+    /// foot turns the robot only with a force off the line to the CoM, a few cm of lever arm
+    /// sideways against the 0.3 m that roll and pitch have.
+    pub momentum_weight_yaw: f64,
     /// Weight of the base roll, pitch and heading task on ω̇_B in the modes without flight
     /// [s⁴/rad²] (default: 0.0015): 1 rad/s² of the base is about 0.05 N of tilted stance
     /// force (its sweep: docs/measurements.md).
@@ -174,6 +178,10 @@ impl WbcConfig {
             ("inverse_dynamics.force_weight", i.force_weight),
             ("inverse_dynamics.momentum_weight", i.momentum_weight),
             ("inverse_dynamics.momentum_gain", i.momentum_gain),
+            (
+                "inverse_dynamics.momentum_weight_yaw",
+                i.momentum_weight_yaw,
+            ),
             ("inverse_dynamics.attitude_weight", i.attitude_weight),
             (
                 "inverse_dynamics.attitude_weight_running",
@@ -245,6 +253,7 @@ impl Default for InverseDynamicsConfig {
             force_weight: 1.0,
             momentum_weight: 1.0,
             momentum_gain: 5.0,
+            momentum_weight_yaw: 1.0,
             attitude_weight: 0.0015,
             attitude_weight_running: 0.02,
             attitude_kp: 100.0,

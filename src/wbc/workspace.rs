@@ -233,8 +233,21 @@ impl Workspace {
                     }
                 }
                 let target = -idc.momentum_gain * l;
-                self.tasks
-                    .add(&self.rows, target.as_slice(), idc.momentum_weight);
+                // Roll and pitch, then the vertical row with its own weight (a zero row adds
+                // nothing to the cost).
+                let vertical: [f64; 3] = std::array::from_fn(|k| self.rows[(2, fcol + k)]);
+                for k in 0..3 {
+                    self.rows[(2, fcol + k)] = 0.0;
+                }
+                let target = [target.x, target.y, 0.0];
+                self.tasks.add(&self.rows, &target, idc.momentum_weight);
+                for (k, v) in vertical.into_iter().enumerate() {
+                    self.rows[(0, fcol + k)] = 0.0;
+                    self.rows[(1, fcol + k)] = 0.0;
+                    self.rows[(2, fcol + k)] = v;
+                }
+                let target = [0.0, 0.0, -idc.momentum_gain * l.z];
+                self.tasks.add(&self.rows, &target, idc.momentum_weight_yaw);
                 None
             }
             stance_targets => {

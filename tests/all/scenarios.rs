@@ -643,3 +643,39 @@ fn paper_fig2_hardware_recovers_from_both_balls_at_most_phases_of_the_step() {
         );
     }
 }
+
+/// The robot's spin about its CoM, L_z, at the last tick [kg·m²/s].
+#[derive(Default)]
+struct LastSpin(f64);
+
+impl TickSink for LastSpin {
+    fn tick(&mut self, _: &Runner, tick: &TickRecord) -> anyhow::Result<()> {
+        self.0 = tick.angular_momentum.z;
+        Ok(())
+    }
+}
+
+#[test]
+fn the_robot_stops_spinning_after_the_ball_hits_it_walking() {
+    // paper-fig2-hardware: the ball at 2.5 s hits the walking base off its CoM and sets the
+    // whole robot turning (L_z ≈ −0.035 kg·m²/s). Only a stance force off the line to the CoM
+    // turns it back, with a lever arm of a few cm sideways: the momentum task's vertical row
+    // has its own weight for that.
+    let run = |weight: f64| {
+        let mut file = Scenario::load("paper-fig2-hardware").unwrap().file;
+        file.wbc.inverse_dynamics.momentum_weight_yaw = weight;
+        let scenario = Scenario::parse(&toml::to_string(&file).unwrap(), "spin").unwrap();
+        let mut spin = LastSpin::default();
+        let summary = run_scenario(&scenario, Some(6.0), &mut spin, false).unwrap();
+        assert!(!summary.fell, "{}", summary.report());
+        (summary.heading, spin.0)
+    };
+    // The base's yaw from the simulator, against its start: at the end, and at most. At 300
+    // the spin is gone within 1.5 s of the ball.
+    let (heading, spin) = run(300.0);
+    assert!(heading[1] < 2.5 && spin.abs() < 0.01, "{heading:?} {spin}");
+    // At the weight of roll and pitch (the default: docs/measurements.md says why), it spins
+    // on at about 1.2 rad/s, a turn by 6 s.
+    let (heading, spin) = run(1.0);
+    assert!(heading[1] > 5.0 && spin.abs() > 0.025, "{heading:?} {spin}");
+}
