@@ -146,6 +146,12 @@ impl RobotState {
         self.world_T_base.rotation.euler_angles().2
     }
 
+    /// The base's heading less `reference`, wrapped into [−π, π) [rad].
+    pub fn heading_from(&self, reference: f64) -> f64 {
+        use std::f64::consts::{PI, TAU};
+        (self.heading() - reference + PI).rem_euclid(TAU) - PI
+    }
+
     /// The robot at rest with the base at `world_T_base` and the joints at `q`.
     pub fn at_rest(world_T_base: Isometry3<f64>, q: impl Into<JointVector>) -> Self {
         let q = q.into();

@@ -524,15 +524,12 @@ impl SummaryBuilder {
 
     /// The base's yaw, unwrapped across ±π.
     fn add_yaw(&mut self, f: &TickRecord) {
-        let r = f.state.world_T_base.rotation.to_rotation_matrix();
-        let yaw = r[(1, 0)].atan2(r[(0, 0)]);
+        let yaw = f.state.heading();
         if !yaw.is_finite() {
             return;
         }
         let [start, last, peak] = self.yaw.get_or_insert([yaw, yaw, 0.0]);
-        let turn = (yaw - *last + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-            - std::f64::consts::PI;
-        *last += turn;
+        *last += f.state.heading_from(*last);
         *peak = peak.max((*last - *start).abs());
     }
 

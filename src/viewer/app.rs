@@ -322,6 +322,7 @@ impl App {
             bound_ticks: (session.stats.bound_ticks, session.stats.ticks),
             constraint: session.stats.constraint_p95(),
             angular_momentum: frame.map_or(0.0, |f| f.angular_momentum.norm()),
+            heading: frame.map_or(0.0, |f| f.state.heading()),
             real_time_factor: live.real_time_factor.unwrap_or(0.0),
             // The simulation thread dropped time in the last second: the CPU cannot keep up.
             lagging: running

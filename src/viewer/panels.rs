@@ -152,6 +152,8 @@ pub(crate) struct Status {
     pub constraint: Option<(f64, f64)>,
     /// ‖L‖ now [kg·m²/s].
     pub angular_momentum: f64,
+    /// The base's heading now, from the simulator [rad].
+    pub heading: f64,
     /// Simulated seconds per wall second over the last frames.
     pub real_time_factor: f64,
     /// The simulation runs below the speed asked for (the machine cannot keep up).
@@ -577,6 +579,8 @@ pub(crate) fn status_panel(ui: &mut Ui, s: &Status) -> Vec<Command> {
         )),
         None => ui.label(format!("|L| {:.4} kg·m²/s", s.angular_momentum)),
     };
+    // Bolt has no hip yaw: a spin about the CoM shows here first.
+    ui.label(format!("base heading {:+.2} rad", s.heading));
     ui.label(format!(
         "{:.0} fps · CPU {:.1} ms/frame without the GPU wait",
         s.fps, s.cpu_ms

@@ -176,9 +176,7 @@ impl References {
         let heading = Rotation3::from_axis_angle(&Vector3::z_axis(), yaw);
         let tilt = heading * (heading.inverse() * r).scaled_axis();
         let yaw_ref = *self.heading.get_or_insert(yaw);
-        let yaw_error = (yaw - yaw_ref + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-            - std::f64::consts::PI;
-        (tilt, yaw_error)
+        (tilt, state.heading_from(yaw_ref))
     }
 
     /// The stance force: the virtual constraint with the height task on the closed-form
